@@ -1,0 +1,58 @@
+# Makefile.am — crankmon, non-recursive.
+ACLOCAL_AMFLAGS = -I m4
+
+AM_CPPFLAGS = -I$(top_srcdir)/src -DCM_PKGDATADIR='"$(pkgdatadir)"'
+AM_CFLAGS = $(WARN_CFLAGS) $(GSL_CFLAGS) $(INIH_CFLAGS)
+
+# --- the engine library and the readers/writers (no curses, no readline) -------------------
+noinst_LIBRARIES = src/libcrankmon.a
+src_libcrankmon_a_SOURCES = \
+	src/lib/engine.c src/lib/engine.h \
+	src/lib/geometry.c src/lib/geometry.h \
+	src/lib/model.c src/lib/model.h \
+	src/lib/stats.c src/lib/stats.h \
+	src/lib/analysis.c src/lib/analysis.h \
+	src/io/diag.c src/io/diag.h \
+	src/io/lines.c src/io/lines.h \
+	src/io/csv.c src/io/csv.h \
+	src/io/engine_ini.c src/io/engine_ini.h \
+	src/io/recording.c src/io/recording.h \
+	src/io/results.c src/io/results.h
+
+LIBCM = src/libcrankmon.a $(GSL_LIBS) $(INIH_LIBS) -lm
+
+# --- programs --------------------------------------------------------------------------------
+bin_PROGRAMS = src/crankmon
+src_crankmon_SOURCES = src/crankmon.c
+src_crankmon_LDADD = $(LIBCM)
+
+# --- data ------------------------------------------------------------------------------------
+enginedir = $(pkgdatadir)/engines
+dist_engine_DATA = share/engines/ddc-6v92ta.ini share/engines/inline6-4s.ini
+
+dist_man_MANS = man/crankmon.1 man/crankmon-engine.5
+
+# --- tests -----------------------------------------------------------------------------------
+UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats
+check_PROGRAMS = $(UNIT_TESTS) tests/mkrec
+tests_test_geometry_SOURCES = tests/test_geometry.c tests/check.h
+tests_test_geometry_LDADD = $(LIBCM)
+tests_test_model_SOURCES = tests/test_model.c tests/check.h
+tests_test_model_LDADD = $(LIBCM)
+tests_test_engine_SOURCES = tests/test_engine.c tests/check.h
+tests_test_engine_LDADD = $(LIBCM)
+tests_test_stats_SOURCES = tests/test_stats.c tests/check.h
+tests_test_stats_LDADD = $(LIBCM)
+tests_mkrec_SOURCES = tests/mkrec.c
+tests_mkrec_LDADD = $(LIBCM)
+
+SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh
+TESTS = $(UNIT_TESTS) $(SH_TESTS)
+AM_TESTS_ENVIRONMENT = \
+	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \
+	CRANKMON='$(abs_top_builddir)/src/crankmon'; export CRANKMON; \
+	MKREC='$(abs_top_builddir)/tests/mkrec'; export MKREC; \
+	srcdir='$(abs_top_srcdir)'; export srcdir; \
+	LC_ALL=C; export LC_ALL;
+
+EXTRA_DIST = $(SH_TESTS) tests/lib.sh README.md .clang-format .ci/run

@@ -1,0 +1,36 @@
+# configure.ac — crankmon: flywheel-speed condition monitoring for diesel engines
+AC_PREREQ([2.69])
+AC_INIT([crankmon], [0.1.0], [], [crankmon])
+AC_CONFIG_SRCDIR([src/crankmon.c])
+AC_CONFIG_AUX_DIR([build-aux])
+AC_CONFIG_MACRO_DIR([m4])
+AC_CONFIG_HEADERS([config.h])
+AM_INIT_AUTOMAKE([1.16 foreign subdir-objects -Wall color-tests parallel-tests])
+AM_SILENT_RULES([yes])
+
+AC_PROG_CC
+AM_PROG_AR
+AC_PROG_RANLIB
+PKG_PROG_PKG_CONFIG
+
+PKG_CHECK_MODULES([GSL], [gsl >= 2.5])
+PKG_CHECK_MODULES([NCURSESW], [ncursesw])
+PKG_CHECK_MODULES([READLINE], [readline])
+PKG_CHECK_MODULES([INIH], [inih])
+
+dnl GNU readline, not libedit: the console needs the callback interface.
+save_LIBS=$LIBS
+LIBS="$READLINE_LIBS $LIBS"
+AC_CHECK_FUNC([rl_callback_handler_install], [],
+  [AC_MSG_ERROR([GNU readline with the callback interface is required])])
+LIBS=$save_LIBS
+
+AC_ARG_ENABLE([werror],
+  [AS_HELP_STRING([--enable-werror], [treat compiler warnings as errors])],
+  [], [enable_werror=no])
+WARN_CFLAGS="-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wformat=2"
+AS_IF([test "x$enable_werror" = xyes], [WARN_CFLAGS="$WARN_CFLAGS -Werror"])
+AC_SUBST([WARN_CFLAGS])
+
+AC_CONFIG_FILES([Makefile])
+AC_OUTPUT

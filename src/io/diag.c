@@ -1,0 +1,48 @@
+/* diag.c — the diagnostics sink. */
+#include <stdarg.h>
+#include <stdio.h>
+
+#include "diag.h"
+
+static cm_diag_sink g_sink;
+static void *g_ctx;
+static long g_count;
+
+void cm_diag_set_sink(cm_diag_sink sink, void *ctx)
+{
+    g_sink = sink;
+    g_ctx = ctx;
+}
+
+long cm_diag_count(void)
+{
+    return g_count;
+}
+
+void cm_diag(const char *file, long line, const char *fmt, ...)
+{
+    char msg[1024];
+    int n;
+    if (line > 0)
+        n = snprintf(msg, sizeof msg, "%s:%ld: ", file, line);
+    else
+        n = snprintf(msg, sizeof msg, "%s: ", file);
+    if (n < 0 || (size_t)n >= sizeof msg)
+        n = 0;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg + n, sizeof msg - (size_t)n, fmt, ap);
+    va_end(ap);
+    /* one line: no control characters from the input reach the terminal */
+    for (char *c = msg; *c; c++)
+        if ((unsigned char)*c < 0x20 || *c == 0x7f)
+            *c = '?';
+    g_count++;
+    if (g_sink)
+        g_sink(g_ctx, msg);
+    else {
+        fputs(msg, stderr);
+        fputc('\n', stderr);
+        fflush(stderr);
+    }
+}

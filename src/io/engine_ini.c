@@ -1,0 +1,344 @@
+/* engine_ini.c — engine-file reader: libinih does the INI syntax, this file the meaning.
+ * libinih does not pass line numbers to the handler in Debian's build, so the stream reader
+ * below counts the lines it hands over (one call per line). */
+#include <config.h>
+
+#include <errno.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <ini.h>
+
+#include "diag.h"
+#include "engine_ini.h"
+
+#ifndef CM_PKGDATADIR
+#define CM_PKGDATADIR "/usr/local/share/crankmon"
+#endif
+
+enum kind { K_STR, K_INT, K_DBL, K_LIST, K_LABELS };
+
+struct key {
+    const char *section, *name;
+    enum kind kind;
+    size_t off;      /* offset into cm_engine */
+    double lo, hi;   /* range in file units (inclusive unless noted) */
+    int lo_open;     /* lo excluded */
+    double scale;    /* file unit -> SI */
+};
+
+#define OFF(m) offsetof(cm_engine, m)
+#define DEG (M_PI / 180.0)
+
+static const struct key keys[] = {
+    {"engine", "name", K_STR, OFF(name), 0, 0, 0, 1},
+    {"engine", "cylinders", K_INT, OFF(ncyl), 1, CM_MAX_CYL, 0, 1},
+    {"engine", "strokes", K_INT, OFF(strokes), 2, 4, 0, 1},
+    {"engine", "crank_radius_m", K_DBL, OFF(r), 0, 2, 1, 1},
+    {"engine", "rod_length_m", K_DBL, OFF(l), 0, 10, 1, 1},
+    {"engine", "piston_area_m2", K_DBL, OFF(ap), 0, 10, 1, 1},
+    {"engine", "reciprocating_mass_kg", K_DBL, OFF(mp), 0, 1e4, 0, 1},
+    {"engine", "rod_inertia_kgm2", K_DBL, OFF(jcr), 0, 1e4, 0, 1},
+    {"engine", "inertia_kgm2", K_DBL, OFF(je), 0, 1e6, 1, 1},
+    {"engine", "compression_ratio", K_DBL, OFF(cr), 1, 100, 1, 1},
+    {"engine", "friction_Nms", K_DBL, OFF(b), 0, 1e4, 0, 1},
+    {"firing", "phase_deg", K_LIST, OFF(phase), 0, 720, 0, DEG},
+    {"firing", "labels", K_LABELS, OFF(label), 0, 0, 0, 1},
+    {"sensors", "teeth", K_INT, OFF(teeth), 1, 10000, 0, 1},
+    {"sensors", "tooth0_deg", K_DBL, OFF(tooth0), 0, 360, 0, DEG}, /* 360 excluded below */
+    {"sensors", "pressure_step_deg", K_DBL, OFF(pstep), 0, 10, 1, DEG},
+    {"template", "w", K_DBL, OFF(tpl.w), 0, 100, 1, 1},
+    {"template", "pmax_MPa", K_DBL, OFF(tpl.pmax), 0, 100, 1, 1e6},
+    {"template", "p0_MPa", K_DBL, OFF(tpl.p0), 0, 100, 0, 1e6},
+    {"template", "peak_deg", K_DBL, OFF(tpl.peak), -90, 90, 0, DEG},
+    {"baseline", "mu", K_DBL, OFF(base.mu), 0, 100, 1, 1},
+    {"baseline", "sigma", K_DBL, OFF(base.sigma), 0, 100, 1, 1},
+    {"baseline", "k", K_DBL, OFF(base.k), 0, 100, 1, 1},
+};
+#define NKEYS (sizeof keys / sizeof keys[0])
+
+struct ctx {
+    const char *path;
+    cm_engine *e;
+    FILE *fp;
+    long line;          /* line being parsed */
+    long seen[NKEYS];   /* line of each key, 0 if absent */
+    long sect_line[8];  /* line of each known section header */
+    int nphase, nlabel;
+    long phase_line, label_line;
+    int errors;
+};
+
+static const char *const sections[] = {"engine", "firing", "sensors", "template", "baseline"};
+#define NSECT (sizeof sections / sizeof sections[0])
+
+static int section_index(const char *s)
+{
+    for (size_t i = 0; i < NSECT; i++)
+        if (strcmp(s, sections[i]) == 0)
+            return (int)i;
+    return -1;
+}
+
+/* libinih does not report section headers to the handler in Debian's build: note their
+ * lines here, for "missing key" messages. */
+static void note_section(struct ctx *c, const char *s)
+{
+    while (*s == ' ' || *s == '\t')
+        s++;
+    if (*s != '[')
+        return;
+    const char *end = strchr(s, ']');
+    if (!end || end - s - 1 >= 64)
+        return;
+    char name[64];
+    memcpy(name, s + 1, (size_t)(end - s - 1));
+    name[end - s - 1] = '\0';
+    int si = section_index(name);
+    if (si >= 0 && !c->sect_line[si])
+        c->sect_line[si] = c->line;
+}
+
+static char *reader(char *str, int num, void *stream)
+{
+    struct ctx *c = stream;
+    char *r = fgets(str, num, c->fp);
+    if (r) {
+        c->line++;
+        note_section(c, r);
+    }
+    return r;
+}
+
+static void err(struct ctx *c, long line, const char *key, const char *what)
+{
+    cm_diag(c->path, line, "%s: %s", key, what);
+    c->errors++;
+}
+
+static int parse_list(struct ctx *c, const struct key *k, const char *value, int *count)
+{
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", value);
+    int n = 0;
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        while (*tok == ' ' || *tok == '\t')
+            tok++;
+        size_t len = strlen(tok);
+        while (len > 0 && (tok[len - 1] == ' ' || tok[len - 1] == '\t'))
+            tok[--len] = '\0';
+        if (n >= CM_MAX_CYL) {
+            err(c, c->line, k->name, "too many values");
+            return -1;
+        }
+        if (k->kind == K_LIST) {
+            char *end;
+            errno = 0;
+            double v = strtod(tok, &end);
+            if (!*tok || *end || errno || !isfinite(v)) {
+                char m[128];
+                snprintf(m, sizeof m, "value %d is not a number", n + 1);
+                err(c, c->line, k->name, m);
+                return -1;
+            }
+            c->e->phase[n] = v;
+        } else {
+            if (!*tok || len >= CM_LABEL_MAX) {
+                char m[128];
+                snprintf(m, sizeof m, "label %d must have 1 to %d characters", n + 1,
+                         CM_LABEL_MAX - 1);
+                err(c, c->line, k->name, m);
+                return -1;
+            }
+            memcpy(c->e->label[n], tok, len + 1);
+        }
+        n++;
+    }
+    *count = n;
+    return 0;
+}
+
+static int handler(void *user, const char *section, const char *name, const char *value)
+{
+    struct ctx *c = user;
+    int si = section_index(section);
+    if (si < 0)
+        return 1; /* other sections belong to other tools (crankmon-sim) */
+    if (!name)
+        return 1; /* a section header, where inih is built to report them */
+    size_t i;
+    for (i = 0; i < NKEYS; i++)
+        if (strcmp(keys[i].section, section) == 0 && strcmp(keys[i].name, name) == 0)
+            break;
+    if (i == NKEYS) {
+        err(c, c->line, name, "unknown key");
+        return 1;
+    }
+    const struct key *k = &keys[i];
+    if (c->seen[i]) {
+        char m[96];
+        snprintf(m, sizeof m, "given twice (first on line %ld)", c->seen[i]);
+        err(c, c->line, name, m);
+        return 1;
+    }
+    c->seen[i] = c->line;
+    char *base = (char *)c->e + k->off;
+    switch (k->kind) {
+    case K_STR:
+        if (!*value || strlen(value) >= sizeof c->e->name)
+            err(c, c->line, name, "must have 1 to 127 characters");
+        else
+            snprintf(base, sizeof c->e->name, "%s", value);
+        break;
+    case K_INT:
+    case K_DBL: {
+        char *end;
+        errno = 0;
+        double v = strtod(value, &end);
+        if (!*value || *end || errno || !isfinite(v)) {
+            err(c, c->line, name, "not a number");
+            break;
+        }
+        if (k->kind == K_INT && v != floor(v)) {
+            err(c, c->line, name, "not a whole number");
+            break;
+        }
+        if (v < k->lo || v > k->hi || (k->lo_open && v == k->lo)) {
+            char m[128];
+            snprintf(m, sizeof m, "%g is out of range (%s %g to %g)", v,
+                     k->lo_open ? "above" : "from", k->lo, k->hi);
+            err(c, c->line, name, m);
+            break;
+        }
+        if (k->kind == K_INT)
+            *(int *)base = (int)v;
+        else
+            *(double *)base = v * k->scale;
+        break;
+    }
+    case K_LIST:
+        if (parse_list(c, k, value, &c->nphase) == 0)
+            c->phase_line = c->line;
+        break;
+    case K_LABELS:
+        if (parse_list(c, k, value, &c->nlabel) == 0)
+            c->label_line = c->line;
+        break;
+    }
+    return 1;
+}
+
+static long key_line(const struct ctx *c, const char *name)
+{
+    for (size_t i = 0; i < NKEYS; i++)
+        if (strcmp(keys[i].name, name) == 0)
+            return c->seen[i];
+    return 0;
+}
+
+/* Checks between keys, once all are read. */
+static void check_whole(struct ctx *c)
+{
+    cm_engine *e = c->e;
+    char m[160];
+    if (e->strokes != 2 && e->strokes != 4) {
+        err(c, key_line(c, "strokes"), "strokes", "must be 2 or 4");
+        return;
+    }
+    if (e->l <= e->r)
+        err(c, key_line(c, "rod_length_m"), "rod_length_m", "must be longer than crank_radius_m");
+    double cyc_deg = 180.0 * e->strokes;
+    if (c->phase_line) {
+        if (c->nphase != e->ncyl) {
+            snprintf(m, sizeof m, "%d values for %d cylinders", c->nphase, e->ncyl);
+            err(c, c->phase_line, "phase_deg", m);
+        }
+        for (int i = 0; i < c->nphase && i < e->ncyl; i++) {
+            if (e->phase[i] < 0 || e->phase[i] >= cyc_deg) {
+                snprintf(m, sizeof m, "value %d (%g) is outside 0 to %g degrees", i + 1,
+                         e->phase[i], cyc_deg);
+                err(c, c->phase_line, "phase_deg", m);
+            }
+            e->phase[i] *= DEG;
+        }
+    }
+    if (c->label_line) {
+        if (c->nlabel != e->ncyl) {
+            snprintf(m, sizeof m, "%d labels for %d cylinders", c->nlabel, e->ncyl);
+            err(c, c->label_line, "labels", m);
+        }
+        for (int i = 0; i < c->nlabel; i++)
+            for (int j = 0; j < i; j++)
+                if (strcmp(e->label[i], e->label[j]) == 0) {
+                    snprintf(m, sizeof m, "label %s given twice", e->label[i]);
+                    err(c, c->label_line, "labels", m);
+                }
+    }
+    double pts = M_PI * e->strokes / e->pstep;
+    if (fabs(pts - round(pts)) > 1e-6 || round(pts) < 8) {
+        snprintf(m, sizeof m, "must divide the %g-degree cycle into a whole number of steps",
+                 cyc_deg);
+        err(c, key_line(c, "pressure_step_deg"), "pressure_step_deg", m);
+    }
+    if (e->tooth0 >= 2.0 * M_PI)
+        err(c, key_line(c, "tooth0_deg"), "tooth0_deg", "must be below 360 degrees");
+    if (!c->errors && cm_engine_min_inertia(e) <= 0.0)
+        err(c, key_line(c, "inertia_kgm2"), "inertia_kgm2",
+            "too small: the effective inertia J(theta) becomes zero or negative");
+}
+
+int cm_engine_load(const char *path, cm_engine *e)
+{
+    struct ctx c;
+    memset(&c, 0, sizeof c);
+    memset(e, 0, sizeof *e);
+    c.path = path;
+    c.e = e;
+    c.fp = fopen(path, "r");
+    if (!c.fp) {
+        cm_diag(path, 0, "cannot open engine file: %s", strerror(errno));
+        return -1;
+    }
+    int rc = ini_parse_stream(reader, &c, handler, &c);
+    fclose(c.fp);
+    if (rc > 0) {
+        cm_diag(path, rc, "not an INI line");
+        return -1;
+    }
+    if (rc < 0) {
+        cm_diag(path, 0, "cannot read engine file");
+        return -1;
+    }
+    for (size_t i = 0; i < NKEYS; i++) {
+        if (c.seen[i])
+            continue;
+        int si = section_index(keys[i].section);
+        long at = c.sect_line[si] ? c.sect_line[si] : c.line;
+        char m[96];
+        snprintf(m, sizeof m, "missing from [%s]", keys[i].section);
+        err(&c, at, keys[i].name, m);
+    }
+    if (!c.errors)
+        check_whole(&c);
+    return c.errors ? -1 : 0;
+}
+
+const char *cm_datadir(void)
+{
+    const char *d = getenv("CRANKMON_DATADIR");
+    return d && *d ? d : CM_PKGDATADIR;
+}
+
+const char *cm_engine_path(const char *name, char *buf, size_t n)
+{
+    size_t len = strlen(name);
+    if (strchr(name, '/') || (len > 4 && strcmp(name + len - 4, ".ini") == 0))
+        snprintf(buf, n, "%s", name);
+    else
+        snprintf(buf, n, "%s/engines/%s.ini", cm_datadir(), name);
+    return buf;
+}

@@ -1,0 +1,17 @@
+/* engine_ini.h — the engine file of FORMATS.md §1 (INI, read with libinih).
+ * Every key is required and range-checked; errors are "FILE:LINE: key: what is wrong". */
+#ifndef CM_ENGINE_INI_H
+#define CM_ENGINE_INI_H
+
+#include "../lib/engine.h"
+
+/* Read and validate; 0 on success, -1 after reporting each error (exit status 78). */
+int cm_engine_load(const char *path, cm_engine *e);
+/* Resolve --engine NAME|FILE: a name with no '/' and no ".ini" is looked up as
+ * DATADIR/engines/NAME.ini, where DATADIR is $CRANKMON_DATADIR or the installed pkgdatadir.
+ * Writes the path into buf. */
+const char *cm_engine_path(const char *name_or_file, char *buf, size_t n);
+/* The data directory (see above). */
+const char *cm_datadir(void);
+
+#endif

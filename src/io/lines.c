@@ -1,0 +1,75 @@
+/* lines.c — bounded line reader. */
+#include <errno.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "lines.h"
+
+void cm_lines_init(cm_lines *l, int fd)
+{
+    memset(l, 0, sizeof *l);
+    l->fd = fd;
+}
+
+void cm_lines_reset(cm_lines *l, int fd)
+{
+    cm_lines_init(l, fd);
+}
+
+static int finish(cm_lines *l, size_t *len)
+{
+    l->lineno++;
+    int over = l->overlong;
+    size_t n = l->len;
+    l->len = 0;
+    l->overlong = 0;
+    if (over)
+        return CM_LINE_LONG;
+    if (n > 0 && l->line[n - 1] == '\r')
+        n--;
+    l->line[n] = '\0';
+    *len = n;
+    return CM_LINE_OK;
+}
+
+int cm_lines_next(cm_lines *l, int follow, size_t *len)
+{
+    for (;;) {
+        while (l->beg < l->end) {
+            char *s = l->buf + l->beg;
+            size_t avail = l->end - l->beg;
+            char *nl = memchr(s, '\n', avail);
+            size_t take = nl ? (size_t)(nl - s) : avail;
+            if (!l->overlong) {
+                if (l->len + take > CM_LINE_MAX)
+                    l->overlong = 1;
+                else
+                    memcpy(l->line + l->len, s, take);
+                l->len += take;
+            }
+            l->beg += take + (nl ? 1 : 0);
+            if (nl)
+                return finish(l, len);
+        }
+        l->beg = l->end = 0;
+        ssize_t r = read(l->fd, l->buf, sizeof l->buf);
+        if (r < 0) {
+            if (errno == EINTR)
+                continue;
+            return CM_LINE_ERROR;
+        }
+        if (r == 0) {
+            if (follow || (l->len == 0 && !l->overlong))
+                return CM_LINE_EOF;
+            /* an unterminated last line: report it once */
+            int over = l->overlong;
+            l->lineno++;
+            l->len = 0;
+            l->overlong = 0;
+            *len = 0;
+            l->line[0] = '\0';
+            return over ? CM_LINE_LONG : CM_LINE_PARTIAL;
+        }
+        l->end = (size_t)r;
+    }
+}

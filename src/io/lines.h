@@ -1,0 +1,37 @@
+/* lines.h — a line reader over a file descriptor with a bounded line length, for files that
+ * may be huge, binary, CRLF, cut mid-row, or still being written (follow mode).
+ * A line longer than the limit is reported as too long and skipped whole, never stored. */
+#ifndef CM_LINES_H
+#define CM_LINES_H
+
+#include <stddef.h>
+
+#define CM_LINE_MAX 4096
+
+typedef struct cm_lines {
+    int fd;
+    long lineno;       /* number of the line last returned (1-based) */
+    char buf[65536];
+    size_t beg, end;   /* unread bytes buf[beg..end) */
+    char line[CM_LINE_MAX + 1];
+    size_t len;        /* bytes of the line being assembled */
+    int overlong;      /* the line being assembled passed CM_LINE_MAX */
+    int eof;
+} cm_lines;
+
+enum {
+    CM_LINE_OK = 1,      /* a whole line in l->line (no end-of-line, no CR), length *len */
+    CM_LINE_EOF = 0,     /* end of data; a partial last line is left pending */
+    CM_LINE_LONG = 2,    /* a line over CM_LINE_MAX was skipped */
+    CM_LINE_PARTIAL = 3, /* at end of file: a last line without end of line (a cut row) */
+    CM_LINE_ERROR = -1   /* read error (errno) */
+};
+
+void cm_lines_init(cm_lines *l, int fd);
+/* Next line. With follow != 0, a partial last line is kept for when more data comes and
+ * CM_LINE_EOF is returned; otherwise it is returned once as CM_LINE_PARTIAL. */
+int cm_lines_next(cm_lines *l, int follow, size_t *len);
+/* Forget buffered data (the file was replaced or truncated); line numbers restart. */
+void cm_lines_reset(cm_lines *l, int fd);
+
+#endif

@@ -1,0 +1,627 @@
+/* recording.c — the recording reader. One mechanism (struct src) reads both files: comment
+ * and metadata lines, the header, rows, and the grouping of rows into whole cycles; the two
+ * files differ only in how a row becomes a slot (tooth or grid point) and its values. */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "csv.h"
+#include "diag.h"
+#include "lines.h"
+#include "recording.h"
+
+#define MAX_MSG_PER_FILE 50
+#define CM_PATH_MAX 4096
+
+enum { SPEED, PRESSURE };
+enum { F_TICKS, F_PERIOD, F_OMEGA };
+
+struct src {
+    char path[CM_PATH_MAX];
+    int kind, form;
+    int fd;
+    cm_lines lr;
+    int header_done;
+    int ncols;                 /* columns in the header */
+    int c_cycle, c_slot, c_val; /* column indexes */
+    int c_p[CM_MAX_CYL];
+    int width;                 /* values per slot */
+    int nslots;
+    /* the group being built */
+    int have_cur, cur_bad;
+    long cur, cur_line;
+    int nseen;
+    unsigned char *seen;
+    double *vals;
+    /* the last finished group, handed out */
+    long ready_cycle, ready_line;
+    double *ready;
+    int have_last;
+    long last; /* last group number started */
+    long ooo;  /* out-of-order cycle last reported */
+    int have_ooo;
+    int nmsg;
+    long bad_rows, bad_groups;
+    int eof;
+};
+
+struct cm_rec {
+    const cm_engine *e;
+    cm_meta meta;
+    int follow;
+    struct src sp, pr;
+    int has_pr;
+    /* pressure group read ahead, not yet matched */
+    int pr_pending, pr_done;
+    cm_cycle cyc;
+    cm_rec_counts counts;
+};
+
+static void src_msg(struct src *s, long line, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+static void src_msg(struct src *s, long line, const char *fmt, ...)
+{
+    s->nmsg++;
+    if (s->nmsg > MAX_MSG_PER_FILE + 1)
+        return;
+    if (s->nmsg == MAX_MSG_PER_FILE + 1) {
+        cm_diag(s->path, line, "more errors; not reporting them one by one");
+        return;
+    }
+    char m[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(m, sizeof m, fmt, ap);
+    va_end(ap);
+    cm_diag(s->path, line, "%s", m);
+}
+
+static int src_alloc(struct src *s, int nslots, int width)
+{
+    s->nslots = nslots;
+    s->width = width;
+    s->seen = calloc((size_t)nslots, 1);
+    s->vals = calloc((size_t)nslots * (size_t)width, sizeof(double));
+    s->ready = calloc((size_t)nslots * (size_t)width, sizeof(double));
+    return s->seen && s->vals && s->ready ? 0 : -1;
+}
+
+static void src_free(struct src *s)
+{
+    if (s->fd > 0)
+        close(s->fd);
+    free(s->seen);
+    free(s->vals);
+    free(s->ready);
+}
+
+static void meta_line(cm_meta *m, struct src *s, char *line)
+{
+    char *p = line + 1;
+    while (*p == ' ' || *p == '\t')
+        p++;
+    char *colon = strchr(p, ':');
+    if (!colon)
+        return; /* a plain comment */
+    *colon = '\0';
+    char *key = p, *val = colon + 1;
+    size_t n = strlen(key);
+    while (n > 0 && (key[n - 1] == ' ' || key[n - 1] == '\t'))
+        key[--n] = '\0';
+    while (*val == ' ' || *val == '\t')
+        val++;
+    n = strlen(val);
+    while (n > 0 && (val[n - 1] == ' ' || val[n - 1] == '\t'))
+        val[--n] = '\0';
+    if (s->kind != SPEED)
+        return; /* speed.csv carries the recording's metadata */
+    double v;
+    if (strcmp(key, "engine") == 0) {
+        snprintf(m->engine, sizeof m->engine, "%s", val);
+    } else if (strcmp(key, "clock_hz") == 0) {
+        if (cm_parse_double(val, &v) || !(v > 0))
+            src_msg(s, s->lr.lineno, "clock_hz: '%s' is not a positive number", val);
+        else
+            m->clock_hz = v;
+    } else if (strcmp(key, "rpm") == 0) {
+        if (cm_parse_double(val, &v) || !(v > 0))
+            src_msg(s, s->lr.lineno, "rpm: '%s' is not a positive number (ignored)", val);
+        else
+            m->rpm = v;
+    } else if (strcmp(key, "load_Nm") == 0) {
+        if (cm_parse_double(val, &v))
+            src_msg(s, s->lr.lineno, "load_Nm: '%s' is not a number (ignored)", val);
+        else
+            m->load_Nm = v;
+    }
+}
+
+static int find_col(char **f, int n, const char *name)
+{
+    for (int i = 0; i < n; i++)
+        if (strcmp(f[i], name) == 0)
+            return i;
+    return -1;
+}
+
+/* Returns 0, or CM_REC_EDATA after reporting. */
+static int header(struct src *s, const cm_engine *e, cm_meta *m, char *line)
+{
+    char *f[CM_CSV_MAXF];
+    int n = cm_csv_split(line, f, CM_CSV_MAXF);
+    long ln = s->lr.lineno;
+    if (n < 0) {
+        cm_diag(s->path, ln, "header has more than %d columns", CM_CSV_MAXF);
+        return CM_REC_EDATA;
+    }
+    s->ncols = n;
+    s->c_cycle = find_col(f, n, "cycle");
+    if (s->kind == SPEED) {
+        int tooth = find_col(f, n, "tooth");
+        int ticks = find_col(f, n, "ticks"), per = find_col(f, n, "period_s");
+        int th = find_col(f, n, "theta_deg"), om = find_col(f, n, "omega_rad_s");
+        if (s->c_cycle >= 0 && tooth >= 0 && ticks >= 0) {
+            s->form = F_TICKS, s->c_slot = tooth, s->c_val = ticks;
+        } else if (s->c_cycle >= 0 && tooth >= 0 && per >= 0) {
+            s->form = F_PERIOD, s->c_slot = tooth, s->c_val = per;
+        } else if (s->c_cycle >= 0 && th >= 0 && om >= 0) {
+            s->form = F_OMEGA, s->c_slot = th, s->c_val = om;
+        } else {
+            cm_diag(s->path, ln,
+                    "header must have the columns cycle,tooth,ticks or cycle,tooth,period_s "
+                    "or cycle,theta_deg,omega_rad_s");
+            return CM_REC_EDATA;
+        }
+        if (s->form == F_TICKS && !isfinite(m->clock_hz)) {
+            cm_diag(s->path, ln, "ticks need the clock rate: no '# clock_hz:' line before "
+                                 "the header");
+            return CM_REC_EDATA;
+        }
+    } else {
+        s->c_slot = find_col(f, n, "theta_deg");
+        if (s->c_cycle < 0 || s->c_slot < 0) {
+            cm_diag(s->path, ln, "header must have the columns cycle,theta_deg,p1_MPa,...");
+            return CM_REC_EDATA;
+        }
+        for (int i = 0; i < e->ncyl; i++) {
+            char name[32];
+            snprintf(name, sizeof name, "p%d_MPa", i + 1);
+            s->c_p[i] = find_col(f, n, name);
+            if (s->c_p[i] < 0) {
+                cm_diag(s->path, ln, "header has no column %s (the engine has %d cylinders)",
+                        name, e->ncyl);
+                return CM_REC_EDATA;
+            }
+        }
+    }
+    s->header_done = 1;
+    return 0;
+}
+
+/* Parse a row into slot and values; 0 or -1 after reporting. */
+static int parse_row(struct src *s, const cm_engine *e, const cm_meta *m, char **f,
+                     int *slot, double *v)
+{
+    long ln = s->lr.lineno;
+    if (s->kind == SPEED) {
+        double val;
+        if (s->form == F_OMEGA) {
+            double th;
+            if (cm_parse_double(f[s->c_slot], &th)) {
+                src_msg(s, ln, "theta_deg: '%s' is not a number", f[s->c_slot]);
+                return -1;
+            }
+            double cyc = 180.0 * e->strokes, pitch = 360.0 / e->teeth;
+            double rel = fmod(th - e->tooth0 * 180.0 / M_PI, cyc);
+            if (rel < 0)
+                rel += cyc;
+            double k = rel / pitch;
+            long kr = lround(k);
+            if (th < 0 || th >= cyc || fabs(k - (double)kr) > 1e-3) {
+                src_msg(s, ln, "theta_deg: %s is not a tooth angle of the cycle", f[s->c_slot]);
+                return -1;
+            }
+            *slot = (int)(kr % s->nslots);
+        } else {
+            long t;
+            if (cm_parse_long(f[s->c_slot], 0, s->nslots - 1, &t)) {
+                src_msg(s, ln, "tooth: '%s' is not a tooth number from 0 to %d", f[s->c_slot],
+                        s->nslots - 1);
+                return -1;
+            }
+            *slot = (int)t;
+        }
+        const char *col = s->form == F_TICKS    ? "ticks"
+                          : s->form == F_PERIOD ? "period_s"
+                                                : "omega_rad_s";
+        if (cm_parse_double(f[s->c_val], &val)) {
+            src_msg(s, ln, "%s: '%s' is not a finite number", col, f[s->c_val]);
+            return -1;
+        }
+        if (!(val > 0)) {
+            src_msg(s, ln, "%s: %s must be positive", col, f[s->c_val]);
+            return -1;
+        }
+        double pitch = 2.0 * M_PI / e->teeth;
+        if (s->form == F_TICKS) {
+            if (val != floor(val) || val > 9007199254740992.0) {
+                src_msg(s, ln, "ticks: %s is not a whole count", f[s->c_val]);
+                return -1;
+            }
+            *v = pitch / (val / m->clock_hz);
+        } else if (s->form == F_PERIOD) {
+            *v = pitch / val;
+        } else {
+            *v = val;
+        }
+        /* 1 rad/s to 100,000 rpm: outside this no engine turns on a test bed */
+        if (!(*v >= 1.0 && *v <= 1.0e4)) {
+            src_msg(s, ln, "%s: %s gives a tooth speed of %.4g rad/s, outside 1 to 10000",
+                    col, f[s->c_val], *v);
+            return -1;
+        }
+        return 0;
+    }
+    double th;
+    if (cm_parse_double(f[s->c_slot], &th)) {
+        src_msg(s, ln, "theta_deg: '%s' is not a number", f[s->c_slot]);
+        return -1;
+    }
+    double step = e->pstep * 180.0 / M_PI;
+    double k = th / step;
+    long kr = lround(k);
+    if (fabs(k - (double)kr) > 1e-6 * (fabs(k) + 1) || kr < 0 || kr >= s->nslots) {
+        src_msg(s, ln, "theta_deg: %s is off the %g-degree pressure grid of the cycle",
+                f[s->c_slot], step);
+        return -1;
+    }
+    *slot = (int)kr;
+    for (int i = 0; i < e->ncyl; i++) {
+        double p;
+        const char *fv = f[s->c_p[i]];
+        if (cm_parse_double(fv, &p)) {
+            src_msg(s, ln, "p%d_MPa: '%s' is not a finite number", i + 1, fv);
+            return -1;
+        }
+        if (p < -0.2 || p > 60.0) {
+            src_msg(s, ln, "p%d_MPa: %s is outside -0.2 to 60 MPa gauge", i + 1, fv);
+            return -1;
+        }
+        v[i] = p * 1e6;
+    }
+    return 0;
+}
+
+static void group_start(struct src *s, long cycle, long line)
+{
+    s->have_cur = 1;
+    s->cur = cycle;
+    s->cur_line = line;
+    s->cur_bad = 0;
+    s->nseen = 0;
+    memset(s->seen, 0, (size_t)s->nslots);
+    s->have_last = 1;
+    s->last = cycle;
+}
+
+static const char *slot_name(const struct src *s)
+{
+    return s->kind == SPEED ? "teeth" : "pressure points";
+}
+
+/* Close the group being built: 1 when it is whole and moved to ready, 0 when skipped. */
+static int group_finish(struct src *s)
+{
+    s->have_cur = 0;
+    if (s->cur_bad) {
+        s->bad_groups++;
+        return 0;
+    }
+    if (s->nseen != s->nslots) {
+        src_msg(s, s->cur_line, "cycle %ld: %d of %d %s missing; cycle skipped", s->cur,
+                s->nslots - s->nseen, s->nslots, slot_name(s));
+        s->bad_groups++;
+        return 0;
+    }
+    memcpy(s->ready, s->vals, (size_t)s->nslots * (size_t)s->width * sizeof(double));
+    s->ready_cycle = s->cur;
+    s->ready_line = s->cur_line;
+    return 1;
+}
+
+static void mark_bad(struct src *s)
+{
+    if (s->have_cur)
+        s->cur_bad = 1;
+    s->bad_rows++;
+}
+
+/* Next whole group into s->ready: CM_REC_CYCLE, CM_REC_END, CM_REC_AGAIN or < 0. */
+static int src_next(struct src *s, const cm_engine *e, cm_meta *m, int follow)
+{
+    for (;;) {
+        if (s->eof)
+            return CM_REC_END;
+        size_t len;
+        int rc = cm_lines_next(&s->lr, follow, &len);
+        long ln = s->lr.lineno;
+        if (rc == CM_LINE_ERROR) {
+            cm_diag(s->path, ln, "read error: %s", strerror(errno));
+            return CM_REC_EIO;
+        }
+        if (rc == CM_LINE_EOF) {
+            if (follow)
+                return CM_REC_AGAIN;
+            if (!s->header_done) {
+                cm_diag(s->path, ln, ln == 0 ? "empty file: no header" : "no header row");
+                return CM_REC_EDATA;
+            }
+            s->eof = 1;
+            if (s->have_cur && group_finish(s))
+                return CM_REC_CYCLE;
+            return CM_REC_END;
+        }
+        if (rc == CM_LINE_LONG) {
+            src_msg(s, ln, "line longer than %d bytes; skipped", CM_LINE_MAX);
+            if (!s->header_done)
+                return CM_REC_EDATA;
+            mark_bad(s);
+            continue;
+        }
+        if (rc == CM_LINE_PARTIAL) {
+            src_msg(s, ln, "last row cut short (no end of line); dropped");
+            mark_bad(s);
+            continue;
+        }
+        char *line = s->lr.line;
+        if (memchr(line, '\0', len)) {
+            src_msg(s, ln, "binary data (NUL byte) in a text file");
+            if (!s->header_done)
+                return CM_REC_EDATA;
+            mark_bad(s);
+            continue;
+        }
+        char *p = line;
+        while (*p == ' ' || *p == '\t')
+            p++;
+        if (*p == '\0')
+            continue;
+        if (*p == '#') {
+            if (!s->header_done)
+                meta_line(m, s, p);
+            continue;
+        }
+        if (!s->header_done) {
+            int h = header(s, e, m, line);
+            if (h)
+                return h;
+            continue;
+        }
+        char *f[CM_CSV_MAXF];
+        int n = cm_csv_split(line, f, CM_CSV_MAXF);
+        if (n != s->ncols) {
+            if (n < 0 || n > s->ncols)
+                src_msg(s, ln, "too many fields (the header has %d)", s->ncols);
+            else
+                src_msg(s, ln, "short row: %d fields, the header has %d", n, s->ncols);
+            mark_bad(s);
+            continue;
+        }
+        long cycle;
+        if (cm_parse_long(f[s->c_cycle], -2147483647L, 2147483647L, &cycle)) {
+            src_msg(s, ln, "cycle: '%s' is not a whole number", f[s->c_cycle]);
+            mark_bad(s);
+            continue;
+        }
+        int ready = 0;
+        if (!s->have_cur || cycle != s->cur) {
+            if (s->have_last && cycle <= s->last) {
+                if (!s->have_ooo || s->ooo != cycle)
+                    src_msg(s, ln, "cycle %ld after cycle %ld: cycle numbers must increase; "
+                                   "its rows are skipped", cycle, s->last);
+                s->have_ooo = 1;
+                s->ooo = cycle;
+                s->bad_rows++;
+                continue;
+            }
+            if (s->have_cur)
+                ready = group_finish(s);
+            group_start(s, cycle, ln);
+        }
+        if (!s->cur_bad) {
+            int slot;
+            double v[CM_MAX_CYL];
+            if (parse_row(s, e, m, f, &slot, v)) {
+                mark_bad(s);
+            } else if (s->seen[slot]) {
+                src_msg(s, ln, "cycle %ld: %s %d given twice; cycle skipped", cycle,
+                        s->kind == SPEED ? "tooth" : "pressure point", slot);
+                mark_bad(s);
+            } else {
+                s->seen[slot] = 1;
+                s->nseen++;
+                memcpy(s->vals + (size_t)slot * (size_t)s->width, v,
+                       (size_t)s->width * sizeof(double));
+            }
+        }
+        if (ready)
+            return CM_REC_CYCLE;
+    }
+}
+
+static int src_open(struct src *s, const char *path, int kind)
+{
+    snprintf(s->path, sizeof s->path, "%s", path);
+    s->kind = kind;
+    if (strcmp(path, "-") == 0) {
+        snprintf(s->path, sizeof s->path, "(standard input)");
+        s->fd = 0;
+    } else {
+        s->fd = open(path, O_RDONLY | O_CLOEXEC);
+        if (s->fd < 0)
+            return -1;
+    }
+    cm_lines_init(&s->lr, s->fd);
+    return 0;
+}
+
+cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *status)
+{
+    cm_rec *r = calloc(1, sizeof *r);
+    if (!r) {
+        *status = CM_REC_EIO;
+        return NULL;
+    }
+    r->e = e;
+    r->follow = follow;
+    r->meta.clock_hz = r->meta.rpm = r->meta.load_Nm = NAN;
+    r->sp.fd = r->pr.fd = -1;
+    int nteeth = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e);
+    r->cyc.nteeth = nteeth;
+    r->cyc.np = np;
+    r->cyc.omega = calloc((size_t)nteeth, sizeof(double));
+    r->cyc.p = calloc((size_t)np * (size_t)e->ncyl, sizeof(double));
+    if (!r->cyc.omega || !r->cyc.p || src_alloc(&r->sp, nteeth, 1)) {
+        cm_rec_close(r);
+        *status = CM_REC_EIO;
+        return NULL;
+    }
+    char sp[CM_PATH_MAX], pp[CM_PATH_MAX];
+    struct stat st;
+    if (strcmp(path, "-") == 0) {
+        snprintf(sp, sizeof sp, "-");
+        pp[0] = '\0';
+    } else if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+        snprintf(sp, sizeof sp, "%s/speed.csv", path);
+        snprintf(pp, sizeof pp, "%s/pressure.csv", path);
+    } else if (stat(path, &st) == 0) {
+        cm_diag(path, 0, "a recording is a directory holding speed.csv (or '-')");
+        cm_rec_close(r);
+        *status = CM_REC_ENOINPUT;
+        return NULL;
+    } else {
+        cm_diag(path, 0, "no such recording: %s", strerror(errno));
+        cm_rec_close(r);
+        *status = CM_REC_ENOINPUT;
+        return NULL;
+    }
+    if (src_open(&r->sp, sp, SPEED)) {
+        cm_diag(sp, 0, "cannot open: %s", strerror(errno));
+        cm_rec_close(r);
+        *status = CM_REC_ENOINPUT;
+        return NULL;
+    }
+    if (pp[0] && access(pp, F_OK) == 0) {
+        if (src_alloc(&r->pr, np, e->ncyl) || src_open(&r->pr, pp, PRESSURE)) {
+            cm_diag(pp, 0, "cannot open: %s", strerror(errno));
+            cm_rec_close(r);
+            *status = CM_REC_ENOINPUT;
+            return NULL;
+        }
+        r->has_pr = 1;
+    }
+    *status = 0;
+    return r;
+}
+
+/* Attach the pressure cycle with the same number, reading ahead as needed. */
+static int match_pressure(cm_rec *r, long cycle)
+{
+    while (!r->pr_done) {
+        if (!r->pr_pending) {
+            int rc = src_next(&r->pr, r->e, &r->meta, r->follow);
+            if (rc == CM_REC_CYCLE)
+                r->pr_pending = 1;
+            else if (rc == CM_REC_AGAIN)
+                return 0;
+            else {
+                if (rc < 0)
+                    cm_diag(r->pr.path, 0, "pressures no longer read; speed goes on alone");
+                r->pr_done = 1;
+                return 0;
+            }
+        }
+        if (r->pr.ready_cycle < cycle) {
+            r->pr_pending = 0; /* a pressure cycle with no speed cycle */
+            continue;
+        }
+        if (r->pr.ready_cycle > cycle)
+            return 0;
+        r->pr_pending = 0;
+        /* the reader keeps rows (p[j][i]); the library wants cylinders (p[i][j]) */
+        size_t np = (size_t)r->cyc.np, nc = (size_t)r->e->ncyl;
+        for (size_t j = 0; j < np; j++)
+            for (size_t i = 0; i < nc; i++)
+                r->cyc.p[i * np + j] = r->pr.ready[j * nc + i];
+        return 1;
+    }
+    return 0;
+}
+
+int cm_rec_next(cm_rec *r, const cm_cycle **cyc)
+{
+    int rc = src_next(&r->sp, r->e, &r->meta, r->follow);
+    r->counts.skipped = r->sp.bad_groups;
+    r->counts.bad_rows = r->sp.bad_rows + r->pr.bad_rows;
+    if (rc != CM_REC_CYCLE)
+        return rc;
+    cm_cycle *c = &r->cyc;
+    c->cycle = r->sp.ready_cycle;
+    c->line = r->sp.ready_line;
+    double sum = 0.0, t = 0.0, pitch = 2.0 * M_PI / r->e->teeth;
+    for (int k = 0; k < c->nteeth; k++) {
+        c->omega[k] = r->sp.ready[k];
+        sum += c->omega[k];
+        t += pitch / c->omega[k];
+    }
+    c->omega0 = sum / c->nteeth;
+    c->period_s = t;
+    c->rpm = cm_engine_cycle_angle(r->e) / t * 30.0 / M_PI;
+    c->has_p = 0;
+    if (r->has_pr) {
+        c->has_p = match_pressure(r, c->cycle);
+        if (!c->has_p)
+            r->counts.pressure_bad++;
+    }
+    r->counts.cycles++;
+    *cyc = c;
+    return CM_REC_CYCLE;
+}
+
+const cm_meta *cm_rec_meta(const cm_rec *r)
+{
+    return &r->meta;
+}
+
+const cm_rec_counts *cm_rec_counts_get(const cm_rec *r)
+{
+    return &r->counts;
+}
+
+int cm_rec_has_pressure_file(const cm_rec *r)
+{
+    return r->has_pr;
+}
+
+const char *cm_rec_speed_path(const cm_rec *r)
+{
+    return r->sp.path;
+}
+
+void cm_rec_close(cm_rec *r)
+{
+    if (!r)
+        return;
+    src_free(&r->sp);
+    src_free(&r->pr);
+    free(r->cyc.omega);
+    free(r->cyc.p);
+    free(r);
+}

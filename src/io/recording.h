@@ -1,0 +1,61 @@
+/* recording.h — streaming reader of a recording (FORMATS.md §2): speed.csv in any of its
+ * three forms, and pressure.csv where it exists, handed out one whole cycle at a time.
+ * Memory is two cycles' worth per file, whatever the length of the recording.
+ *
+ * Bad input is reported as "FILE:LINE: what is wrong" through cm_diag(); the affected cycle
+ * is skipped and counted and reading goes on. A cycle whose pressure rows are bad or
+ * missing is still handed out, from speed alone (has_p = 0), and counted apart. */
+#ifndef CM_RECORDING_H
+#define CM_RECORDING_H
+
+#include "../lib/engine.h"
+
+typedef struct cm_cycle {
+    long cycle;      /* cycle number from the file */
+    long line;       /* its first line in speed.csv */
+    int nteeth;      /* tooth intervals per cycle */
+    double *omega;   /* [nteeth] mean speed over tooth interval k (from edge k) [rad/s] */
+    double omega0;   /* mean of omega [rad/s] */
+    double period_s; /* duration of the cycle [s] */
+    double rpm;      /* cycle angle / duration, in rpm */
+    int has_p;       /* valid pressure channels for this cycle */
+    int np;          /* pressure points per cylinder */
+    double *p;       /* [ncyl * np] gauge pressure [Pa], p[i * np + j] at theta = j * pstep */
+} cm_cycle;
+
+typedef struct cm_meta {
+    char engine[128];
+    double clock_hz, rpm, load_Nm; /* NAN where not given */
+} cm_meta;
+
+typedef struct cm_rec_counts {
+    long cycles;          /* handed out */
+    long skipped;         /* speed cycles skipped as bad */
+    long pressure_bad;    /* cycles handed out without their (bad or missing) pressures */
+    long bad_rows;        /* rows reported */
+} cm_rec_counts;
+
+typedef struct cm_rec cm_rec;
+
+/* Status of open and next. */
+enum {
+    CM_REC_CYCLE = 1, /* a cycle */
+    CM_REC_END = 0,   /* end of the recording */
+    CM_REC_AGAIN = 2, /* follow mode: no whole cycle yet, wait for more data */
+    CM_REC_EDATA = -65,   /* bad data that stops the run (no usable header, ...) */
+    CM_REC_ENOINPUT = -66, /* recording not found */
+    CM_REC_EIO = -74       /* read error */
+};
+
+/* Open PATH (a directory with speed.csv and optionally pressure.csv, or "-" for speed rows
+ * on standard input). On failure returns NULL with *status < 0, after reporting why. */
+cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *status);
+/* Next whole cycle; *cyc stays valid until the next call. */
+int cm_rec_next(cm_rec *r, const cm_cycle **cyc);
+const cm_meta *cm_rec_meta(const cm_rec *r);
+const cm_rec_counts *cm_rec_counts_get(const cm_rec *r);
+int cm_rec_has_pressure_file(const cm_rec *r);
+const char *cm_rec_speed_path(const cm_rec *r);
+void cm_rec_close(cm_rec *r);
+
+#endif

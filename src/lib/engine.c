@@ -1,0 +1,37 @@
+/* engine.c — quantities derived from the engine description. */
+#include <math.h>
+
+#include "engine.h"
+#include "geometry.h"
+
+double cm_engine_cycle_angle(const cm_engine *e)
+{
+    return M_PI * e->strokes;
+}
+
+int cm_engine_cycle_teeth(const cm_engine *e)
+{
+    return e->teeth * e->strokes / 2;
+}
+
+int cm_engine_cycle_points(const cm_engine *e)
+{
+    return (int)lround(cm_engine_cycle_angle(e) / e->pstep);
+}
+
+double cm_engine_swept_volume(const cm_engine *e)
+{
+    return e->ap * 2.0 * e->r;
+}
+
+double cm_engine_min_inertia(const cm_engine *e)
+{
+    double jmin = INFINITY;
+    for (int k = 0; k < 1440; k++) {
+        double J;
+        cm_inertia_at(e, e->je, 2.0 * M_PI * k / 1440.0, &J, NULL);
+        if (J < jmin)
+            jmin = J;
+    }
+    return jmin;
+}

@@ -1,0 +1,50 @@
+/* engine.h — the engine description of MODEL.md §1, in SI units (rad, m, kg, Pa).
+ * Filled by the engine-file reader (io/engine_ini.c); nothing here is hard-coded. */
+#ifndef CM_ENGINE_H
+#define CM_ENGINE_H
+
+#include <stddef.h>
+
+#define CM_MAX_CYL 24
+#define CM_LABEL_MAX 8
+
+typedef struct cm_engine {
+    char name[128];
+    int ncyl;    /* N */
+    int strokes; /* 2 or 4 */
+    double r;    /* crank radius [m] */
+    double l;    /* connecting-rod length [m] */
+    double ap;   /* piston crown area [m^2] */
+    double mp;   /* reciprocating mass per cylinder [kg] */
+    double jcr;  /* connecting-rod inertia correction [kg m^2] */
+    double je;   /* nominal engine + flywheel inertia [kg m^2] */
+    double cr;   /* compression ratio [-] */
+    double b;    /* viscous friction coefficient [N m s] */
+    double phase[CM_MAX_CYL];            /* phi_i [rad], firing order */
+    char label[CM_MAX_CYL][CM_LABEL_MAX]; /* 1L, 3R, ... */
+    int teeth;     /* Z, teeth per revolution */
+    double tooth0; /* crank angle of tooth edge 0 after cylinder 1 TDC [rad] */
+    double pstep;  /* pressure grid step [rad] */
+    struct {
+        double w;    /* width [-] */
+        double pmax; /* [Pa] */
+        double p0;   /* [Pa] */
+        double peak; /* location of peak pressure after TDC [rad] */
+    } tpl;
+    struct {
+        double mu, sigma, k;
+    } base;
+} cm_engine;
+
+/* Cycle angle Theta [rad]: 2 pi for a two-stroke, 4 pi for a four-stroke. */
+double cm_engine_cycle_angle(const cm_engine *e);
+/* Tooth intervals per cycle: Z for a two-stroke, 2 Z for a four-stroke. */
+int cm_engine_cycle_teeth(const cm_engine *e);
+/* Pressure-grid points per cycle (Theta / pstep, checked to be whole). */
+int cm_engine_cycle_points(const cm_engine *e);
+/* Swept volume of one cylinder [m^3] = A_p * 2 r. */
+double cm_engine_swept_volume(const cm_engine *e);
+/* Minimum over a cycle of the effective inertia J(theta) [kg m^2]; must be > 0. */
+double cm_engine_min_inertia(const cm_engine *e);
+
+#endif

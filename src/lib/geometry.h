@@ -1,0 +1,31 @@
+/* geometry.h — crank and connecting-rod kinematics (thesis §3.1, MODEL.md §2) and the
+ * effective inertia J(theta), K(theta) = J'(theta)/2 of the rigid crankshaft (MODEL.md §3).
+ * Angles in radians measured from that cylinder's TDC; lambda = r / l < 1. */
+#ifndef CM_GEOMETRY_H
+#define CM_GEOMETRY_H
+
+#include "engine.h"
+
+/* Piston displacement from TDC [m]. */
+double cm_piston_s(double theta, double r, double l);
+/* c1 = piston velocity / (r omega); c2 = dc1/dtheta. */
+double cm_c1(double theta, double lambda);
+double cm_c2(double theta, double lambda);
+/* c3 = rod angular velocity / omega; c4 = dc3/dtheta. */
+double cm_c3(double theta, double lambda);
+double cm_c4(double theta, double lambda);
+
+/* Sums over the cylinders at crank angle theta (cylinder-1 frame): 3.14-3.17. */
+typedef struct cm_coef {
+    double c11, c12, c33, c34;
+} cm_coef;
+cm_coef cm_coef_at(const cm_engine *e, double theta);
+
+/* J(theta) = J_E + m_p r^2 c11 - J_cr c33 and K(theta) = m_p r^2 c12 - J_cr c34, for an
+ * engine inertia je [kg m^2] that may differ from e->je (identification). */
+void cm_inertia_at(const cm_engine *e, double je, double theta, double *J, double *K);
+
+/* Gas-pressure torque [N m] at theta from the N gauge pressures p[i] [Pa] at that angle. */
+double cm_gas_torque_at(const cm_engine *e, double theta, const double *p);
+
+#endif

@@ -1,0 +1,277 @@
+/* model.c — periodic steady state of the rigid-crankshaft model (MODEL.md §3). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_interp.h>
+#include <gsl/gsl_odeiv2.h>
+
+#include "geometry.h"
+#include "model.h"
+#include "stats.h"
+
+/* State: x, dx/dx0, dx/dtl, q = integral dtheta/omega, dq/dx0, dq/dtl. */
+#define NSTATE 6
+
+struct cm_fwd {
+    const cm_engine *e;
+    int nteeth;
+    double dtooth; /* rad */
+    /* torque table, periodic cubic spline over np + 1 knots */
+    size_t np;
+    double *ta, *ty;
+    gsl_interp *interp;
+    gsl_interp_accel *acc;
+    cm_torque_fn fn;
+    void *ctx;
+    /* ODE */
+    const cm_fwd_params *p;
+    double tl;
+    gsl_odeiv2_system sys;
+    gsl_odeiv2_driver *drv;
+    double scale[NSTATE];
+    double *qe; /* q and sensitivities at the tooth edges: 3 * (nteeth + 1) */
+};
+
+static double ext_torque(cm_fwd *f, double theta)
+{
+    double t;
+    if (f->fn) {
+        t = f->fn(theta, f->ctx);
+    } else {
+        double cyc = f->ta[f->np];
+        double th = fmod(theta, cyc);
+        if (th < 0)
+            th += cyc;
+        t = gsl_interp_eval(f->interp, f->ta, f->ty, th, f->acc);
+    }
+    return t + f->p->ts * sin(theta) + f->p->tc * cos(theta);
+}
+
+static int rhs(double theta, const double y[], double dydt[], void *params)
+{
+    cm_fwd *f = params;
+    double x = y[0];
+    if (!(x > 0.0) || !isfinite(x))
+        return GSL_EBADFUNC;
+    double w = sqrt(x), J, K;
+    cm_inertia_at(f->e, f->p->je, theta, &J, &K);
+    double T = ext_torque(f, theta) + f->tl - f->p->b * w;
+    double dfdx = 2.0 * (-f->p->b / (2.0 * w) - K) / J;
+    double dqdx = -0.5 / (x * w);
+    dydt[0] = 2.0 * (T - K * x) / J;
+    dydt[1] = dfdx * y[1];
+    dydt[2] = dfdx * y[2] + 2.0 / J;
+    dydt[3] = 1.0 / w;
+    dydt[4] = dqdx * y[1];
+    dydt[5] = dqdx * y[2];
+    return GSL_SUCCESS;
+}
+
+cm_fwd *cm_fwd_alloc(const cm_engine *e)
+{
+    cm_fwd *f = calloc(1, sizeof *f);
+    if (!f)
+        return NULL;
+    f->e = e;
+    f->nteeth = cm_engine_cycle_teeth(e);
+    f->dtooth = 2.0 * M_PI / e->teeth;
+    f->np = (size_t)cm_engine_cycle_points(e);
+    f->ta = malloc((f->np + 1) * sizeof *f->ta);
+    f->ty = calloc(f->np + 1, sizeof *f->ty);
+    f->qe = malloc(3 * ((size_t)f->nteeth + 1) * sizeof *f->qe);
+    f->interp = gsl_interp_alloc(gsl_interp_cspline_periodic, f->np + 1);
+    f->acc = gsl_interp_accel_alloc();
+    f->sys = (gsl_odeiv2_system){rhs, NULL, NSTATE, f};
+    for (int i = 0; i < NSTATE; i++)
+        f->scale[i] = 1.0;
+    f->drv = gsl_odeiv2_driver_alloc_scaled_new(&f->sys, gsl_odeiv2_step_rk8pd, f->dtooth / 4,
+                                                1e-12, 1e-12, 1.0, 0.0, f->scale);
+    if (!f->ta || !f->ty || !f->qe || !f->interp || !f->acc || !f->drv) {
+        cm_fwd_free(f);
+        return NULL;
+    }
+    for (size_t j = 0; j <= f->np; j++)
+        f->ta[j] = (double)j * e->pstep;
+    f->ta[f->np] = cm_engine_cycle_angle(e);
+    if (gsl_interp_init(f->interp, f->ta, f->ty, f->np + 1) != GSL_SUCCESS) {
+        cm_fwd_free(f);
+        return NULL;
+    }
+    return f;
+}
+
+void cm_fwd_free(cm_fwd *f)
+{
+    if (!f)
+        return;
+    if (f->drv)
+        gsl_odeiv2_driver_free(f->drv);
+    if (f->interp)
+        gsl_interp_free(f->interp);
+    if (f->acc)
+        gsl_interp_accel_free(f->acc);
+    free(f->ta);
+    free(f->ty);
+    free(f->qe);
+    free(f);
+}
+
+cm_fwd_params cm_fwd_params_nominal(const cm_engine *e)
+{
+    return (cm_fwd_params){e->je, e->b, 0.0, 0.0};
+}
+
+int cm_fwd_set_torque_table(cm_fwd *f, const double *tq, size_t n)
+{
+    if (n != f->np)
+        return CM_FWD_EBADARG;
+    for (size_t j = 0; j < n; j++) {
+        if (!isfinite(tq[j]))
+            return CM_FWD_EBADARG;
+        f->ty[j] = tq[j];
+    }
+    f->ty[n] = tq[0];
+    f->fn = NULL;
+    gsl_interp_accel_reset(f->acc);
+    if (gsl_interp_init(f->interp, f->ta, f->ty, n + 1) != GSL_SUCCESS)
+        return CM_FWD_EFAIL;
+    return CM_FWD_OK;
+}
+
+void cm_fwd_set_torque_fn(cm_fwd *f, cm_torque_fn fn, void *ctx)
+{
+    f->fn = fn;
+    f->ctx = ctx;
+}
+
+/* Integrates and keeps x at the edges in xe and q, dq/dx0, dq/dtl in f->qe; y returns the
+ * final state. */
+static int integrate(cm_fwd *f, const cm_fwd_params *p, double x0, double tl, double *xe,
+                     double y[NSTATE])
+{
+    if (!(x0 > 0.0) || !isfinite(x0) || !isfinite(tl) || !(p->je > 0.0))
+        return CM_FWD_EBADARG;
+    f->p = p;
+    f->tl = tl;
+    double w0 = sqrt(x0);
+    f->scale[0] = x0;
+    f->scale[1] = 1.0;
+    f->scale[2] = 1.0;
+    f->scale[3] = 1.0 / w0;
+    f->scale[4] = f->scale[5] = 1.0 / (w0 * x0);
+    double theta = f->e->tooth0;
+    y[0] = x0;
+    y[1] = 1.0;
+    for (int i = 2; i < NSTATE; i++)
+        y[i] = 0.0;
+    gsl_odeiv2_driver_reset(f->drv);
+    gsl_odeiv2_driver_reset_hstart(f->drv, f->dtooth / 4);
+    for (int k = 0; k <= f->nteeth; k++) {
+        if (k > 0) {
+            double target = f->e->tooth0 + k * f->dtooth;
+            if (gsl_odeiv2_driver_apply(f->drv, &theta, target, y) != GSL_SUCCESS)
+                return CM_FWD_EFAIL;
+        }
+        if (xe)
+            xe[k] = y[0];
+        f->qe[3 * k] = y[3];
+        f->qe[3 * k + 1] = y[4];
+        f->qe[3 * k + 2] = y[5];
+    }
+    return CM_FWD_OK;
+}
+
+int cm_fwd_integrate(cm_fwd *f, const cm_fwd_params *p, double x0, double tl, double *xe,
+                     double *wbar)
+{
+    double y[NSTATE];
+    int rc = integrate(f, p, x0, tl, xe, y);
+    if (rc == CM_FWD_OK && wbar)
+        for (int k = 0; k < f->nteeth; k++)
+            wbar[k] = f->dtooth / (f->qe[3 * (k + 1)] - f->qe[3 * k]);
+    return rc;
+}
+
+/* Mean of the work over the cycle closes when T_l = -(mean external torque) + friction at
+ * omega0, neglecting second-order terms: Newton's starting point. */
+static double tl_guess(cm_fwd *f, const cm_fwd_params *p, double omega0)
+{
+    double s = 0.0;
+    int n = 720;
+    double cyc = cm_engine_cycle_angle(f->e);
+    cm_fwd_params zero = *p;
+    f->p = &zero;
+    for (int j = 0; j < n; j++)
+        s += ext_torque(f, f->e->tooth0 + cyc * j / n);
+    return -s / n + p->b * omega0;
+}
+
+int cm_fwd_periodic(cm_fwd *f, const cm_fwd_params *p, double omega0, double *wbar,
+                    cm_fwd_result *res)
+{
+    if (!(omega0 > 0.0) || !isfinite(omega0))
+        return CM_FWD_EBADARG;
+    double x0 = omega0 * omega0;
+    double tl = tl_guess(f, p, omega0);
+    double y[NSTATE];
+    int nt = f->nteeth;
+    for (int it = 1; it <= 30; it++) {
+        int rc = integrate(f, p, x0, tl, NULL, y);
+        if (rc != CM_FWD_OK)
+            return rc;
+        /* residuals and Jacobian */
+        double m = 0.0, m1 = 0.0, m2 = 0.0;
+        for (int k = 0; k < nt; k++) {
+            double dq = f->qe[3 * (k + 1)] - f->qe[3 * k];
+            double dq1 = f->qe[3 * (k + 1) + 1] - f->qe[3 * k + 1];
+            double dq2 = f->qe[3 * (k + 1) + 2] - f->qe[3 * k + 2];
+            double wb = f->dtooth / dq;
+            if (wbar)
+                wbar[k] = wb;
+            m += wb;
+            m1 += -wb / dq * dq1;
+            m2 += -wb / dq * dq2;
+        }
+        m /= nt;
+        m1 /= nt;
+        m2 /= nt;
+        double F1 = y[0] - x0, F2 = m - omega0;
+        double a = y[1] - 1.0, b = y[2], c = m1, d = m2;
+        if (res) {
+            res->tl = tl;
+            res->x0 = x0;
+            res->xend = y[0];
+            res->iterations = it;
+        }
+        if (fabs(F1) <= 1e-12 * x0 && fabs(F2) <= 1e-12 * omega0)
+            return CM_FWD_OK;
+        double det = a * d - b * c;
+        if (det == 0.0 || !isfinite(det))
+            return CM_FWD_ENOCONV;
+        double dx0 = (d * F1 - b * F2) / det;
+        double dtl = (-c * F1 + a * F2) / det;
+        /* keep x positive: never move it by more than half */
+        if (dx0 < -0.5 * x0)
+            dx0 = -0.5 * x0;
+        if (dx0 > 0.5 * x0)
+            dx0 = 0.5 * x0;
+        x0 -= dx0;
+        tl -= dtl;
+        if (it >= 3 && fabs(F1) <= 1e-10 * x0 && fabs(F2) <= 1e-10 * omega0 &&
+            fabs(dx0) <= 1e-12 * x0)
+            return CM_FWD_OK; /* converged to rounding */
+    }
+    return CM_FWD_ENOCONV;
+}
+
+void cm_gas_torque_table(const cm_engine *e, const double *p, size_t n, double *tq)
+{
+    double pi[CM_MAX_CYL];
+    for (size_t j = 0; j < n; j++) {
+        for (int i = 0; i < e->ncyl; i++)
+            pi[i] = p[(size_t)i * n + j];
+        tq[j] = cm_gas_torque_at(e, (double)j * e->pstep, pi);
+    }
+}

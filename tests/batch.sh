@@ -1,0 +1,86 @@
+#!/bin/sh
+# batch.sh — crankmon --batch on recordings whose speed is exactly the rigid forward model:
+# the residual is zero but for the timer's quantisation, in every speed form and format.
+. "$srcdir/tests/lib.sh"
+
+# a 1 GHz timer: a tooth lasts ~423,800 ticks, so quantisation leaves 125.66 * 0.408 / 423800
+# = 1.2e-4 rad/s of residual: below 3e-4 rad/s
+"$MKREC" "$T/fine" "$ENGINE" 5 ticks 1e9 || exit 99
+run_cm -b -o "$T/fine.csv" "$T/fine"
+expect_status 0 "fine timer"
+expect_rows "$T/fine.csv" 5 "fine timer"
+check "header names the fixed columns" grep -q '^cycle,rpm,dw_rms,dw_rsr' "$T/fine.csv"
+check "rpm 1200 +- 0.01" within "$(col "$T/fine.csv" rpm 3)" 1199.99 1200.01
+check "dw_rms < 3e-4 rad/s on exact data" within "$(col "$T/fine.csv" dw_rms 3)" 0 0.0003
+check "dw_rsr < 0.1 %" within "$(col "$T/fine.csv" dw_rsr 3)" 0 0.1
+load=$(sed -n 's/^# load_Nm: //p' "$T/fine/speed.csv")
+check "load torque recovered within 0.5 N m" within "$(col "$T/fine.csv" load_Nm 2)" \
+    "$(awk -v l="$load" 'BEGIN { print l - 0.5 }')" "$(awk -v l="$load" 'BEGIN { print l + 0.5 }')"
+
+# a 10 MHz free-running timer: each period's error is the difference of two uniform
+# quantisation errors, std sqrt(2/12) ticks; at 1200 rpm a tooth lasts ~4238 ticks, so the
+# speed error is 125.66 * 0.408 / 4238 = 0.0121 rad/s. Accept 0.008 to 0.016.
+"$MKREC" "$T/q" "$ENGINE" 5 ticks 1e7 || exit 99
+run_cm -b -o "$T/q.csv" "$T/q"
+check "10 MHz: dw_rms is the quantisation noise" within "$(col "$T/q.csv" dw_rms 4)" 0.008 0.016
+
+# the three speed forms give the same answer
+for form in period omega; do
+    "$MKREC" "$T/$form" "$ENGINE" 5 "$form" 0 || exit 99
+    run_cm -b -o "$T/$form.csv" "$T/$form"
+    expect_status 0 "$form form"
+    check "$form form: dw_rms < 1e-5 rad/s" within "$(col "$T/$form.csv" dw_rms 5)" 0 0.00001
+    check "$form form: rpm" within "$(col "$T/$form.csv" rpm 5)" 1199.999 1200.001
+done
+
+# JSON lines
+run_cm -b --format json -o - "$T/fine"
+expect_status 0 json
+check "json: 5 lines" test "$(grep -c '^{"cycle":[0-9]*,"rpm":1200' "$T/out")" -eq 5
+
+# speed only: no forward model, empty cells, still one row a cycle
+rm "$T/fine/pressure.csv"
+run_cm -b -o "$T/sp.csv" "$T/fine"
+expect_status 0 "speed only"
+expect_rows "$T/sp.csv" 5 "speed only"
+check "speed only: dw_rms empty" test -z "$(col "$T/sp.csv" dw_rms 1)"
+run_cm -b --format json "$T/fine"
+check "speed only json: null" grep -q '"dw_rms":null' "$T/out"
+
+# speed rows on standard input
+"$CRANKMON" -b - <"$T/fine/speed.csv" >"$T/stdin.csv" 2>"$T/err"
+check "stdin: status 0" test $? -eq 0
+expect_rows "$T/stdin.csv" 5 "stdin"
+
+# a four-stroke engine: 720-degree cycle, 60 teeth a revolution
+"$MKREC" "$T/four" "$srcdir/share/engines/inline6-4s.ini" 3 ticks 1e9 1500 || exit 99
+run_cm -b -e inline6-4s -o "$T/four.csv" "$T/four"
+expect_status 0 "four-stroke"
+expect_rows "$T/four.csv" 3 "four-stroke"
+# rpm is revolutions over time; mkrec set the mean of the tooth speeds to 1500 rpm, and the
+# two differ by about var(omega) / omega (1e-4 here, with 60 teeth and one firing per 120 deg)
+check "four-stroke: rpm 1500" within "$(col "$T/four.csv" rpm 2)" 1499.7 1500.01
+check "four-stroke: dw_rms < 3e-4" within "$(col "$T/four.csv" dw_rms 2)" 0 0.0003
+
+# the bundled default recording is found under the data directory
+mkdir -p "$T/dd/data" && ln -s "$srcdir/share/engines" "$T/dd/engines" && cp -r "$T/q" "$T/dd/data/healthy"
+CRANKMON_DATADIR=$T/dd run_cm -b
+expect_status 0 "default recording"
+expect_rows "$T/out" 5 "default recording"
+
+# the command line
+run_cm --help
+expect_status 0 help
+for opt in --engine --batch --output --format --help --version; do
+    check "help names $opt" grep -q -- "$opt" "$T/out"
+done
+run_cm --version
+check "version" grep -q '^crankmon [0-9]' "$T/out"
+run_cm --frobnicate
+expect_status 64 "unknown option"
+run_cm --format xml "$T/fine"
+expect_status 64 "bad format"
+run_cm -b -o /nonexistent/dir/out.csv "$T/fine"
+expect_status 74 "unwritable output"
+expect_err "/nonexistent/dir/out.csv: cannot write results" "unwritable output"
+summary

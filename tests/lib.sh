@@ -1,0 +1,31 @@
+# lib.sh — helpers for the shell tests: a scratch directory, checks that count, a summary.
+set -u
+: "${CRANKMON:?}" "${srcdir:?}"
+MKREC=${MKREC:-$(dirname "$CRANKMON")/../tests/mkrec}
+ENGINE=$srcdir/share/engines/ddc-6v92ta.ini
+T=$(mktemp -d "${TMPDIR:-/tmp}/crankmon-test.XXXXXX")
+trap 'rm -rf "$T"' EXIT
+passed=0 failed=0
+
+ok() { passed=$((passed + 1)); }
+bad() { failed=$((failed + 1)); echo "FAIL: $*" >&2; }
+
+# check DESCRIPTION COMMAND...: the command must succeed
+check() { local d=$1; shift; if "$@"; then ok; else bad "$d"; fi; }
+
+# run_cm ARGS...: runs crankmon, status in $st, stdout in $T/out, stderr in $T/err
+run_cm() { "$CRANKMON" "$@" >"$T/out" 2>"$T/err"; st=$?; }
+
+expect_status() { if [ "$st" -eq "$1" ]; then ok; else bad "$2: status $st, want $1 ($(head -c 300 "$T/err"))"; fi; }
+# expect_err TEXT WHAT: stderr has a line containing TEXT (fixed string)
+expect_err() { if grep -qF -- "$1" "$T/err"; then ok; else bad "$2: no '$1' in: $(head -c 400 "$T/err")"; fi; }
+# rows FILE: data rows of a results CSV
+rows() { tail -n +2 "$1" | grep -c .; }
+expect_rows() { local n; n=$(rows "$1"); if [ "$n" -eq "$2" ]; then ok; else bad "$3: $n rows, want $2"; fi; }
+# within VALUE LO HI: LO <= VALUE <= HI
+within() { awk -v v="$1" -v lo="$2" -v hi="$3" 'BEGIN { exit !(v != "" && v + 0 >= lo && v + 0 <= hi) }'; }
+# col FILE NAME ROW: value of column NAME in data row ROW (1-based)
+col() { awk -F, -v name="$2" -v row="$3" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i }
+        NR == row + 1 { print $c }' "$1"; }
+
+summary() { echo "$(basename "$0"): $passed passed, $failed failed"; [ "$failed" -eq 0 ]; }

@@ -1,0 +1,69 @@
+/* test_geometry.c — kinematics against finite differences and a conservation law. */
+#include "check.h"
+#include "lib/geometry.h"
+
+static double fd(double (*f)(double, double), double t, double lambda)
+{
+    const double h = 1e-5;
+    return (f(t + h, lambda) - f(t - h, lambda)) / (2 * h);
+}
+
+int main(void)
+{
+    cm_engine e;
+    check_load_engine("ddc-6v92ta", &e);
+    double lambda = e.r / e.l;
+    double worst2 = 0, worst4 = 0, worst1 = 0, worstK = 0;
+    for (int k = 0; k < 3600; k++) {
+        double t = 2 * M_PI * k / 3600.0 + 1e-3;
+        worst2 = fmax(worst2, fabs(cm_c2(t, lambda) - fd(cm_c1, t, lambda)));
+        worst4 = fmax(worst4, fabs(cm_c4(t, lambda) - fd(cm_c3, t, lambda)));
+        /* c1 is the piston velocity over r omega: ds/dtheta / r */
+        const double h = 1e-5;
+        double ds = (cm_piston_s(t + h, e.r, e.l) - cm_piston_s(t - h, e.r, e.l)) / (2 * h);
+        worst1 = fmax(worst1, fabs(cm_c1(t, lambda) - ds / e.r));
+        /* K = J'/2 */
+        double Jp, Jm, K;
+        cm_inertia_at(&e, e.je, t + h, &Jp, NULL);
+        cm_inertia_at(&e, e.je, t - h, &Jm, NULL);
+        cm_inertia_at(&e, e.je, t, NULL, &K);
+        worstK = fmax(worstK, fabs(K - (Jp - Jm) / (4 * h)));
+    }
+    CHECK(worst2 <= 1e-6, "c2 vs finite difference of c1: %.3g > 1e-6", worst2);
+    CHECK(worst4 <= 1e-6, "c4 vs finite difference of c3: %.3g > 1e-6", worst4);
+    CHECK(worst1 <= 1e-6, "c1 vs finite difference of s / r: %.3g > 1e-6", worst1);
+    CHECK(worstK <= 1e-6, "K vs J'/2: %.3g > 1e-6 kg m^2", worstK);
+
+    /* thesis (3.7) as printed equals our c2 */
+    double w37 = 0;
+    for (int k = 0; k < 720; k++) {
+        double t = 2 * M_PI * k / 720.0, u = sqrt(1 - lambda * lambda * sin(t) * sin(t));
+        double th = (1 + lambda * cos(t) / u) *
+                    (cos(t) + lambda * sin(t) * sin(t) / u * (lambda * cos(t) / u - 1));
+        w37 = fmax(w37, fabs(th - cm_c2(t, lambda)));
+    }
+    CHECK(w37 <= 1e-12, "c2 vs thesis (3.7): %.3g > 1e-12", w37);
+    /* Known values: at TDC c1 = 0, c2 = 1 + lambda; at 90 deg c1 = 1, c3 = 0. */
+    CHECK_NEAR(cm_c1(0, lambda), 0, 1e-15, "c1(0)");
+    CHECK_NEAR(cm_c2(0, lambda), 1 + lambda, 1e-14, "c2(0)");
+    CHECK_NEAR(cm_c1(M_PI / 2, lambda), 1, 1e-14, "c1(90 deg)");
+    CHECK_NEAR(cm_c3(M_PI / 2, lambda), 0, 1e-14, "c3(90 deg)");
+    CHECK_NEAR(cm_c3(0, lambda), lambda, 1e-15, "c3(0)");
+    CHECK_NEAR(cm_piston_s(M_PI, e.r, e.l), 2 * e.r, 1e-15, "stroke = 2 r");
+
+    /* Work of a constant pressure over a revolution is zero: integral of T_p = 0. */
+    double p[CM_MAX_CYL] = {0}, w = 0;
+    p[2] = 5e6;
+    int n = 7200;
+    for (int k = 0; k < n; k++)
+        w += cm_gas_torque_at(&e, 2 * M_PI * k / n, p) * 2 * M_PI / n;
+    CHECK_NEAR(w, 0, 1e-6, "work of constant pressure over a revolution [J]");
+    /* ... and over the expansion half-stroke it is P A_p 2 r. */
+    w = 0;
+    for (int k = 0; k < n; k++) {
+        double t = e.phase[2] + M_PI * (k + 0.5) / n;
+        w += cm_gas_torque_at(&e, t, p) * M_PI / n;
+    }
+    CHECK_NEAR(w, 5e6 * e.ap * 2 * e.r, 1e-4 * 5e6 * e.ap * 2 * e.r, "work TDC to BDC [J]");
+    return check_summary("test_geometry");
+}
