@@ -245,7 +245,9 @@ int cm_fwd_periodic(cm_fwd *f, const cm_fwd_params *p, double omega0, double *wb
             res->xend = y[0];
             res->iterations = it;
         }
-        if (fabs(F1) <= 1e-12 * x0 && fabs(F2) <= 1e-12 * omega0)
+        /* Newton converges quadratically to about 1e-10, where the ODE's own error (1e-12 a
+         * step) takes over; 1e-9 of omega0 is 1e-7 rad/s, far below any measurement. */
+        if (fabs(F1) <= 1e-9 * x0 && fabs(F2) <= 1e-9 * omega0)
             return CM_FWD_OK;
         double det = a * d - b * c;
         if (det == 0.0 || !isfinite(det))
@@ -259,9 +261,6 @@ int cm_fwd_periodic(cm_fwd *f, const cm_fwd_params *p, double omega0, double *wb
             dx0 = 0.5 * x0;
         x0 -= dx0;
         tl -= dtl;
-        if (it >= 3 && fabs(F1) <= 1e-10 * x0 && fabs(F2) <= 1e-10 * omega0 &&
-            fabs(dx0) <= 1e-12 * x0)
-            return CM_FWD_OK; /* converged to rounding */
     }
     return CM_FWD_ENOCONV;
 }
