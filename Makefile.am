@@ -22,15 +22,54 @@ src_libcrankmon_a_SOURCES = \
 LIBCM = src/libcrankmon.a $(GSL_LIBS) $(INIH_LIBS) -lm
 
 # --- programs --------------------------------------------------------------------------------
-bin_PROGRAMS = src/crankmon
+bin_PROGRAMS = src/crankmon src/crankmon-sim
 src_crankmon_SOURCES = src/crankmon.c
 src_crankmon_LDADD = $(LIBCM)
+src_crankmon_sim_SOURCES = src/sim/crankmon-sim.c \
+	src/sim/cylinder.c src/sim/cylinder.h \
+	src/sim/driveline.c src/sim/driveline.h
+src_crankmon_sim_LDADD = $(LIBCM)
 
 # --- data ------------------------------------------------------------------------------------
 enginedir = $(pkgdatadir)/engines
 dist_engine_DATA = share/engines/ddc-6v92ta.ini share/engines/inline6-4s.ini
 
-dist_man_MANS = man/crankmon.1 man/crankmon-engine.5
+# the bundled recordings (data/README), installed under $(pkgdatadir)/data
+nobase_dist_pkgdata_DATA = \
+	data/healthy/speed.csv \
+	data/healthy/pressure.csv \
+	data/healthy/truth.csv \
+	data/underfuel-1L/speed.csv \
+	data/underfuel-1L/pressure.csv \
+	data/underfuel-1L/truth.csv \
+	data/underfuel-3R/speed.csv \
+	data/underfuel-3R/pressure.csv \
+	data/underfuel-3R/truth.csv \
+	data/underfuel-3L/speed.csv \
+	data/underfuel-3L/pressure.csv \
+	data/underfuel-3L/truth.csv \
+	data/underfuel-2R/speed.csv \
+	data/underfuel-2R/pressure.csv \
+	data/underfuel-2R/truth.csv \
+	data/underfuel-2L/speed.csv \
+	data/underfuel-2L/pressure.csv \
+	data/underfuel-2L/truth.csv \
+	data/underfuel-1R/speed.csv \
+	data/underfuel-1R/pressure.csv \
+	data/underfuel-1R/truth.csv
+dist_pkgdata_DATA = data/README
+
+# Make the bundled recordings again with the commands written in data/README.
+regen-data: src/crankmon-sim
+	cd $(srcdir) && sed -n 's/^    crankmon-sim //p' data/README | \
+	while read -r args; do \
+	  echo "crankmon-sim $$args"; \
+	  CRANKMON_DATADIR=$(abs_top_srcdir)/share $(abs_top_builddir)/src/crankmon-sim $$args \
+	    || exit 1; \
+	done
+.PHONY: regen-data
+
+dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
 
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats
@@ -46,11 +85,12 @@ tests_test_stats_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
-SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh
+SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \
 	CRANKMON='$(abs_top_builddir)/src/crankmon'; export CRANKMON; \
+	CRANKMON_SIM='$(abs_top_builddir)/src/crankmon-sim'; export CRANKMON_SIM; \
 	MKREC='$(abs_top_builddir)/tests/mkrec'; export MKREC; \
 	srcdir='$(abs_top_srcdir)'; export srcdir; \
 	LC_ALL=C; export LC_ALL;
