@@ -161,7 +161,7 @@ static void usage(FILE *fp)
             "      --fuel-cov X           cycle-to-cycle std of fuel, relative (default 0.01)\n"
             "      --soc-jitter DEG       cycle-to-cycle std of start of combustion (0.2)\n"
             "      --shaft-hz HZ          first mode of flywheel-dynamometer shaft (default 12)\n"
-            "      --crank-hz HZ          first mode of crank-flywheel coupling (default 250)\n"
+            "      --crank-hz HZ          first mode of crank-flywheel coupling (default 800)\n"
             "      --dyno-inertia KGM2    dynamometer rotor inertia (default 0.3 J_E)\n"
             "      --stiff                rigid couplings (3 kHz modes)\n"
             "      --no-controller        hold the brake torque after the warm-up\n"
@@ -233,7 +233,7 @@ int main(int argc, char **argv)
     const char *misfire[CM_MAX_CYL];
     int nmisfire = 0, stiff = 0, noctl = 0, nop = 0, c;
     double rpm = 1200, load = 990, cycles = 20, warmup = 10, seed = 1, pitch = 0.005;
-    double clock = 10e6, pnoise = 0.01, cov = 0.01, socj = 0.2, shaft_hz = 12, crank_hz = 250;
+    double clock = 10e6, pnoise = 0.01, cov = 0.01, socj = 0.2, shaft_hz = 12, crank_hz = 800;
     double jd = NAN;
 
     gsl_set_error_handler_off();
