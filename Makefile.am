@@ -12,6 +12,8 @@ src_libcrankmon_a_SOURCES = \
 	src/lib/model.c src/lib/model.h \
 	src/lib/stats.c src/lib/stats.h \
 	src/lib/analysis.c src/lib/analysis.h \
+	src/lib/deriv.c src/lib/deriv.h \
+	src/lib/ident.c src/lib/ident.h \
 	src/io/diag.c src/io/diag.h \
 	src/io/lines.c src/io/lines.h \
 	src/io/csv.c src/io/csv.h \
@@ -72,7 +74,8 @@ regen-data: src/crankmon-sim
 dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
 
 # --- tests -----------------------------------------------------------------------------------
-UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats
+UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
+	tests/test_ident
 check_PROGRAMS = $(UNIT_TESTS) tests/mkrec
 tests_test_geometry_SOURCES = tests/test_geometry.c tests/check.h
 tests_test_geometry_LDADD = $(LIBCM)
@@ -82,6 +85,8 @@ tests_test_engine_SOURCES = tests/test_engine.c tests/check.h
 tests_test_engine_LDADD = $(LIBCM)
 tests_test_stats_SOURCES = tests/test_stats.c tests/check.h
 tests_test_stats_LDADD = $(LIBCM)
+tests_test_ident_SOURCES = tests/test_ident.c tests/check.h
+tests_test_ident_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 

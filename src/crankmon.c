@@ -156,11 +156,12 @@ int main(int argc, char **argv)
             break;
         }
         cm_result res;
-        res.cycle = cy->cycle;
-        if (cm_analysis_cycle(an, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm, &res))
-            cm_diag(cm_rec_speed_path(rec), cy->line,
-                    "cycle %ld: the forward model did not converge; no velocity residual",
-                    cy->cycle);
+        if (!cm_analysis_cycle(an, cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm,
+                               &res))
+            continue;
+        if (res.why)
+            cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no identification: %s",
+                    cy->cycle, res.why);
         if (cm_out_row(out, &res)) {
             status = EX_IOERR;
             break;

@@ -9,27 +9,34 @@
 run_cm -b -o "$T/fine.csv" "$T/fine"
 expect_status 0 "fine timer"
 expect_rows "$T/fine.csv" 5 "fine timer"
-check "header names the fixed columns" grep -q '^cycle,rpm,dw_rms,dw_rsr' "$T/fine.csv"
+check "header names the fixed columns" \
+    grep -q '^cycle,rpm,estimator,JE_kgm2,Th_Nm,gamma_deg,.*dw_rms,dw_rsr,dw0_rms,dw0_rsr' "$T/fine.csv"
 check "rpm 1200 +- 0.01" within "$(col "$T/fine.csv" rpm 3)" 1199.99 1200.01
-check "dw_rms < 3e-4 rad/s on exact data" within "$(col "$T/fine.csv" dw_rms 3)" 0 0.0003
-check "dw_rsr < 0.1 %" within "$(col "$T/fine.csv" dw_rsr 3)" 0 0.1
+check "dw0_rms < 3e-4 rad/s on exact data" within "$(col "$T/fine.csv" dw0_rms 3)" 0 0.0003
+check "dw0_rsr < 0.1 %" within "$(col "$T/fine.csv" dw0_rsr 3)" 0 0.1
+# identification on data that is exactly the rigid model finds the engine file's J_E
+check "J_E identified within 0.5 % of 4.004" within "$(col "$T/fine.csv" JE_kgm2 5)" 3.984 4.024
+check "no harmonic torque found where there is none (< 5 N m)" within "$(col "$T/fine.csv" Th_Nm 5)" 0 5
+check "identified model as good as the exact one" within "$(col "$T/fine.csv" dw_rms 5)" 0 0.0003
 load=$(sed -n 's/^# load_Nm: //p' "$T/fine/speed.csv")
 check "load torque recovered within 0.5 N m" within "$(col "$T/fine.csv" load_Nm 2)" \
     "$(awk -v l="$load" 'BEGIN { print l - 0.5 }')" "$(awk -v l="$load" 'BEGIN { print l + 0.5 }')"
 
-# a 10 MHz free-running timer: each period's error is the difference of two uniform
-# quantisation errors, std sqrt(2/12) ticks; at 1200 rpm a tooth lasts ~4238 ticks, so the
-# speed error is 125.66 * 0.408 / 4238 = 0.0121 rad/s. Accept 0.008 to 0.016.
+# a 10 MHz free-running timer: each period's error is the difference e_k - e_(k+1) of
+# uniform quantisation errors (variance 1/12 tick^2), so harmonic h of a 118-tooth cycle
+# carries 4 sin^2(pi h / 118) / 12 of it; the residual is taken over orders 0..12, giving
+# sqrt(2/118 * sum_h 4 sin^2(pi h/118) / 12) = 0.051 ticks, or 125.66 * 0.051 / 4238 =
+# 0.0015 rad/s at 1200 rpm. Accept 0.0008 to 0.0025.
 "$MKREC" "$T/q" "$ENGINE" 5 ticks 1e7 || exit 99
 run_cm -b -o "$T/q.csv" "$T/q"
-check "10 MHz: dw_rms is the quantisation noise" within "$(col "$T/q.csv" dw_rms 4)" 0.008 0.016
+check "10 MHz: dw0_rms is the in-band quantisation noise" within "$(col "$T/q.csv" dw0_rms 4)" 0.0008 0.0025
 
 # the three speed forms give the same answer
 for form in period omega; do
     "$MKREC" "$T/$form" "$ENGINE" 5 "$form" 0 || exit 99
     run_cm -b -o "$T/$form.csv" "$T/$form"
     expect_status 0 "$form form"
-    check "$form form: dw_rms < 1e-5 rad/s" within "$(col "$T/$form.csv" dw_rms 5)" 0 0.00001
+    check "$form form: dw0_rms < 1e-5 rad/s" within "$(col "$T/$form.csv" dw0_rms 5)" 0 0.00001
     check "$form form: rpm" within "$(col "$T/$form.csv" rpm 5)" 1199.999 1200.001
 done
 
@@ -44,6 +51,7 @@ run_cm -b -o "$T/sp.csv" "$T/fine"
 expect_status 0 "speed only"
 expect_rows "$T/sp.csv" 5 "speed only"
 check "speed only: dw_rms empty" test -z "$(col "$T/sp.csv" dw_rms 1)"
+check "speed only: J_E empty" test -z "$(col "$T/sp.csv" JE_kgm2 1)"
 run_cm -b --format json "$T/fine"
 check "speed only json: null" grep -q '"dw_rms":null' "$T/out"
 
@@ -60,7 +68,8 @@ expect_rows "$T/four.csv" 3 "four-stroke"
 # rpm is revolutions over time; mkrec set the mean of the tooth speeds to 1500 rpm, and the
 # two differ by about var(omega) / omega (1e-4 here, with 60 teeth and one firing per 120 deg)
 check "four-stroke: rpm 1500" within "$(col "$T/four.csv" rpm 2)" 1499.7 1500.01
-check "four-stroke: dw_rms < 3e-4" within "$(col "$T/four.csv" dw_rms 2)" 0 0.0003
+check "four-stroke: dw0_rms < 3e-4" within "$(col "$T/four.csv" dw0_rms 2)" 0 0.0003
+check "four-stroke: J_E identified within 1 % of 3.1" within "$(col "$T/four.csv" JE_kgm2 3)" 3.069 3.131
 
 # the bundled default recording is found under the data directory
 mkdir -p "$T/dd/data" && ln -s "$srcdir/share/engines" "$T/dd/engines" && cp -r "$T/q" "$T/dd/data/healthy"

@@ -54,7 +54,8 @@ check "misfire: 2R peak 6 to 8.5 MPa (compression only)" test "$(awk -F, '/^[0-9
 # the rigid limit: very stiff couplings, no controller dynamics, identical cycles (with
 # cycle-to-cycle variation a constant brake lets the speed wander), no pitch error, a 1 GHz
 # timer: the speed is crankmon's rigid model with J_E = crank + flywheel + dynamometer,
-# within the timer's quantisation (1.2e-4 rad/s at 1 GHz; the default drive line gives 0.08)
+# within the timer's quantisation (in the analysis band, 1.5e-5 rad/s at 1 GHz; the default
+# drive line gives 0.02)
 "$SIM" -n 4 --stiff --no-controller --pitch-error 0 --pressure-noise 0 --fuel-cov 0 \
     --soc-jitter 0 --clock 1e9 "$T/r" || exit 99
 jr=$(sed -n 's/^# rigid_inertia_kgm2: //p' "$T/r/truth.csv")
@@ -62,20 +63,21 @@ sed "s/^inertia_kgm2 = .*/inertia_kgm2 = $jr/" "$ENGINE" >"$T/rigid.ini"
 sed -i 's/^# engine: .*/# engine: rigid/' "$T/r/speed.csv"
 run_cm -b -e "$T/rigid.ini" -o "$T/r.csv" "$T/r"
 for row in 2 3 4; do
-    check "rigid limit, cycle $row: dw_rms $(col "$T/r.csv" dw_rms $row) < 5e-4 rad/s" \
-        within "$(col "$T/r.csv" dw_rms $row)" 0 0.0005
+    check "rigid limit, cycle $row: dw0_rms $(col "$T/r.csv" dw0_rms $row) < 5e-4 rad/s" \
+        within "$(col "$T/r.csv" dw0_rms $row)" 0 0.0005
 done
-# and at the default 10 MHz, the residual is the quantisation noise (0.012 rad/s)
+# and at the default 10 MHz, the residual is the in-band quantisation noise (0.0015 rad/s,
+# see batch.sh)
 "$SIM" -n 3 --stiff --no-controller --pitch-error 0 --pressure-noise 0 --fuel-cov 0 \
     --soc-jitter 0 "$T/r7" || exit 99
 sed -i 's/^# engine: .*/# engine: rigid/' "$T/r7/speed.csv"
 run_cm -b -e "$T/rigid.ini" -o "$T/r7.csv" "$T/r7"
-check "rigid limit at 10 MHz: dw_rms $(col "$T/r7.csv" dw_rms 3) is quantisation (0.008 to 0.016)" \
-    within "$(col "$T/r7.csv" dw_rms 3)" 0.008 0.016
+check "rigid limit at 10 MHz: dw0_rms $(col "$T/r7.csv" dw0_rms 3) is quantisation (0.0008 to 0.003)" \
+    within "$(col "$T/r7.csv" dw0_rms 3)" 0.0008 0.003
 # the flexible drive line is what makes the plant richer than the model
 run_cm -b -o "$T/flex.csv" "$T/h"
-check "default drive line departs from the rigid model: dw_rms $(col "$T/flex.csv" dw_rms 3) > 0.05" \
-    within "$(col "$T/flex.csv" dw_rms 3)" 0.05 10
+check "default drive line departs from the rigid model: dw0_rms $(col "$T/flex.csv" dw0_rms 3) > 0.01" \
+    within "$(col "$T/flex.csv" dw0_rms 3)" 0.01 10
 
 # a four-stroke engine
 "$SIM" -n 2 -e inline6-4s --rpm 1500 --load 1500 "$T/four" || exit 99

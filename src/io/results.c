@@ -9,17 +9,31 @@
 #include "diag.h"
 #include "results.h"
 
+enum { T_DBL, T_LONG, T_EST, T_FLAG };
+
 struct col {
     const char *name;
     size_t off;
-    int is_long;
+    int type;
     int prec; /* digits after the point */
 };
 
 #define C(m) offsetof(cm_result, m)
 static const struct col cols[] = {
-    {"cycle", C(cycle), 1, 0},   {"rpm", C(rpm), 0, 2},         {"dw_rms", C(dw_rms), 0, 5},
-    {"dw_rsr", C(dw_rsr), 0, 2}, {"load_Nm", C(load_Nm), 0, 1},
+    {"cycle", C(cycle), T_LONG, 0},
+    {"rpm", C(rpm), T_DBL, 2},
+    {"estimator", C(estimator), T_EST, 0},
+    {"JE_kgm2", C(je), T_DBL, 4},
+    {"Th_Nm", C(th), T_DBL, 1},
+    {"gamma_deg", C(gamma_deg), T_DBL, 1},
+    {"JE_mean_kgm2", C(je_mean), T_DBL, 4},
+    {"JE_std_kgm2", C(je_std), T_DBL, 4},
+    {"dw_rms", C(dw_rms), T_DBL, 5},
+    {"dw_rsr", C(dw_rsr), T_DBL, 2},
+    {"dw0_rms", C(dw0_rms), T_DBL, 5},
+    {"dw0_rsr", C(dw0_rsr), T_DBL, 2},
+    {"load_Nm", C(load_Nm), T_DBL, 1},
+    {"ident_flag", C(ident_flag), T_FLAG, 0},
 };
 #define NCOLS (sizeof cols / sizeof cols[0])
 
@@ -84,8 +98,16 @@ int cm_out_row(cm_out *o, const cm_result *r)
         if (rc < 0)
             break;
         const char *p = (const char *)r + c->off;
-        if (c->is_long) {
+        if (c->type == T_LONG) {
             rc = fprintf(o->fp, "%ld", *(const long *)p);
+        } else if (c->type == T_EST || c->type == T_FLAG) {
+            int v = *(const int *)p;
+            if (v >= 0 && c->type == T_EST)
+                rc = fprintf(o->fp, json ? "\"%s\"" : "%s", cm_est_name(v));
+            else if (v >= 0)
+                rc = fprintf(o->fp, "%d", v);
+            else if (json)
+                rc = fputs("null", o->fp);
         } else {
             double v = *(const double *)p;
             if (isfinite(v))

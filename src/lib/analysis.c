@@ -1,16 +1,44 @@
-/* analysis.c — the per-cycle pipeline: forward model against the measured speed. */
+/* analysis.c — the per-window pipeline: identification from the measured speed and
+ * pressures, and the forward model, nominal and identified, against the measured speed. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "analysis.h"
+#include "deriv.h"
+#include "geometry.h"
 #include "stats.h"
 
 struct cm_analysis {
     const cm_engine *e;
+    cm_settings s;
     int nteeth, np;
     cm_fwd *fwd;
-    double *tq, *wmodel;
+    cm_deriv *deriv;
+    cm_series *ws, *ys;
+    cm_ident *id;
+    /* engine-only tables on the pressure grid and at the tooth midpoints */
+    double *gJ, *gK; /* J(theta) - J_E and K(theta) on the grid */
+    double *tmid;
+    /* per cycle work */
+    double *tq, *ygrid, *wdot, *yrow;
+    /* window */
+    int nwin, npwin;
+    double *wsum, *psum, rpmsum;
+    double *wavg, *pavg, *wmodel;
+    double *bmeas, *bmodel; /* in the analysis band */
 };
+
+void cm_settings_defaults(const cm_engine *e, cm_settings *s)
+{
+    cm_ident_defaults(&s->ident);
+    s->deriv_orders = cm_deriv_default_orders(e);
+    s->average = 1;
+    s->ident_tol = 0.05;
+    s->ident_kstd = 3.0;
+    s->je_ref = e->je;
+    s->je_std_ref = NAN;
+}
 
 cm_analysis *cm_analysis_alloc(const cm_engine *e)
 {
@@ -20,13 +48,39 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->e = e;
     a->nteeth = cm_engine_cycle_teeth(e);
     a->np = cm_engine_cycle_points(e);
+    size_t nt = (size_t)a->nteeth, np = (size_t)a->np, pn = np * (size_t)e->ncyl;
+    cm_settings_defaults(e, &a->s);
     a->fwd = cm_fwd_alloc(e);
-    a->tq = malloc((size_t)a->np * sizeof *a->tq);
-    a->wmodel = malloc((size_t)a->nteeth * sizeof *a->wmodel);
-    if (!a->fwd || !a->tq || !a->wmodel) {
+    a->deriv = cm_deriv_alloc(e, a->s.deriv_orders);
+    a->ws = a->deriv ? cm_series_alloc(a->deriv) : NULL;
+    a->ys = a->deriv ? cm_series_alloc(a->deriv) : NULL;
+    a->id = cm_ident_alloc(e, a->nteeth);
+    a->gJ = malloc(np * sizeof(double));
+    a->gK = malloc(np * sizeof(double));
+    a->tmid = malloc(nt * sizeof(double));
+    a->tq = malloc(np * sizeof(double));
+    a->ygrid = malloc(np * sizeof(double));
+    a->wdot = malloc(nt * sizeof(double));
+    a->yrow = malloc(nt * sizeof(double));
+    a->wsum = malloc(nt * sizeof(double));
+    a->wavg = malloc(nt * sizeof(double));
+    a->wmodel = malloc(nt * sizeof(double));
+    a->bmeas = malloc(nt * sizeof(double));
+    a->bmodel = malloc(nt * sizeof(double));
+    a->psum = malloc(pn * sizeof(double));
+    a->pavg = malloc(pn * sizeof(double));
+    if (!a->fwd || !a->deriv || !a->ws || !a->ys || !a->id || !a->gJ || !a->gK || !a->tmid ||
+        !a->tq || !a->ygrid || !a->wdot || !a->yrow || !a->wsum || !a->wavg || !a->wmodel ||
+        !a->bmeas || !a->bmodel || !a->psum || !a->pavg) {
         cm_analysis_free(a);
         return NULL;
     }
+    for (size_t j = 0; j < np; j++)
+        cm_inertia_at(e, 0.0, (double)j * e->pstep, &a->gJ[j], &a->gK[j]);
+    for (size_t k = 0; k < nt; k++)
+        a->tmid[k] = e->tooth0 + (k + 0.5) * 2 * M_PI / e->teeth;
+    cm_ident_set(a->id, &a->s.ident);
+    cm_analysis_reset(a);
     return a;
 }
 
@@ -35,29 +89,196 @@ void cm_analysis_free(cm_analysis *a)
     if (!a)
         return;
     cm_fwd_free(a->fwd);
+    cm_series_free(a->ws);
+    cm_series_free(a->ys);
+    cm_deriv_free(a->deriv);
+    cm_ident_free(a->id);
+    free(a->gJ);
+    free(a->gK);
+    free(a->tmid);
     free(a->tq);
+    free(a->ygrid);
+    free(a->wdot);
+    free(a->yrow);
+    free(a->wsum);
+    free(a->wavg);
     free(a->wmodel);
+    free(a->bmeas);
+    free(a->bmodel);
+    free(a->psum);
+    free(a->pavg);
     free(a);
 }
 
-int cm_analysis_cycle(cm_analysis *a, const double *omega, const double *p, double rpm,
-                      cm_result *res)
+int cm_analysis_set(cm_analysis *a, const cm_settings *s)
 {
-    res->rpm = rpm;
-    res->dw_rms = res->dw_rsr = res->load_Nm = NAN;
-    if (!p)
-        return CM_AN_OK;
-    cm_gas_torque_table(a->e, p, (size_t)a->np, a->tq);
-    cm_fwd_params prm = cm_fwd_params_nominal(a->e);
+    if (s->average < 1 || !(s->ident.lambda > 0 && s->ident.lambda <= 1) ||
+        !(s->ident.gain > 0))
+        return -1;
+    if (s->deriv_orders != a->s.deriv_orders) {
+        cm_deriv *d = cm_deriv_alloc(a->e, s->deriv_orders);
+        if (!d)
+            return -1;
+        cm_series *ws = cm_series_alloc(d), *ys = cm_series_alloc(d);
+        if (!ws || !ys) {
+            cm_series_free(ws);
+            cm_series_free(ys);
+            cm_deriv_free(d);
+            return -1;
+        }
+        cm_deriv_free(a->deriv);
+        cm_series_free(a->ws);
+        cm_series_free(a->ys);
+        a->deriv = d, a->ws = ws, a->ys = ys;
+    }
+    cm_ident_settings is = s->ident;
+    is.window = s->average;
+    cm_ident_set(a->id, &is);
+    if (s->average != a->s.average)
+        a->nwin = a->npwin = 0;
+    a->s = *s;
+    return 0;
+}
+
+const cm_settings *cm_analysis_settings(const cm_analysis *a)
+{
+    return &a->s;
+}
+
+void cm_analysis_reset(cm_analysis *a)
+{
+    a->nwin = a->npwin = 0;
+    cm_ident_reset(a->id);
+}
+
+/* The regression rows of one cycle (MODEL.md §5): omega and omega' from the smooth
+ * derivative, the known torques on the pressure grid, both sides to the same orders,
+ * sampled at the tooth midpoints. */
+static void ident_rows(cm_analysis *a, const double *omega, const double *p)
+{
+    const cm_engine *e = a->e;
+    cm_deriv_fit_speed(a->deriv, omega, a->ws);
+    cm_gas_torque_table(e, p, (size_t)a->np, a->tq);
+    for (int j = 0; j < a->np; j++) {
+        double th = j * e->pstep, w, dw;
+        cm_series_eval(a->ws, th, &w, &dw);
+        double wd = w * dw; /* d omega / dt */
+        /* gJ = J(theta) - J_E = m_p r^2 c11 - J_cr c33, so Y = T_p + T_f - gJ w' - K w^2 */
+        a->ygrid[j] = a->tq[j] - e->b * w - a->gJ[j] * wd - a->gK[j] * w * w;
+    }
+    cm_deriv_fit_grid(a->deriv, a->ygrid, a->np, 0.0, a->ys);
+    int energy = a->s.ident.form == CM_FORM_ENERGY;
+    if (energy)
+        cm_series_integrate(a->ys); /* I = integral of (Y - mean Y) */
+    double w0 = a->ws->a0;
+    for (int k = 0; k < a->nteeth; k++) {
+        double w, dw;
+        cm_series_eval(a->ws, a->tmid[k], &w, &dw);
+        a->wdot[k] = energy ? 0.5 * (w * w - w0 * w0) : w * dw;
+        cm_series_eval(a->ys, a->tmid[k], &a->yrow[k], NULL);
+    }
+}
+
+/* The tooth speeds w restricted to the analysis band (orders up to the derivative's
+ * cut-off), at the tooth midpoints, into out. */
+static void band(cm_analysis *a, const double *w, double *out)
+{
+    cm_deriv_fit_speed(a->deriv, w, a->ws);
+    for (int k = 0; k < a->nteeth; k++)
+        cm_series_eval(a->ws, a->tmid[k], &out[k], NULL);
+}
+
+/* Forward model against the window's measured speed. The residual is taken within the
+ * analysis band: above the cut-off the measured speed is tooth-pitch and timer noise
+ * (0.29 rad/s rms for 0.005 deg edge errors at 1200 rpm) that no engine model explains,
+ * and that would hide the model's error. */
+static void fwd_compare(cm_analysis *a, const cm_fwd_params *prm, double omega0, double *rms,
+                        double *rsr, double *load)
+{
     cm_fwd_result fr;
-    double omega0 = cm_mean(omega, (size_t)a->nteeth);
-    if (cm_fwd_set_torque_table(a->fwd, a->tq, (size_t)a->np) != CM_FWD_OK ||
-        cm_fwd_periodic(a->fwd, &prm, omega0, a->wmodel, &fr) != CM_FWD_OK)
-        return CM_AN_NOFWD;
-    res->dw_rms = cm_rms_residual(omega, a->wmodel, (size_t)a->nteeth);
-    res->dw_rsr = cm_rsr(omega, a->wmodel, (size_t)a->nteeth);
-    res->load_Nm = -fr.tl;
-    return CM_AN_OK;
+    *rms = *rsr = NAN;
+    if (load)
+        *load = NAN;
+    if (cm_fwd_periodic(a->fwd, prm, omega0, a->wmodel, &fr) != CM_FWD_OK)
+        return;
+    band(a, a->wavg, a->bmeas);
+    band(a, a->wmodel, a->bmodel);
+    *rms = cm_rms_residual(a->bmeas, a->bmodel, (size_t)a->nteeth);
+    *rsr = cm_rsr(a->bmeas, a->bmodel, (size_t)a->nteeth);
+    if (load)
+        *load = -fr.tl;
+}
+
+int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p,
+                      double rpm, cm_result *res)
+{
+    size_t nt = (size_t)a->nteeth, pn = (size_t)a->np * (size_t)a->e->ncyl;
+    if (a->nwin == 0) {
+        memset(a->wsum, 0, nt * sizeof *a->wsum);
+        memset(a->psum, 0, pn * sizeof *a->psum);
+        a->rpmsum = 0;
+        a->npwin = 0;
+    }
+    for (size_t k = 0; k < nt; k++)
+        a->wsum[k] += omega[k];
+    a->rpmsum += rpm;
+    a->nwin++;
+    cm_ident_result ir;
+    int have_ident = 0;
+    if (p) {
+        for (size_t j = 0; j < pn; j++)
+            a->psum[j] += p[j];
+        a->npwin++;
+        ident_rows(a, omega, p);
+        cm_ident_cycle(a->id, a->tmid, a->wdot, a->yrow, &ir);
+        have_ident = 1;
+    }
+    if (a->nwin < a->s.average)
+        return 0;
+
+    /* the window is complete */
+    int n = a->nwin, with_p = a->npwin == n;
+    a->nwin = 0;
+    res->cycle = cycle;
+    res->rpm = a->rpmsum / n;
+    res->estimator = with_p ? a->s.ident.estimator : -1;
+    res->je = res->th = res->gamma_deg = res->je_mean = res->je_std = NAN;
+    res->dw_rms = res->dw_rsr = res->dw0_rms = res->dw0_rsr = res->load_Nm = NAN;
+    res->ident_flag = -1;
+    res->why = NULL;
+    for (size_t k = 0; k < nt; k++)
+        a->wavg[k] = a->wsum[k] / n;
+    if (!with_p)
+        return 1;
+    for (size_t j = 0; j < pn; j++)
+        a->pavg[j] = a->psum[j] / n;
+    double omega0 = cm_mean(a->wavg, nt);
+    cm_gas_torque_table(a->e, a->pavg, (size_t)a->np, a->tq);
+    if (cm_fwd_set_torque_table(a->fwd, a->tq, (size_t)a->np) != CM_FWD_OK)
+        return 1;
+    cm_fwd_params nom = cm_fwd_params_nominal(a->e);
+    fwd_compare(a, &nom, omega0, &res->dw0_rms, &res->dw0_rsr, NULL);
+    if (have_ident && ir.ok) {
+        res->je = ir.je;
+        res->th = ir.th;
+        res->gamma_deg = ir.gamma_deg;
+        res->je_mean = ir.je_mean;
+        res->je_std = ir.je_std;
+        cm_fwd_params idp = {ir.je, a->e->b, ir.ts, ir.tc};
+        fwd_compare(a, &idp, omega0, &res->dw_rms, &res->dw_rsr, &res->load_Nm);
+        int flag = fabs(ir.je_mean - a->s.je_ref) > a->s.ident_tol * a->s.je_ref;
+        if (isfinite(a->s.je_std_ref) && ir.je_std > a->s.ident_kstd * a->s.je_std_ref)
+            flag = 1;
+        res->ident_flag = flag;
+    } else if (have_ident) {
+        res->why = ir.why;
+    }
+    return 1;
+}
+
+const double *cm_analysis_measured_speed(const cm_analysis *a)
+{
+    return a->wavg;
 }
 
 const double *cm_analysis_model_speed(const cm_analysis *a)

@@ -1,36 +1,59 @@
-/* analysis.h — what crankmon computes for one cycle, with the workspaces it needs allocated
- * once per engine. No I/O: the caller hands in the measured tooth speeds and, where the test
- * cell has them, the cylinder pressures. */
+/* analysis.h — what crankmon computes for each window of cycles, with the workspaces it needs
+ * allocated once per engine. No I/O: the caller hands in each cycle's tooth speeds and,
+ * where the test cell has them, the cylinder pressures; a window of `average` cycles gives
+ * one result. */
 #ifndef CM_ANALYSIS_H
 #define CM_ANALYSIS_H
 
 #include "engine.h"
+#include "ident.h"
 #include "model.h"
 
-/* One row of results (FORMATS.md §3). NAN marks a value not computed for this cycle. */
+/* What a technician can change while it runs (the command language sets these). */
+typedef struct cm_settings {
+    cm_ident_settings ident;
+    double deriv_orders; /* cut-off of the speed derivative [engine orders] */
+    int average;         /* cycles per window */
+    double ident_tol;    /* ident_flag: relative change of mean J_E that flags */
+    double ident_kstd;   /* ident_flag: factor on the baseline's within-cycle std */
+    double je_ref, je_std_ref; /* identification baseline (NAN std: not known) */
+} cm_settings;
+
+void cm_settings_defaults(const cm_engine *e, cm_settings *s);
+
+/* One row of results (FORMATS.md §3). NAN marks a value not computed for this window. */
 typedef struct cm_result {
     long cycle;     /* last cycle of the window */
     double rpm;     /* mean speed [rpm] */
-    double dw_rms;  /* forward-model velocity residual [rad/s] */
-    double dw_rsr;  /* [%] */
-    double load_Nm; /* brake torque that closes the model's work over the cycle [N m] */
+    int estimator;  /* CM_EST_*, or -1 without pressures */
+    double je;      /* identified J_E [kg m^2] */
+    double th, gamma_deg; /* identified harmonic torque T_h sin(theta + gamma) [N m, deg] */
+    double je_mean, je_std; /* within the window's last cycle [kg m^2] */
+    double dw_rms, dw_rsr;   /* forward model with the identified parameters [rad/s, %] */
+    double dw0_rms, dw0_rsr; /* forward model with the engine file's J_E [rad/s, %] */
+    double load_Nm; /* brake torque that closes the identified model's cycle [N m] */
+    int ident_flag; /* 1 when J_E departs from the baseline, 0 when not, -1 unknown */
+    const char *why; /* why identification gave nothing, or NULL */
 } cm_result;
 
 typedef struct cm_analysis cm_analysis;
 
 cm_analysis *cm_analysis_alloc(const cm_engine *e);
 void cm_analysis_free(cm_analysis *a);
+/* 0, or -1 when a setting does not fit the engine (the old settings stay). */
+int cm_analysis_set(cm_analysis *a, const cm_settings *s);
+const cm_settings *cm_analysis_settings(const cm_analysis *a);
+/* Forget the window and the estimator state (a new recording). */
+void cm_analysis_reset(cm_analysis *a);
 
-/* Status of cm_analysis_cycle. */
-enum { CM_AN_OK = 0, CM_AN_NOFWD = 1 /* forward model failed: dw_* are NAN */ };
+/* Add one cycle: omega [nteeth] tooth-averaged speeds [rad/s] (interval k starts at tooth
+ * edge k); p [ncyl * np] gauge pressures [Pa] or NULL; rpm its mean speed. Returns 1 and
+ * fills res when the cycle completes a window, else 0. */
+int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p,
+                      double rpm, cm_result *res);
 
-/* Analyse one cycle: omega [nteeth] tooth-averaged speeds [rad/s] (interval k starts at
- * tooth edge k); p [ncyl * np] gauge pressures [Pa] or NULL. rpm is the cycle's mean speed.
- * Fills res (cycle number is the caller's). */
-int cm_analysis_cycle(cm_analysis *a, const double *omega, const double *p, double rpm,
-                      cm_result *res);
-
-/* The model's tooth speeds of the last analysed cycle with pressures [rad/s] (nteeth). */
+/* The last window's measured and model tooth speeds (identified model) [rad/s]. */
+const double *cm_analysis_measured_speed(const cm_analysis *a);
 const double *cm_analysis_model_speed(const cm_analysis *a);
 
 #endif

@@ -1,0 +1,164 @@
+/* deriv.c — truncated Fourier series of a cycle's tooth speeds and of torques. */
+#include <math.h>
+#include <stdlib.h>
+
+#include "deriv.h"
+
+struct cm_deriv {
+    int nt, m; /* samples per cycle, harmonics of the cycle kept */
+    double orders, cyc, t0;
+    double *cs, *sn; /* cos/sin(h u_k) at the tooth midpoints, h = 1..m */
+    double *gain;    /* sinc correction per harmonic */
+};
+
+double cm_deriv_default_orders(const cm_engine *e)
+{
+    return 2.0 * e->ncyl * 2.0 / e->strokes;
+}
+
+double cm_deriv_orders(const cm_deriv *d)
+{
+    return d->orders;
+}
+
+cm_deriv *cm_deriv_alloc(const cm_engine *e, double orders)
+{
+    int revs = e->strokes / 2;
+    int nt = cm_engine_cycle_teeth(e);
+    if (!(orders > 0) || !(orders * revs * 2 < nt))
+        return NULL;
+    int m = (int)floor(orders * revs + 1e-9); /* cycle harmonics */
+    if (m < 1)
+        return NULL;
+    cm_deriv *d = calloc(1, sizeof *d);
+    if (!d)
+        return NULL;
+    d->nt = nt;
+    d->m = m;
+    d->orders = orders;
+    d->cyc = cm_engine_cycle_angle(e);
+    d->t0 = e->tooth0 + M_PI / e->teeth; /* midpoint of interval 0 */
+    d->gain = calloc((size_t)m + 1, sizeof *d->gain);
+    d->cs = malloc((size_t)m * (size_t)nt * sizeof *d->cs);
+    d->sn = malloc((size_t)m * (size_t)nt * sizeof *d->sn);
+    if (!d->gain || !d->cs || !d->sn) {
+        cm_deriv_free(d);
+        return NULL;
+    }
+    for (int h = 1; h <= m; h++) {
+        double x = M_PI * h / nt; /* half the phase a harmonic turns over one interval */
+        d->gain[h] = x / sin(x);
+        for (int k = 0; k < nt; k++) {
+            d->cs[(size_t)(h - 1) * nt + k] = cos(2 * M_PI * h * k / nt);
+            d->sn[(size_t)(h - 1) * nt + k] = sin(2 * M_PI * h * k / nt);
+        }
+    }
+    return d;
+}
+
+void cm_deriv_free(cm_deriv *d)
+{
+    if (!d)
+        return;
+    free(d->gain);
+    free(d->cs);
+    free(d->sn);
+    free(d);
+}
+
+cm_series *cm_series_alloc(const cm_deriv *d)
+{
+    cm_series *s = calloc(1, sizeof *s);
+    if (!s)
+        return NULL;
+    s->m = d->m;
+    s->period = d->cyc;
+    s->a = calloc((size_t)d->m + 1, sizeof *s->a);
+    s->b = calloc((size_t)d->m + 1, sizeof *s->b);
+    if (!s->a || !s->b) {
+        cm_series_free(s);
+        return NULL;
+    }
+    return s;
+}
+
+void cm_series_free(cm_series *s)
+{
+    if (!s)
+        return;
+    free(s->a);
+    free(s->b);
+    free(s);
+}
+
+void cm_series_eval(const cm_series *s, double theta, double *v, double *dv)
+{
+    double k = 2 * M_PI / s->period, u = k * (theta - s->t0);
+    double c1 = cos(u), s1 = sin(u), c = c1, sn = s1;
+    double sv = s->a0, sd = 0;
+    for (int h = 1; h <= s->m; h++) {
+        sv += s->a[h] * c + s->b[h] * sn;
+        sd += h * k * (s->b[h] * c - s->a[h] * sn);
+        double cn = c * c1 - sn * s1;
+        sn = sn * c1 + c * s1;
+        c = cn;
+    }
+    if (v)
+        *v = sv;
+    if (dv)
+        *dv = sd;
+}
+
+void cm_deriv_fit_speed(const cm_deriv *d, const double *omega, cm_series *s)
+{
+    double sum = 0;
+    for (int k = 0; k < d->nt; k++)
+        sum += omega[k];
+    s->t0 = d->t0;
+    s->a0 = sum / d->nt;
+    for (int h = 1; h <= d->m; h++) {
+        const double *c = d->cs + (size_t)(h - 1) * d->nt, *sn = d->sn + (size_t)(h - 1) * d->nt;
+        double ac = 0, as = 0;
+        for (int k = 0; k < d->nt; k++) {
+            ac += omega[k] * c[k];
+            as += omega[k] * sn[k];
+        }
+        s->a[h] = 2 * ac / d->nt * d->gain[h];
+        s->b[h] = 2 * as / d->nt * d->gain[h];
+    }
+}
+
+void cm_deriv_fit_grid(const cm_deriv *d, const double *y, int n, double theta0, cm_series *s)
+{
+    s->t0 = theta0;
+    double sum = 0;
+    for (int h = 1; h <= d->m; h++)
+        s->a[h] = s->b[h] = 0;
+    for (int j = 0; j < n; j++) {
+        double u = 2 * M_PI * j / n, c1 = cos(u), s1 = sin(u), c = c1, sn = s1;
+        sum += y[j];
+        for (int h = 1; h <= d->m; h++) {
+            s->a[h] += y[j] * c;
+            s->b[h] += y[j] * sn;
+            double cn = c * c1 - sn * s1;
+            sn = sn * c1 + c * s1;
+            c = cn;
+        }
+    }
+    s->a0 = sum / n;
+    for (int h = 1; h <= d->m; h++) {
+        s->a[h] *= 2.0 / n;
+        s->b[h] *= 2.0 / n;
+    }
+}
+
+void cm_series_integrate(cm_series *s)
+{
+    double k = 2 * M_PI / s->period;
+    s->a0 = 0;
+    for (int h = 1; h <= s->m; h++) {
+        double a = s->a[h], b = s->b[h];
+        s->a[h] = -b / (h * k);
+        s->b[h] = a / (h * k);
+    }
+}

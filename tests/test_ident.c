@@ -1,0 +1,184 @@
+/* test_ident.c — the three estimators against known answers: exact recovery of J_E and the
+ * harmonic torque on noise-free data made by the forward model, the memory of lsef, and the
+ * convergence of the gradient estimator. */
+#include <gsl/gsl_errno.h>
+
+#include "check.h"
+#include "lib/analysis.h"
+#include "lib/geometry.h"
+#include "lib/ident.h"
+#include "lib/model.h"
+
+static const cm_engine *g_e;
+
+/* peaked pressure pulses after each TDC, as a template would give [Pa] */
+static void pressures(const cm_engine *e, double *p, int np)
+{
+    for (int i = 0; i < e->ncyl; i++)
+        for (int j = 0; j < np; j++) {
+            double s = sin((j * e->pstep - e->phase[i] - 0.12) / (e->strokes == 4 ? 4 : 2));
+            p[(size_t)i * np + j] = 11e6 / (30.25 * s * s + 1) - 0.45e6;
+        }
+}
+
+/* noise-free recording of a known engine: J_E = 4.5, Delta T = 300 sin(theta + 40 deg) */
+static void recovery(const cm_engine *e, int est, int form, int bounded, const char *name)
+{
+    g_e = e;
+    int nt = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e);
+    double *p = malloc((size_t)np * e->ncyl * sizeof *p), *tq = malloc((size_t)np * sizeof *tq);
+    double *w = malloc((size_t)nt * sizeof *w);
+    pressures(e, p, np);
+    cm_gas_torque_table(e, p, (size_t)np, tq);
+    cm_fwd *f = cm_fwd_alloc(e);
+    const double je = 4.5, th = 300, gam = 40 * M_PI / 180;
+    cm_fwd_params truth = {je, e->b, th * cos(gam), th * sin(gam)};
+    cm_fwd_result fr;
+    CHECK(cm_fwd_set_torque_table(f, tq, (size_t)np) == 0 &&
+              cm_fwd_periodic(f, &truth, 125.66, w, &fr) == 0,
+          "%s: forward model", name);
+    cm_analysis *a = cm_analysis_alloc(e);
+    cm_settings s = *cm_analysis_settings(a);
+    s.ident.estimator = est;
+    s.ident.form = form;
+    s.ident.lsef_bounded = bounded;
+    s.deriv_orders = fmin(30, e->teeth / 2 - 1); /* noise-free: keep the orders there are */
+    CHECK(cm_analysis_set(a, &s) == 0, "%s: settings", name);
+    cm_result r = {0};
+    for (int c = 0; c < 40; c++)
+        cm_analysis_cycle(a, c, w, p, 1200, &r);
+    char what[160];
+    snprintf(what, sizeof what, "%s: J_E [kg m^2] within 0.5 %%", name);
+    CHECK_NEAR(r.je, je, 0.005 * je, what);
+    snprintf(what, sizeof what, "%s: T_h [N m] within 2 %%", name);
+    CHECK_NEAR(r.th, th, 0.02 * th, what);
+    snprintf(what, sizeof what, "%s: gamma [deg] within 1 deg", name);
+    CHECK_NEAR(r.gamma_deg, 40, 1, what);
+    snprintf(what, sizeof what, "%s: identified model residual [rad/s]", name);
+    CHECK_NEAR(r.dw_rms, 0, 2e-4, what);
+    CHECK(r.dw0_rms > 10 * r.dw_rms, "%s: the nominal model (J_E 4.004, no Delta T) is worse: "
+          "%.3g vs %.3g rad/s", name, r.dw0_rms, r.dw_rms);
+    cm_analysis_free(a);
+    cm_fwd_free(f);
+    free(p);
+    free(tq);
+    free(w);
+}
+
+/* exact synthetic rows y = J x - ts sin - tc cos - c0 (torque form) */
+static void rows(int n, double je, double *theta, double *x, double *y)
+{
+    for (int k = 0; k < n; k++) {
+        theta[k] = 2 * M_PI * (k + 0.5) / n;
+        x[k] = 150 * sin(6 * theta[k] + 0.3) + 40 * cos(12 * theta[k]) + 20 * sin(theta[k]);
+        y[k] = je * x[k] - 50 * sin(theta[k]) - 20 * cos(theta[k]) + 990;
+    }
+}
+
+static void lsef_memory(const cm_engine *e)
+{
+    enum { N = 118 };
+    double theta[N], x[N], y[N];
+    cm_ident *id = cm_ident_alloc(e, N);
+    cm_ident_settings s = *cm_ident_get(id);
+    s.estimator = CM_EST_LSEF;
+    s.form = CM_FORM_TORQUE;
+    s.lambda = 0.98; /* memory 50 samples */
+    cm_ident_set(id, &s);
+    cm_ident_result r;
+    rows(N, 4.0, theta, x, y);
+    for (int c = 0; c < 10; c++)
+        cm_ident_cycle(id, theta, x, y, &r);
+    CHECK_NEAR(r.je, 4.0, 1e-6, "lsef before the step [kg m^2]");
+    /* step J_E 4.0 -> 4.5 and follow it sample by sample over 3 cycles */
+    rows(N, 4.5, theta, x, y);
+    double traj[3 * N];
+    for (int c = 0; c < 3; c++) {
+        cm_ident_cycle(id, theta, x, y, &r);
+        memcpy(traj + c * N, cm_ident_trajectory(id), sizeof(double) * N);
+    }
+    double mem = 1 / (1 - s.lambda);
+    double f1 = (traj[(int)mem - 1] - 4.0) / 0.5, f4 = (traj[(int)(4 * mem) - 1] - 4.0) / 0.5;
+    CHECK(f1 > 0.3 && f1 < 0.95, "lsef after 1/(1-lambda) samples: %.2f of the step (0.3-0.95)",
+          f1);
+    CHECK(f4 > 0.95, "lsef after 4/(1-lambda) samples: %.3f of the step (> 0.95)", f4);
+    /* 354 samples are 7 memories: 0.5 exp(-7) = 5e-4 of the step may remain */
+    CHECK_NEAR(r.je, 4.5, 2e-3, "lsef after the step [kg m^2]");
+    /* lambda = 1: no forgetting, the step is followed only slowly */
+    s.lambda = 1.0;
+    cm_ident_set(id, &s);
+    cm_ident_reset(id);
+    rows(N, 4.0, theta, x, y);
+    for (int c = 0; c < 10; c++)
+        cm_ident_cycle(id, theta, x, y, &r);
+    rows(N, 4.5, theta, x, y);
+    cm_ident_cycle(id, theta, x, y, &r);
+    double fn = (r.je - 4.0) / 0.5;
+    CHECK(fn < 0.2, "lambda 1 remembers everything: %.2f of the step after a cycle", fn);
+    cm_ident_free(id);
+}
+
+static void ge_convergence(const cm_engine *e)
+{
+    enum { N = 118 };
+    double theta[N], x[N], y[N];
+    cm_ident *id = cm_ident_alloc(e, N);
+    cm_ident_settings s = *cm_ident_get(id);
+    s.estimator = CM_EST_GE;
+    s.form = CM_FORM_TORQUE;
+    cm_ident_set(id, &s);
+    rows(N, 5.0, theta, x, y); /* 25 % away from the engine file's J_E */
+    cm_ident_result r;
+    double first = NAN;
+    for (int c = 0; c < 60; c++) {
+        cm_ident_cycle(id, theta, x, y, &r);
+        if (c == 0)
+            first = r.je;
+    }
+    CHECK(fabs(first - 5.0) > 0.01, "ge starts away from the answer (%.3f)", first);
+    CHECK_NEAR(r.je, 5.0, 0.005 * 5.0, "ge converges for its default gain [kg m^2]");
+    CHECK_NEAR(r.th, hypot(50, 20), 0.02 * hypot(50, 20), "ge T_h [N m]");
+    cm_ident_free(id);
+}
+
+static void ill_posed(const cm_engine *e)
+{
+    enum { N = 118 };
+    double theta[N], x[N], y[N];
+    cm_ident *id = cm_ident_alloc(e, N);
+    cm_ident_settings s = *cm_ident_get(id);
+    s.estimator = CM_EST_SLS;
+    s.form = CM_FORM_TORQUE;
+    cm_ident_set(id, &s);
+    rows(N, 4.0, theta, x, y);
+    cm_ident_result r;
+    cm_ident_cycle(id, theta, x, y, &r);
+    CHECK(r.ok && r.rcond > 0.01, "sls: well posed (rcond %.3g)", r.rcond);
+    for (int k = 0; k < N; k++)
+        x[k] = 0; /* the speed does not fluctuate: J_E is not observable */
+    cm_ident_cycle(id, theta, x, y, &r);
+    CHECK(!r.ok && isnan(r.je) && r.why, "sls: an ill-posed window is refused, not printed");
+    cm_ident_free(id);
+}
+
+int main(void)
+{
+    gsl_set_error_handler_off();
+    cm_engine e, e4;
+    check_load_engine("ddc-6v92ta", &e);
+    check_load_engine("inline6-4s", &e4);
+    const char *en[] = {"sls", "ge", "lsef"};
+    for (int est = 0; est < 3; est++) {
+        char name[64];
+        snprintf(name, sizeof name, "%s, energy form", en[est]);
+        recovery(&e, est, CM_FORM_ENERGY, 0, name);
+        snprintf(name, sizeof name, "%s, torque form", en[est]);
+        recovery(&e, est, CM_FORM_TORQUE, 0, name);
+    }
+    recovery(&e, CM_EST_LSEF, CM_FORM_ENERGY, 1, "lsef bounded-gain form");
+    recovery(&e4, CM_EST_LSEF, CM_FORM_ENERGY, 0, "lsef, four-stroke");
+    lsef_memory(&e);
+    ge_convergence(&e);
+    ill_posed(&e);
+    return check_summary("test_ident");
+}
