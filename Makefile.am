@@ -25,7 +25,10 @@ LIBCM = src/libcrankmon.a $(GSL_LIBS) $(INIH_LIBS) -lm
 
 # --- programs --------------------------------------------------------------------------------
 bin_PROGRAMS = src/crankmon src/crankmon-sim
-src_crankmon_SOURCES = src/crankmon.c
+src_crankmon_SOURCES = src/crankmon.c \
+	src/console/session.c src/console/session.h \
+	src/console/commands.c src/console/commands.h \
+	src/console/report.c
 src_crankmon_LDADD = $(LIBCM)
 src_crankmon_sim_SOURCES = src/sim/crankmon-sim.c \
 	src/sim/cylinder.c src/sim/cylinder.h \
@@ -90,7 +93,7 @@ tests_test_ident_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
-SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh
+SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

@@ -1,9 +1,8 @@
-/* crankmon.c — the program: options, the engine, the recording, and the batch run.
+/* crankmon.c — the program: options, the session, commands, and the batch run.
  * Exit statuses follow sysexits.h (FORMATS.md §6). */
 #include <config.h>
 
 #include <getopt.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,14 +10,14 @@
 
 #include <gsl/gsl_errno.h>
 
+#include "console/commands.h"
+#include "console/session.h"
 #include "io/diag.h"
 #include "io/engine_ini.h"
-#include "io/recording.h"
-#include "io/results.h"
-#include "lib/analysis.h"
 
 #define DEFAULT_ENGINE "ddc-6v92ta"
 #define DEFAULT_RECORDING "healthy"
+#define MAX_CMDS 256
 
 static void usage(FILE *fp)
 {
@@ -30,42 +29,58 @@ static void usage(FILE *fp)
             "with pressure transducers), or '-' for speed rows on standard input. Without\n"
             "it, the bundled healthy recording is analysed.\n"
             "\n"
-            "  -e, --engine NAME|FILE   engine description (default %s)\n"
-            "  -b, --batch              no screen: analyse, write results, exit\n"
-            "  -o, --output FILE        results per cycle ('-' = standard output, the default)\n"
-            "      --format csv|json    results as CSV (default) or JSON lines\n"
-            "  -h, --help               show this help and exit\n"
-            "  -V, --version            show the version and exit\n"
+            "  -e, --engine NAME|FILE    engine description (default %s)\n"
+            "  -b, --batch               no screen: analyse, write results, exit\n"
+            "  -o, --output FILE         results per cycle ('-' = standard output, the default)\n"
+            "      --format csv|json     results as CSV (default) or JSON lines\n"
+            "  -c, --command CMD         run one command first (repeatable)\n"
+            "  -x, --command-file FILE   run the commands in FILE first (repeatable)\n"
+            "  -h, --help                show this help and exit\n"
+            "  -V, --version             show the version and exit\n"
             "\n"
-            "Exit status: 0 success, 64 usage error, 65 bad data that stopped the run,\n"
-            "66 input not found, 74 I/O error, 78 bad engine file.\n"
+            "Commands (crankmon -b -c help): estimator, lambda, gain, average, orders, form,\n"
+            "show, report, source, help, quit.\n"
+            "\n"
+            "Exit status: 0 success, 64 usage error, 65 bad data or a failing command that\n"
+            "stopped the run, 66 input not found, 74 I/O error, 78 bad engine file.\n"
             "See crankmon(1).\n",
             DEFAULT_ENGINE);
 }
 
-static const char *base_name(const char *path, char *buf, size_t n)
+struct batch {
+    cm_out *out;
+};
+
+static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *last)
 {
-    const char *s = strrchr(path, '/');
-    snprintf(buf, n, "%s", s ? s + 1 : path);
-    size_t len = strlen(buf);
-    if (len > 4 && strcmp(buf + len - 4, ".ini") == 0)
-        buf[len - 4] = '\0';
-    return buf;
+    (void)which;
+    (void)last;
+    struct batch *b = ctx;
+    return cm_out_row(b->out, r) ? EX_IOERR : 0;
 }
 
 int main(int argc, char **argv)
 {
     static const struct option opts[] = {
-        {"engine", required_argument, NULL, 'e'}, {"batch", no_argument, NULL, 'b'},
-        {"output", required_argument, NULL, 'o'}, {"format", required_argument, NULL, 'F'},
-        {"help", no_argument, NULL, 'h'},         {"version", no_argument, NULL, 'V'},
+        {"engine", required_argument, NULL, 'e'},
+        {"batch", no_argument, NULL, 'b'},
+        {"output", required_argument, NULL, 'o'},
+        {"format", required_argument, NULL, 'F'},
+        {"command", required_argument, NULL, 'c'},
+        {"command-file", required_argument, NULL, 'x'},
+        {"help", no_argument, NULL, 'h'},
+        {"version", no_argument, NULL, 'V'},
         {NULL, 0, NULL, 0}};
-    const char *engine_arg = DEFAULT_ENGINE, *output = "-";
-    int format = CM_FMT_CSV, batch = 0, c;
+    const char *engine_arg = DEFAULT_ENGINE, *output = NULL;
+    struct {
+        int file;
+        const char *text;
+    } cmds[MAX_CMDS];
+    int ncmds = 0, format = CM_FMT_CSV, batch = 0, c;
 
     gsl_set_error_handler_off(); /* every GSL status is checked where it is returned */
     opterr = 0;
-    while ((c = getopt_long(argc, argv, ":e:bo:hV", opts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, ":e:bo:c:x:hV", opts, NULL)) != -1) {
         switch (c) {
         case 'e':
             engine_arg = optarg;
@@ -85,6 +100,15 @@ int main(int argc, char **argv)
                 fprintf(stderr, "crankmon: --format: '%s' is not csv or json\n", optarg);
                 return EX_USAGE;
             }
+            break;
+        case 'c':
+        case 'x':
+            if (ncmds == MAX_CMDS) {
+                fprintf(stderr, "crankmon: more than %d -c and -x options\n", MAX_CMDS);
+                return EX_USAGE;
+            }
+            cmds[ncmds].file = c == 'x';
+            cmds[ncmds++].text = optarg;
             break;
         case 'h':
             usage(stdout);
@@ -115,70 +139,37 @@ int main(int argc, char **argv)
     if (!batch)
         fprintf(stderr, "crankmon: the screen is not built yet; analysing in batch mode\n");
 
-    char epath[4096], ename[4096];
-    cm_engine eng;
-    if (cm_engine_load(cm_engine_path(engine_arg, epath, sizeof epath), &eng))
+    static cm_session s;
+    if (cm_session_init(&s, engine_arg, recpath))
         return EX_CONFIG;
-    base_name(epath, ename, sizeof ename);
-
-    int st;
-    cm_rec *rec = cm_rec_open(recpath, &eng, 0, &st);
-    if (!rec)
-        return -st;
-    cm_analysis *an = cm_analysis_alloc(&eng);
-    if (!an) {
-        fprintf(stderr, "crankmon: out of memory\n");
-        cm_rec_close(rec);
-        return EX_OSERR;
+    for (int i = 0; i < ncmds && !s.quit; i++) {
+        int rc = cmds[i].file ? cm_cmd_file(&s, cmds[i].text)
+                              : cm_cmd_exec(&s, cmds[i].text, "crankmon: -c", 0);
+        if (rc)
+            return EX_DATAERR;
     }
-    cm_out *out = cm_out_open(output, format);
-    if (!out) {
+    if (s.quit)
+        return 0;
+    /* a report is the answer asked for; results per cycle then only where -o says */
+    if (s.reported && !output)
+        return 0;
+
+    cm_analysis *an = cm_analysis_alloc(&s.engine);
+    if (!an || cm_analysis_set(an, &s.settings)) {
+        fprintf(stderr, "crankmon: cannot set up the analysis\n");
         cm_analysis_free(an);
-        cm_rec_close(rec);
+        return EX_SOFTWARE;
+    }
+    struct batch b;
+    b.out = cm_out_open(output ? output : "-", format);
+    if (!b.out) {
+        cm_analysis_free(an);
         return EX_IOERR;
     }
-
-    int status = 0, warned = 0;
-    const cm_cycle *cy;
-    for (;;) {
-        int rc = cm_rec_next(rec, &cy);
-        if (!warned && cm_rec_meta(rec)->engine[0]) {
-            warned = 1;
-            if (strcmp(cm_rec_meta(rec)->engine, ename) != 0)
-                cm_diag(cm_rec_speed_path(rec), 0,
-                        "recorded on engine '%s', analysed as '%s' (option --engine)",
-                        cm_rec_meta(rec)->engine, ename);
-        }
-        if (rc == CM_REC_END)
-            break;
-        if (rc < 0) {
-            status = -rc;
-            break;
-        }
-        cm_result res;
-        if (!cm_analysis_cycle(an, cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm,
-                               &res))
-            continue;
-        if (res.why)
-            cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no identification: %s",
-                    cy->cycle, res.why);
-        if (cm_out_row(out, &res)) {
-            status = EX_IOERR;
-            break;
-        }
-    }
-    const cm_rec_counts *k = cm_rec_counts_get(rec);
-    if (k->skipped || k->pressure_bad)
-        fprintf(stderr,
-                "crankmon: %ld cycles analysed, %ld skipped as bad, %ld without pressures\n",
-                k->cycles, k->skipped, k->pressure_bad);
-    if (status == 0 && k->cycles == 0) {
-        cm_diag(cm_rec_speed_path(rec), 0, "no whole cycle to analyse");
-        status = EX_DATAERR;
-    }
-    if (cm_out_close(out) && status == 0)
+    cm_rec_counts k;
+    int status = cm_session_run(&s, &an, 1, write_row, &b, &k);
+    if (cm_out_close(b.out) && status == 0)
         status = EX_IOERR;
     cm_analysis_free(an);
-    cm_rec_close(rec);
     return status;
 }

@@ -170,13 +170,16 @@ int main(void)
     const char *en[] = {"sls", "ge", "lsef"};
     for (int est = 0; est < 3; est++) {
         char name[64];
+        snprintf(name, sizeof name, "%s, speed form", en[est]);
+        recovery(&e, est, CM_FORM_SPEED, 0, name);
         snprintf(name, sizeof name, "%s, energy form", en[est]);
         recovery(&e, est, CM_FORM_ENERGY, 0, name);
         snprintf(name, sizeof name, "%s, torque form", en[est]);
         recovery(&e, est, CM_FORM_TORQUE, 0, name);
     }
-    recovery(&e, CM_EST_LSEF, CM_FORM_ENERGY, 1, "lsef bounded-gain form");
-    recovery(&e4, CM_EST_LSEF, CM_FORM_ENERGY, 0, "lsef, four-stroke");
+    recovery(&e, CM_EST_LSEF, CM_FORM_SPEED, 1, "lsef bounded-gain form");
+    recovery(&e4, CM_EST_LSEF, CM_FORM_SPEED, 0, "lsef, four-stroke");
+    recovery(&e4, CM_EST_SLS, CM_FORM_TORQUE, 0, "sls, four-stroke, torque form");
     lsef_memory(&e);
     ge_convergence(&e);
     ill_posed(&e);

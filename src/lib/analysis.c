@@ -24,6 +24,7 @@ struct cm_analysis {
     double *tq, *ygrid, *wdot, *yrow;
     /* window */
     int nwin, npwin;
+    long windows; /* windows since the estimator started */
     double *wsum, *psum, rpmsum;
     double *wavg, *pavg, *wmodel;
     double *bmeas, *bmodel; /* in the analysis band */
@@ -38,6 +39,20 @@ void cm_settings_defaults(const cm_engine *e, cm_settings *s)
     s->ident_kstd = 3.0;
     s->je_ref = e->je;
     s->je_std_ref = NAN;
+}
+
+int cm_settings_check(const cm_engine *e, const cm_settings *s, const char **why)
+{
+    *why = NULL;
+    if (s->average < 1)
+        *why = "average must be a whole number of cycles, at least 1";
+    else if (!(s->ident.lambda > 0 && s->ident.lambda <= 1))
+        *why = "lambda must be above 0 and at most 1";
+    else if (!(s->ident.gain > 0) || (!s->ident.ge_plain && !(s->ident.gain < 2)))
+        *why = "the normalised gradient estimator's gain must be above 0 and below 2";
+    else if (!(s->deriv_orders > 0 && s->deriv_orders * 2 < e->teeth))
+        *why = "the derivative's cut-off must be above 0 and below half the teeth";
+    return *why ? -1 : 0;
 }
 
 cm_analysis *cm_analysis_alloc(const cm_engine *e)
@@ -112,8 +127,8 @@ void cm_analysis_free(cm_analysis *a)
 
 int cm_analysis_set(cm_analysis *a, const cm_settings *s)
 {
-    if (s->average < 1 || !(s->ident.lambda > 0 && s->ident.lambda <= 1) ||
-        !(s->ident.gain > 0))
+    const char *why;
+    if (cm_settings_check(a->e, s, &why))
         return -1;
     if (s->deriv_orders != a->s.deriv_orders) {
         cm_deriv *d = cm_deriv_alloc(a->e, s->deriv_orders);
@@ -136,6 +151,8 @@ int cm_analysis_set(cm_analysis *a, const cm_settings *s)
     cm_ident_set(a->id, &is);
     if (s->average != a->s.average)
         a->nwin = a->npwin = 0;
+    if (s->ident.estimator != a->s.ident.estimator || s->ident.form != a->s.ident.form)
+        a->windows = 0;
     a->s = *s;
     return 0;
 }
@@ -148,6 +165,7 @@ const cm_settings *cm_analysis_settings(const cm_analysis *a)
 void cm_analysis_reset(cm_analysis *a)
 {
     a->nwin = a->npwin = 0;
+    a->windows = 0;
     cm_ident_reset(a->id);
 }
 
@@ -167,15 +185,18 @@ static void ident_rows(cm_analysis *a, const double *omega, const double *p)
         a->ygrid[j] = a->tq[j] - e->b * w - a->gJ[j] * wd - a->gK[j] * w * w;
     }
     cm_deriv_fit_grid(a->deriv, a->ygrid, a->np, 0.0, a->ys);
-    int energy = a->s.ident.form == CM_FORM_ENERGY;
-    if (energy)
+    int form = a->s.ident.form;
+    if (form != CM_FORM_TORQUE)
         cm_series_integrate(a->ys); /* I = integral of (Y - mean Y) */
     double w0 = a->ws->a0;
     for (int k = 0; k < a->nteeth; k++) {
-        double w, dw;
+        double w, dw, yk;
         cm_series_eval(a->ws, a->tmid[k], &w, &dw);
-        a->wdot[k] = energy ? 0.5 * (w * w - w0 * w0) : w * dw;
-        cm_series_eval(a->ys, a->tmid[k], &a->yrow[k], NULL);
+        cm_series_eval(a->ys, a->tmid[k], &yk, NULL);
+        double ek = 0.5 * (w * w - w0 * w0);
+        /* regressor in wdot, left-hand side in yrow, as cm_ident_cycle wants them */
+        a->wdot[k] = form == CM_FORM_TORQUE ? w * dw : form == CM_FORM_ENERGY ? ek : yk;
+        a->yrow[k] = form == CM_FORM_SPEED ? ek : yk;
     }
 }
 
@@ -269,7 +290,9 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
         int flag = fabs(ir.je_mean - a->s.je_ref) > a->s.ident_tol * a->s.je_ref;
         if (isfinite(a->s.je_std_ref) && ir.je_std > a->s.ident_kstd * a->s.je_std_ref)
             flag = 1;
-        res->ident_flag = flag;
+        /* an on-line estimator's first window holds its start from the engine file's
+         * values: its within-cycle statistics say nothing about the engine yet */
+        res->ident_flag = a->windows++ == 0 && a->s.ident.estimator != CM_EST_SLS ? -1 : flag;
     } else if (have_ident) {
         res->why = ir.why;
     }

@@ -30,16 +30,21 @@ void cm_ident_defaults(cm_ident_settings *s)
 {
     s->estimator = CM_EST_LSEF;
     s->lambda = 0.995; /* memory of about 200 tooth samples: under two revolutions */
-    s->gain = 0.5;
+    s->gain = 0.1; /* normalised: a memory of some 40 tooth samples; 0.5 follows the noise */
     s->ge_plain = 0;
     s->lsef_bounded = 0;
     s->window = 1;
-    s->form = CM_FORM_ENERGY;
+    s->form = CM_FORM_SPEED;
 }
 
 const char *cm_est_name(int est)
 {
     return est == CM_EST_SLS ? "sls" : est == CM_EST_GE ? "ge" : "lsef";
+}
+
+const char *cm_form_name(int form)
+{
+    return form == CM_FORM_SPEED ? "speed" : form == CM_FORM_ENERGY ? "energy" : "torque";
 }
 
 int cm_est_parse(const char *name)
@@ -121,6 +126,10 @@ static void row(const cm_ident *id, double theta, double x, double *phi)
         phi[1] = -sin(theta);
         phi[2] = -cos(theta);
         phi[3] = -1.0;
+    } else if (id->s.form == CM_FORM_SPEED) {
+        phi[1] = cos(theta);
+        phi[2] = sin(theta);
+        phi[3] = 1.0;
     } else {
         phi[1] = cos(theta);
         phi[2] = -sin(theta);
@@ -136,12 +145,24 @@ static double dot(const double *a, const double *b)
     return s;
 }
 
+/* J_E from the first parameter, whatever the form */
+static double je_of(const cm_ident *id, const double *p)
+{
+    return id->s.form == CM_FORM_SPEED ? id->scale / p[0] : p[0] / id->scale;
+}
+
 static void finish(const cm_ident *id, const double *p, cm_ident_result *r)
 {
-    r->je = p[0] / id->scale;
-    r->ts = p[1];
-    r->tc = p[2];
-    r->c0 = p[3];
+    r->je = je_of(id, p);
+    if (id->s.form == CM_FORM_SPEED) {
+        r->ts = -p[1] * r->je;
+        r->tc = p[2] * r->je;
+        r->c0 = -p[3] * r->je;
+    } else {
+        r->ts = p[1];
+        r->tc = p[2];
+        r->c0 = p[3];
+    }
     r->th = hypot(r->ts, r->tc);
     double g = atan2(r->tc, r->ts) * 180 / M_PI;
     r->gamma_deg = g < 0 ? g + 360 : g;
@@ -212,7 +233,9 @@ static void sls(cm_ident *id, const double *theta, const double *wdot, const dou
     memcpy(id->p, c, sizeof c);
     finish(id, c, r);
     r->je_mean = r->je;
-    r->je_std = sqrt(cov[0]) / id->scale; /* standard error of the estimate */
+    /* standard error of the estimate (speed form: of 1/a, to first order) */
+    r->je_std = id->s.form == CM_FORM_SPEED ? sqrt(cov[0]) * r->je * r->je / id->scale
+                                            : sqrt(cov[0]) / id->scale;
 }
 
 static void ge(cm_ident *id, const double *theta, const double *wdot, const double *y,
@@ -226,7 +249,7 @@ static void ge(cm_ident *id, const double *theta, const double *wdot, const doub
         double g = id->s.ge_plain ? id->s.gain * h : id->s.gain / (1.0 + dot(phi, phi));
         for (int i = 0; i < CM_NPAR; i++)
             id->p[i] += g * phi[i] * e;
-        id->traj[k] = id->p[0] / id->scale;
+        id->traj[k] = je_of(id, id->p);
     }
     finish(id, id->p, r);
     traj_stats(id->traj, id->nsamp, &r->je_mean, &r->je_std);
@@ -300,7 +323,7 @@ static void lsef(cm_ident *id, const double *theta, const double *wdot, const do
             lsef_bounded(id, phi, e);
         else
             lsef_discrete(id, phi, e);
-        id->traj[k] = id->p[0] / id->scale;
+        id->traj[k] = je_of(id, id->p);
     }
     finish(id, id->p, r);
     traj_stats(id->traj, id->nsamp, &r->je_mean, &r->je_std);
@@ -327,9 +350,14 @@ void cm_ident_cycle(cm_ident *id, const double *theta, const double *x, const do
         /* start from the engine file's J_E, no harmonic torque, and the constant that
          * closes the mean of the first cycle */
         id->scale = mx;
-        id->p[0] = id->e->je * mx;
         id->p[1] = id->p[2] = 0;
-        id->p[3] = id->s.form == CM_FORM_TORQUE ? id->e->je * mw - my : my - id->e->je * mw;
+        if (id->s.form == CM_FORM_SPEED) {
+            id->p[0] = mx / id->e->je;
+            id->p[3] = my - mw / id->e->je;
+        } else {
+            id->p[0] = id->e->je * mx;
+            id->p[3] = id->s.form == CM_FORM_TORQUE ? id->e->je * mw - my : my - id->e->je * mw;
+        }
         id->started = 1;
     }
     if (id->s.estimator == CM_EST_SLS)

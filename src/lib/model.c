@@ -18,11 +18,17 @@ struct cm_fwd {
     const cm_engine *e;
     int nteeth;
     double dtooth; /* rad */
-    /* torque table, periodic cubic spline over np + 1 knots */
+    /* torque table, periodic cubic spline over np + 1 knots: tq0 as given, ty with the
+     * harmonic torque of the current parameters added */
     size_t np;
-    double *ta, *ty;
+    double *ta, *ty, *tq0;
+    double ts, tc; /* harmonic torque in ty */
     gsl_interp *interp;
     gsl_interp_accel *acc;
+    /* J(theta) - J_E and K(theta), engine-only, on the same knots: the right-hand side then
+     * costs three spline evaluations and no trigonometry */
+    double *gj, *gk;
+    gsl_interp *ij, *ik;
     cm_torque_fn fn;
     void *ctx;
     /* ODE */
@@ -34,19 +40,18 @@ struct cm_fwd {
     double *qe; /* q and sensitivities at the tooth edges: 3 * (nteeth + 1) */
 };
 
+static double wrap(const cm_fwd *f, double theta)
+{
+    double cyc = f->ta[f->np];
+    double th = fmod(theta, cyc);
+    return th < 0 ? th + cyc : th;
+}
+
 static double ext_torque(cm_fwd *f, double theta)
 {
-    double t;
-    if (f->fn) {
-        t = f->fn(theta, f->ctx);
-    } else {
-        double cyc = f->ta[f->np];
-        double th = fmod(theta, cyc);
-        if (th < 0)
-            th += cyc;
-        t = gsl_interp_eval(f->interp, f->ta, f->ty, th, f->acc);
-    }
-    return t + f->p->ts * sin(theta) + f->p->tc * cos(theta);
+    if (f->fn)
+        return f->fn(theta, f->ctx) + f->p->ts * sin(theta) + f->p->tc * cos(theta);
+    return gsl_interp_eval(f->interp, f->ta, f->ty, wrap(f, theta), f->acc);
 }
 
 static int rhs(double theta, const double y[], double dydt[], void *params)
@@ -55,8 +60,10 @@ static int rhs(double theta, const double y[], double dydt[], void *params)
     double x = y[0];
     if (!(x > 0.0) || !isfinite(x))
         return GSL_EBADFUNC;
-    double w = sqrt(x), J, K;
-    cm_inertia_at(f->e, f->p->je, theta, &J, &K);
+    double th = wrap(f, theta);
+    double w = sqrt(x);
+    double J = f->p->je + gsl_interp_eval(f->ij, f->ta, f->gj, th, f->acc);
+    double K = gsl_interp_eval(f->ik, f->ta, f->gk, th, f->acc);
     double T = ext_torque(f, theta) + f->tl - f->p->b * w;
     double dfdx = 2.0 * (-f->p->b / (2.0 * w) - K) / J;
     double dqdx = -0.5 / (x * w);
@@ -80,22 +87,34 @@ cm_fwd *cm_fwd_alloc(const cm_engine *e)
     f->np = (size_t)cm_engine_cycle_points(e);
     f->ta = malloc((f->np + 1) * sizeof *f->ta);
     f->ty = calloc(f->np + 1, sizeof *f->ty);
+    f->tq0 = calloc(f->np + 1, sizeof *f->tq0);
+    f->gj = malloc((f->np + 1) * sizeof *f->gj);
+    f->gk = malloc((f->np + 1) * sizeof *f->gk);
     f->qe = malloc(3 * ((size_t)f->nteeth + 1) * sizeof *f->qe);
     f->interp = gsl_interp_alloc(gsl_interp_cspline_periodic, f->np + 1);
+    f->ij = gsl_interp_alloc(gsl_interp_cspline_periodic, f->np + 1);
+    f->ik = gsl_interp_alloc(gsl_interp_cspline_periodic, f->np + 1);
     f->acc = gsl_interp_accel_alloc();
     f->sys = (gsl_odeiv2_system){rhs, NULL, NSTATE, f};
     for (int i = 0; i < NSTATE; i++)
         f->scale[i] = 1.0;
     f->drv = gsl_odeiv2_driver_alloc_scaled_new(&f->sys, gsl_odeiv2_step_rk8pd, f->dtooth / 4,
                                                 1e-12, 1e-12, 1.0, 0.0, f->scale);
-    if (!f->ta || !f->ty || !f->qe || !f->interp || !f->acc || !f->drv) {
+    if (!f->ta || !f->ty || !f->tq0 || !f->gj || !f->gk || !f->qe || !f->interp || !f->ij ||
+        !f->ik || !f->acc || !f->drv) {
         cm_fwd_free(f);
         return NULL;
     }
-    for (size_t j = 0; j <= f->np; j++)
+    for (size_t j = 0; j <= f->np; j++) {
         f->ta[j] = (double)j * e->pstep;
+        cm_inertia_at(e, 0.0, f->ta[j], &f->gj[j], &f->gk[j]);
+    }
     f->ta[f->np] = cm_engine_cycle_angle(e);
-    if (gsl_interp_init(f->interp, f->ta, f->ty, f->np + 1) != GSL_SUCCESS) {
+    f->gj[f->np] = f->gj[0];
+    f->gk[f->np] = f->gk[0];
+    if (gsl_interp_init(f->interp, f->ta, f->ty, f->np + 1) != GSL_SUCCESS ||
+        gsl_interp_init(f->ij, f->ta, f->gj, f->np + 1) != GSL_SUCCESS ||
+        gsl_interp_init(f->ik, f->ta, f->gk, f->np + 1) != GSL_SUCCESS) {
         cm_fwd_free(f);
         return NULL;
     }
@@ -110,6 +129,13 @@ void cm_fwd_free(cm_fwd *f)
         gsl_odeiv2_driver_free(f->drv);
     if (f->interp)
         gsl_interp_free(f->interp);
+    if (f->ij)
+        gsl_interp_free(f->ij);
+    if (f->ik)
+        gsl_interp_free(f->ik);
+    free(f->tq0);
+    free(f->gj);
+    free(f->gk);
     if (f->acc)
         gsl_interp_accel_free(f->acc);
     free(f->ta);
@@ -123,6 +149,19 @@ cm_fwd_params cm_fwd_params_nominal(const cm_engine *e)
     return (cm_fwd_params){e->je, e->b, 0.0, 0.0};
 }
 
+/* Build the spline of the tabulated torque plus the harmonic torque ts sin + tc cos. */
+static int build_torque(cm_fwd *f, double ts, double tc)
+{
+    for (size_t j = 0; j < f->np; j++)
+        f->ty[j] = f->tq0[j] + ts * sin(f->ta[j]) + tc * cos(f->ta[j]);
+    f->ty[f->np] = f->ty[0];
+    f->ts = ts;
+    f->tc = tc;
+    gsl_interp_accel_reset(f->acc);
+    return gsl_interp_init(f->interp, f->ta, f->ty, f->np + 1) == GSL_SUCCESS ? CM_FWD_OK
+                                                                             : CM_FWD_EFAIL;
+}
+
 int cm_fwd_set_torque_table(cm_fwd *f, const double *tq, size_t n)
 {
     if (n != f->np)
@@ -130,14 +169,10 @@ int cm_fwd_set_torque_table(cm_fwd *f, const double *tq, size_t n)
     for (size_t j = 0; j < n; j++) {
         if (!isfinite(tq[j]))
             return CM_FWD_EBADARG;
-        f->ty[j] = tq[j];
+        f->tq0[j] = tq[j];
     }
-    f->ty[n] = tq[0];
     f->fn = NULL;
-    gsl_interp_accel_reset(f->acc);
-    if (gsl_interp_init(f->interp, f->ta, f->ty, n + 1) != GSL_SUCCESS)
-        return CM_FWD_EFAIL;
-    return CM_FWD_OK;
+    return build_torque(f, 0.0, 0.0);
 }
 
 void cm_fwd_set_torque_fn(cm_fwd *f, cm_torque_fn fn, void *ctx)
@@ -151,8 +186,11 @@ void cm_fwd_set_torque_fn(cm_fwd *f, cm_torque_fn fn, void *ctx)
 static int integrate(cm_fwd *f, const cm_fwd_params *p, double x0, double tl, double *xe,
                      double y[NSTATE])
 {
-    if (!(x0 > 0.0) || !isfinite(x0) || !isfinite(tl) || !(p->je > 0.0))
+    if (!(x0 > 0.0) || !isfinite(x0) || !isfinite(tl) || !(p->je > 0.0) || !isfinite(p->ts) ||
+        !isfinite(p->tc))
         return CM_FWD_EBADARG;
+    if (!f->fn && (p->ts != f->ts || p->tc != f->tc) && build_torque(f, p->ts, p->tc))
+        return CM_FWD_EFAIL;
     f->p = p;
     f->tl = tl;
     double w0 = sqrt(x0);
@@ -201,8 +239,7 @@ static double tl_guess(cm_fwd *f, const cm_fwd_params *p, double omega0)
     double s = 0.0;
     int n = 720;
     double cyc = cm_engine_cycle_angle(f->e);
-    cm_fwd_params zero = *p;
-    f->p = &zero;
+    f->p = p; /* the harmonic torque has no mean over a cycle */
     for (int j = 0; j < n; j++)
         s += ext_torque(f, f->e->tooth0 + cyc * j / n);
     return -s / n + p->b * omega0;

@@ -156,6 +156,7 @@ static void usage(FILE *fp)
             "      --warmup N             cycles simulated before recording (default 10)\n"
             "  -s, --seed N               random seed (default 1)\n"
             "      --pitch-error DEG      std of each tooth edge's position (default 0.005)\n"
+            "      --wheel-seed N         random seed of the tooth wheel's errors (default 1)\n"
             "      --clock HZ             pulse-timer clock (default 10e6)\n"
             "      --pressure-noise MPA   std of transducer noise (default 0.01)\n"
             "      --fuel-cov X           cycle-to-cycle std of fuel, relative (default 0.01)\n"
@@ -204,7 +205,7 @@ int main(int argc, char **argv)
 {
     enum {
         O_RPM = 256, O_LOAD, O_FUEL, O_MISFIRE, O_WARMUP, O_PITCH, O_CLOCK, O_PNOISE, O_COV,
-        O_SOC, O_SHAFT, O_CRANK, O_JD, O_STIFF, O_NOCTL, O_NOP
+        O_SOC, O_SHAFT, O_CRANK, O_JD, O_STIFF, O_NOCTL, O_NOP, O_WHEEL
     };
     static const struct option opts[] = {
         {"engine", required_argument, NULL, 'e'},
@@ -216,6 +217,7 @@ int main(int argc, char **argv)
         {"warmup", required_argument, NULL, O_WARMUP},
         {"seed", required_argument, NULL, 's'},
         {"pitch-error", required_argument, NULL, O_PITCH},
+        {"wheel-seed", required_argument, NULL, O_WHEEL},
         {"clock", required_argument, NULL, O_CLOCK},
         {"pressure-noise", required_argument, NULL, O_PNOISE},
         {"fuel-cov", required_argument, NULL, O_COV},
@@ -232,7 +234,7 @@ int main(int argc, char **argv)
     const char *engine_arg = "ddc-6v92ta", *fuel_arg = NULL;
     const char *misfire[CM_MAX_CYL];
     int nmisfire = 0, stiff = 0, noctl = 0, nop = 0, c;
-    double rpm = 1200, load = 990, cycles = 20, warmup = 10, seed = 1, pitch = 0.005;
+    double rpm = 1200, load = 990, cycles = 20, warmup = 10, seed = 1, pitch = 0.005, wseed = 1;
     double clock = 10e6, pnoise = 0.01, cov = 0.01, socj = 0.2, shaft_hz = 12, crank_hz = 800;
     double jd = NAN;
 
@@ -256,6 +258,7 @@ int main(int argc, char **argv)
         case O_WARMUP: dst = &warmup, lo = 0, hi = 1e5; break;
         case 's': dst = &seed, lo = 0, hi = 4294967295.0; break;
         case O_PITCH: dst = &pitch, lo = 0, hi = 1; break;
+        case O_WHEEL: dst = &wseed, lo = 0, hi = 4294967295.0; break;
         case O_CLOCK: dst = &clock, lo = 1e4, hi = 1e12; break;
         case O_PNOISE: dst = &pnoise, lo = 0, hi = 10; break;
         case O_COV: dst = &cov, lo = 0, hi = 0.5; break;
@@ -275,7 +278,8 @@ int main(int argc, char **argv)
         }
         if (dst && parse_num(optarg, lo, hi, dst))
             return bad_value(argv[optind - 1], optarg);
-        if ((dst == &cycles || dst == &warmup || dst == &seed) && *dst != floor(*dst))
+        if ((dst == &cycles || dst == &warmup || dst == &seed || dst == &wseed) &&
+            *dst != floor(*dst))
             return bad_value(argv[optind - 1], optarg);
     }
     if (argc - optind != 1) {
@@ -328,10 +332,14 @@ int main(int argc, char **argv)
         s->ring[r].p = calloc((size_t)s->np * (size_t)e->ncyl, sizeof(double));
     s->made = -1;
 
-    /* the toothed wheel: edge position errors, edge 0 is the reference */
+    /* the toothed wheel: edge position errors, edge 0 is the reference. The wheel has its
+     * own seed: one test cell's runs share one flywheel, as on a real test bed. */
     double *perr = calloc((size_t)e->teeth, sizeof *perr);
+    gsl_rng *wrng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(wrng, (unsigned long)wseed);
     for (int k = 1; k < e->teeth; k++)
-        perr[k] = pitch * M_PI / 180 * gsl_ran_gaussian(s->rng, 1.0);
+        perr[k] = pitch * M_PI / 180 * gsl_ran_gaussian(wrng, 1.0);
+    gsl_rng_free(wrng);
     double counter_phase = gsl_rng_uniform(s->rng);
 
     /* the drive line: J_E of the engine file is crank + flywheel; the crank's own share
@@ -387,8 +395,8 @@ int main(int argc, char **argv)
     }
     fprintf(fs, "# engine: %s\n# clock_hz: %.0f\n# rpm: %g\n# load_Nm: %g\n", ename, clock,
             rpm, load);
-    fprintf(fs, "# source: crankmon-sim %s, seed %.0f\ncycle,tooth,ticks\n", PACKAGE_VERSION,
-            seed);
+    fprintf(fs, "# source: crankmon-sim %s, seed %.0f, wheel seed %.0f\ncycle,tooth,ticks\n",
+            PACKAGE_VERSION, seed, wseed);
     if (fp) {
         fprintf(fp, "# engine: %s\ncycle,theta_deg", ename);
         for (int i = 0; i < e->ncyl; i++)
@@ -399,6 +407,12 @@ int main(int argc, char **argv)
             load);
     fprintf(ft, "# JE_kgm2: %.6g\n# dyno_inertia_kgm2: %.6g\n# rigid_inertia_kgm2: %.6g\n",
             dp.jc + dp.jf, dp.jd, dp.jc + dp.jf + dp.jd);
+    /* the inertia a rigid model sees at the flywheel at the firing frequency: the crank-
+     * flywheel coupling amplifies by 1 / (1 - (f / f1)^2), the shaft to the dynamometer
+     * takes k2 / w^2 off (MODEL.md: a rigid identification cannot tell these apart) */
+    double wfire = wset * e->ncyl * 2.0 / e->strokes;
+    double r1 = wfire / (2 * M_PI * crank_hz);
+    fprintf(ft, "# JE_firing_kgm2: %.6g\n", (dp.jc + dp.jf) * (1 - r1 * r1) - dp.k2 / (wfire * wfire));
     fprintf(ft, "# heat_J: %.2f\n", s->cp.q_nom);
     fprintf(ft, "cycle,cylinder,label,fuel,soc_deg,pmax_MPa,thpk_deg,imep_MPa\n");
 

@@ -1,0 +1,22 @@
+/* commands.h — the command language of FORMATS.md §5. One parser serves the prompt, -c,
+ * -x and `source`: a line is parsed once, here, wherever it came from. */
+#ifndef CM_COMMANDS_H
+#define CM_COMMANDS_H
+
+#include "console/session.h"
+
+/* Run one line. where/line name its origin for messages ("FILE:LINE: ..."; line 0 for -c
+ * or the prompt). 0 on success (or an empty line), -1 after saying why on one line; a
+ * failing command changes nothing. */
+int cm_cmd_exec(cm_session *s, const char *text, const char *where, long line);
+/* Run every line of a file, stopping at the first that fails (-1). */
+int cm_cmd_file(cm_session *s, const char *path);
+/* Command names, NULL-terminated (tab completion). */
+const char *const *cm_cmd_names(void);
+/* Words that may follow a command (tab completion), NULL-terminated, or NULL. */
+const char *const *cm_cmd_args(const char *command);
+
+/* The report of thesis tables 4.1-4.3 for the session's recording (report.c). */
+int cm_report(cm_session *s, const char *where, long line);
+
+#endif

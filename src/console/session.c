@@ -1,0 +1,95 @@
+/* session.c — the engine, the settings, and one pass over a recording. */
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+#include <sysexits.h>
+
+#include "console/session.h"
+#include "io/diag.h"
+#include "io/engine_ini.h"
+
+int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
+{
+    memset(s, 0, sizeof *s);
+    cm_engine_path(engine_arg, s->engine_path, sizeof s->engine_path);
+    if (cm_engine_load(s->engine_path, &s->engine))
+        return -1;
+    const char *b = strrchr(s->engine_path, '/');
+    snprintf(s->engine_name, sizeof s->engine_name, "%s", b ? b + 1 : s->engine_path);
+    size_t n = strlen(s->engine_name);
+    if (n > 4 && strcmp(s->engine_name + n - 4, ".ini") == 0)
+        s->engine_name[n - 4] = '\0';
+    snprintf(s->recpath, sizeof s->recpath, "%s", recpath);
+    cm_settings_defaults(&s->engine, &s->settings);
+    return 0;
+}
+
+void cm_say(cm_session *s, const char *fmt, ...)
+{
+    char line[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(line, sizeof line, fmt, ap);
+    va_end(ap);
+    if (s->say)
+        s->say(s->say_ctx, line);
+    else
+        puts(line);
+}
+
+int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void *ctx,
+                   cm_rec_counts *counts)
+{
+    int st;
+    memset(counts, 0, sizeof *counts);
+    cm_rec *rec = cm_rec_open(s->recpath, &s->engine, 0, &st);
+    if (!rec)
+        return -st;
+    int status = 0, checked = 0;
+    const cm_cycle *cy;
+    for (int i = 0; i < n; i++)
+        cm_analysis_reset(an[i]);
+    for (;;) {
+        int rc = cm_rec_next(rec, &cy);
+        const cm_meta *m = cm_rec_meta(rec);
+        if (!checked && m->engine[0]) {
+            checked = 1;
+            if (strcmp(m->engine, s->engine_name) != 0)
+                cm_diag(cm_rec_speed_path(rec), 0,
+                        "recorded on engine '%s', analysed as '%s' (option --engine)", m->engine,
+                        s->engine_name);
+        }
+        if (rc == CM_REC_END)
+            break;
+        if (rc < 0) {
+            status = -rc;
+            break;
+        }
+        int stop = 0;
+        for (int i = 0; i < n && !stop; i++) {
+            cm_result r;
+            if (!cm_analysis_cycle(an[i], cy->cycle, cy->omega, cy->has_p ? cy->p : NULL,
+                                   cy->rpm, &r))
+                continue;
+            if (r.why && i == 0)
+                cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no identification: %s",
+                        cy->cycle, r.why);
+            stop = fn(ctx, i, &r, cy);
+        }
+        if (stop) {
+            status = stop;
+            break;
+        }
+    }
+    *counts = *cm_rec_counts_get(rec);
+    if (counts->skipped || counts->pressure_bad)
+        cm_diag(cm_rec_speed_path(rec), 0,
+                "%ld cycles analysed, %ld skipped as bad, %ld without pressures", counts->cycles,
+                counts->skipped, counts->pressure_bad);
+    if (status == 0 && counts->cycles == 0) {
+        cm_diag(cm_rec_speed_path(rec), 0, "no whole cycle to analyse");
+        status = EX_DATAERR;
+    }
+    cm_rec_close(rec);
+    return status;
+}

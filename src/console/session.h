@@ -1,0 +1,39 @@
+/* session.h — what the console and the batch mode share: the engine, the recording, the
+ * settings a technician changes with commands, and where command output goes. */
+#ifndef CM_SESSION_H
+#define CM_SESSION_H
+
+#include "io/recording.h"
+#include "io/results.h"
+#include "lib/analysis.h"
+
+typedef void (*cm_say_fn)(void *ctx, const char *line);
+
+typedef struct cm_session {
+    cm_engine engine;
+    char engine_path[4096];
+    char engine_name[4096];
+    char recpath[4096];
+    cm_settings settings; /* applied to the analysis from the next cycle */
+    int quit;             /* a quit command was given */
+    int reported;         /* a report was printed */
+    int source_depth;
+    cm_say_fn say;        /* one line of command output (no newline) */
+    void *say_ctx;
+} cm_session;
+
+/* Load the engine (reports errors; -1 on failure) and take default settings. */
+int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath);
+/* printf-like output through s->say. */
+void cm_say(cm_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Called with each window's result by cm_session_run; nonzero stops the run. */
+typedef int (*cm_result_fn)(void *ctx, int which, const cm_result *r, const cm_cycle *last);
+
+/* Read the session's recording through n analyses (each with its own settings) and hand
+ * every result to fn. Returns 0 or an exit status (sysexits.h); *counts gets the reader's
+ * counts. */
+int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void *ctx,
+                   cm_rec_counts *counts);
+
+#endif
