@@ -14,12 +14,15 @@ src_libcrankmon_a_SOURCES = \
 	src/lib/analysis.c src/lib/analysis.h \
 	src/lib/deriv.c src/lib/deriv.h \
 	src/lib/ident.c src/lib/ident.h \
+	src/lib/recon.c src/lib/recon.h \
+	src/lib/fdi.c src/lib/fdi.h \
 	src/io/diag.c src/io/diag.h \
 	src/io/lines.c src/io/lines.h \
 	src/io/csv.c src/io/csv.h \
 	src/io/engine_ini.c src/io/engine_ini.h \
 	src/io/recording.c src/io/recording.h \
-	src/io/results.c src/io/results.h
+	src/io/results.c src/io/results.h \
+	src/io/statefile.c src/io/statefile.h
 
 LIBCM = src/libcrankmon.a $(GSL_LIBS) $(INIH_LIBS) -lm
 
@@ -28,7 +31,7 @@ bin_PROGRAMS = src/crankmon src/crankmon-sim
 src_crankmon_SOURCES = src/crankmon.c \
 	src/console/session.c src/console/session.h \
 	src/console/commands.c src/console/commands.h \
-	src/console/report.c
+	src/console/report.c src/console/calibrate.c
 src_crankmon_LDADD = $(LIBCM)
 src_crankmon_sim_SOURCES = src/sim/crankmon-sim.c \
 	src/sim/cylinder.c src/sim/cylinder.h \
@@ -93,7 +96,7 @@ tests_test_ident_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
-SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh
+SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sysexits.h>
+#include <unistd.h>
 
 #include <gsl/gsl_errno.h>
 
@@ -33,13 +34,16 @@ static void usage(FILE *fp)
             "  -b, --batch               no screen: analyse, write results, exit\n"
             "  -o, --output FILE         results per cycle ('-' = standard output, the default)\n"
             "      --format csv|json     results as CSV (default) or JSON lines\n"
+            "      --baseline FILE       healthy baseline written by 'baseline save'\n"
+            "      --calibration FILE    drive-line calibration written by 'calibrate save'\n"
             "  -c, --command CMD         run one command first (repeatable)\n"
             "  -x, --command-file FILE   run the commands in FILE first (repeatable)\n"
             "  -h, --help                show this help and exit\n"
             "  -V, --version             show the version and exit\n"
             "\n"
             "Commands (crankmon -b -c help): estimator, lambda, gain, average, orders, form,\n"
-            "show, report, source, help, quit.\n"
+            "template, baseline, calibrate, threshold, export, show, report, source, help,\n"
+            "quit.\n"
             "\n"
             "Exit status: 0 success, 64 usage error, 65 bad data or a failing command that\n"
             "stopped the run, 66 input not found, 74 I/O error, 78 bad engine file.\n"
@@ -48,7 +52,11 @@ static void usage(FILE *fp)
 }
 
 struct batch {
+    cm_session *s;
+    cm_analysis *an;
     cm_out *out;
+    cm_atomic pexp;
+    int pexp_open;
 };
 
 static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *last)
@@ -56,7 +64,12 @@ static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *l
     (void)which;
     (void)last;
     struct batch *b = ctx;
-    return cm_out_row(b->out, r) ? EX_IOERR : 0;
+    if (cm_out_row(b->out, r))
+        return EX_IOERR;
+    if (b->pexp_open && r->recon_ok &&
+        cm_pressure_rows(b->pexp.fp, &b->s->engine, r->cycle, cm_recon_pressure(cm_analysis_recon(b->an))))
+        return EX_IOERR;
+    return cm_session_after_window(b->s, b->an, r) ? EX_IOERR : 0;
 }
 
 int main(int argc, char **argv)
@@ -66,12 +79,14 @@ int main(int argc, char **argv)
         {"batch", no_argument, NULL, 'b'},
         {"output", required_argument, NULL, 'o'},
         {"format", required_argument, NULL, 'F'},
+        {"baseline", required_argument, NULL, 'B'},
+        {"calibration", required_argument, NULL, 'C'},
         {"command", required_argument, NULL, 'c'},
         {"command-file", required_argument, NULL, 'x'},
         {"help", no_argument, NULL, 'h'},
         {"version", no_argument, NULL, 'V'},
         {NULL, 0, NULL, 0}};
-    const char *engine_arg = DEFAULT_ENGINE, *output = NULL;
+    const char *engine_arg = DEFAULT_ENGINE, *output = NULL, *basefile = NULL, *calfile = NULL;
     struct {
         int file;
         const char *text;
@@ -100,6 +115,12 @@ int main(int argc, char **argv)
                 fprintf(stderr, "crankmon: --format: '%s' is not csv or json\n", optarg);
                 return EX_USAGE;
             }
+            break;
+        case 'B':
+            basefile = optarg;
+            break;
+        case 'C':
+            calfile = optarg;
             break;
         case 'c':
         case 'x':
@@ -142,6 +163,19 @@ int main(int argc, char **argv)
     static cm_session s;
     if (cm_session_init(&s, engine_arg, recpath))
         return EX_CONFIG;
+    if (basefile && cm_baseline_load(basefile, &s.engine, s.engine_name, &s.baseline))
+        return access(basefile, R_OK) ? EX_NOINPUT : EX_DATAERR;
+    if (calfile) {
+        cm_settings ns = s.settings;
+        const char *why;
+        if (cm_calib_load(calfile, &s.engine, s.engine_name, &s.calib, &ns.tpl))
+            return access(calfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
+        if (cm_settings_check(&s.engine, &ns, &why)) {
+            cm_diag(calfile, 0, "%s", why);
+            return EX_DATAERR;
+        }
+        s.settings = ns;
+    }
     for (int i = 0; i < ncmds && !s.quit; i++) {
         int rc = cmds[i].file ? cm_cmd_file(&s, cmds[i].text)
                               : cm_cmd_exec(&s, cmds[i].text, "crankmon: -c", 0);
@@ -150,26 +184,48 @@ int main(int argc, char **argv)
     }
     if (s.quit)
         return 0;
-    /* a report is the answer asked for; results per cycle then only where -o says */
-    if (s.reported && !output)
+    if (!output && s.export_results[0])
+        output = s.export_results;
+    /* a report or a calibration is the answer asked for; results per cycle then only where
+     * -o or export says */
+    if ((s.reported || s.calibrated) && !output && !s.export_pressure[0] && !s.learn_pending)
         return 0;
 
     cm_analysis *an = cm_analysis_alloc(&s.engine);
-    if (!an || cm_analysis_set(an, &s.settings)) {
+    if (!an || cm_session_prepare(&s, an)) {
         fprintf(stderr, "crankmon: cannot set up the analysis\n");
         cm_analysis_free(an);
         return EX_SOFTWARE;
     }
     struct batch b;
-    b.out = cm_out_open(output ? output : "-", format);
+    memset(&b, 0, sizeof b);
+    b.s = &s;
+    b.an = an;
+    b.out = cm_out_open(output ? output : "-", format, &s.engine);
     if (!b.out) {
         cm_analysis_free(an);
         return EX_IOERR;
+    }
+    if (s.export_pressure[0]) {
+        if (cm_atomic_open(&b.pexp, s.export_pressure)) {
+            cm_out_close(b.out);
+            cm_analysis_free(an);
+            return EX_IOERR;
+        }
+        b.pexp_open = 1;
+        cm_pressure_header(b.pexp.fp, &s.engine, s.engine_name);
     }
     cm_rec_counts k;
     int status = cm_session_run(&s, &an, 1, write_row, &b, &k);
     if (cm_out_close(b.out) && status == 0)
         status = EX_IOERR;
+    if (b.pexp_open && cm_atomic_commit(&b.pexp) && status == 0)
+        status = EX_IOERR;
+    if (s.baseline_save[0]) {
+        cm_diag(s.baseline_save, 0, "baseline not saved: the run ended before it was learned");
+        if (status == 0)
+            status = EX_DATAERR;
+    }
     cm_analysis_free(an);
     return status;
 }

@@ -70,9 +70,10 @@ done
 # a healthy engine raises no identification flag
 run_cm -b -o "$T/h.csv" "$T/h"
 check "healthy: no ident_flag" test "$(awk -F, 'NR > 1 && $NF == 1' "$T/h.csv" | wc -l)" -eq 0
-# the report needs pressures
+# without pressures the report has no identification, only the reconstruction
 rm "$T/h/pressure.csv"
 run_cm -b -c report "$T/h"
-expect_status 65 "report without pressures"
-expect_err "report: no window with pressures" "report without pressures"
+expect_status 0 "report without pressures"
+check "report without pressures: says so" grep -q 'no pressures: no identification' "$T/out"
+check "report without pressures: table 5.1" grep -q 'Table 5.1' "$T/out"
 summary

@@ -11,6 +11,7 @@
 #include "console/commands.h"
 #include "io/diag.h"
 #include "io/lines.h"
+#include "io/statefile.h"
 
 #define MAXW 16
 
@@ -160,6 +161,11 @@ static void show_params(cm_session *s)
     cm_say(s, "form       %s", cm_form_name(id->form));
     cm_say(s, "orders     %g (derivative cut-off, engine orders)", st->deriv_orders);
     cm_say(s, "average    %d cycles", st->average);
+    cm_say(s, "template   w %g, pmax %g MPa, p0 %g MPa, peak %s%g deg", st->tpl.w,
+           st->tpl.pmax / 1e6, st->tpl.p0 / 1e6, st->tpl.estimate_peak ? "estimated from " : "",
+           st->tpl.peak * 180 / M_PI);
+    cm_say(s, "threshold  %g", st->k);
+    cm_say(s, "calibration %s", s->calib.m ? "loaded" : "none");
 }
 
 static void show_engine(cm_session *s)
@@ -173,16 +179,33 @@ static void show_engine(cm_session *s)
         cm_say(s, "  %d %-4s   phase %6.1f deg", i + 1, e->label[i], e->phase[i] * 180 / M_PI);
 }
 
+static void show_faults(cm_session *s)
+{
+    const cm_baseline *b = &s->baseline;
+    if (b->windows)
+        cm_say(s, "baseline   learned from %ld windows at %.0f rpm", b->windows, b->rpm);
+    else
+        cm_say(s, "baseline   the engine file's: mu %g, sigma %g", s->engine.base.mu,
+               s->engine.base.sigma);
+    cm_say(s, "threshold  faulty below mu - %g s, s = sqrt(sd^2 + %g^2)", s->settings.k,
+           b->floor);
+    for (int i = 0; i < b->n; i++)
+        cm_say(s, "  %d %-4s   mu %.4f  sd %.4f  limit %.4f", i + 1, s->engine.label[i], b->mu[i],
+               b->sd[i], b->mu[i] - s->settings.k * sqrt(b->sd[i] * b->sd[i] + b->floor * b->floor));
+}
+
 static int c_show(struct ctx *c, int argc, char **argv)
 {
-    if (want(c, argc, 0, 1, "show [params|engine]"))
+    if (want(c, argc, 0, 1, "show [params|engine|faults]"))
         return -1;
     if (argc == 1 || strcmp(argv[1], "params") == 0)
         show_params(c->s);
     else if (strcmp(argv[1], "engine") == 0)
         show_engine(c->s);
+    else if (strcmp(argv[1], "faults") == 0)
+        show_faults(c->s);
     else
-        return fail(c, "show: '%s' is not params or engine", argv[1]);
+        return fail(c, "show: '%s' is not params, engine or faults", argv[1]);
     return 0;
 }
 
@@ -212,11 +235,152 @@ static int c_quit(struct ctx *c, int argc, char **argv)
     return 0;
 }
 
+static int c_baseline(struct ctx *c, int argc, char **argv)
+{
+    cm_session *s = c->s;
+    const char *usage = "baseline learn N | set MU SIGMA | floor X | save FILE | load FILE";
+    if (argc < 2)
+        return fail(c, "usage: %s", usage);
+    if (strcmp(argv[1], "learn") == 0) {
+        double v;
+        if (want(c, argc, 2, 2, usage) || number(c, "baseline learn", argv[2], &v))
+            return -1;
+        if (v != floor(v) || v < 2 || v > 1e6)
+            return fail(c, "baseline learn: %s is not a whole number of windows from 2", argv[2]);
+        s->learn_pending = (long)v;
+        cm_say(s, "baseline: learning from the next %ld windows", s->learn_pending);
+        return 0;
+    }
+    if (strcmp(argv[1], "set") == 0) {
+        double mu, sd;
+        if (want(c, argc, 3, 3, usage) || number(c, "baseline set", argv[2], &mu) ||
+            number(c, "baseline set", argv[3], &sd))
+            return -1;
+        if (!(mu > 0 && mu < 10) || !(sd > 0 && sd < mu))
+            return fail(c, "baseline set: need 0 < SIGMA < MU < 10");
+        cm_baseline b;
+        cm_baseline_defaults(&s->engine, &b);
+        for (int i = 0; i < b.n; i++)
+            b.sd[i] = sd / mu;
+        s->baseline = b;
+        s->learn_pending = 0;
+        return 0;
+    }
+    if (strcmp(argv[1], "floor") == 0) {
+        double v;
+        if (want(c, argc, 2, 2, usage) || number(c, "baseline floor", argv[2], &v))
+            return -1;
+        if (!(v >= 0 && v <= 1))
+            return fail(c, "baseline floor: %s is not a relative spread from 0 to 1", argv[2]);
+        s->baseline.floor = v;
+        return 0;
+    }
+    if (strcmp(argv[1], "save") == 0) {
+        if (want(c, argc, 2, 2, usage))
+            return -1;
+        if (s->learn_pending > 0) {
+            snprintf(s->baseline_save, sizeof s->baseline_save, "%s", argv[2]);
+            cm_say(s, "baseline: saved to %s once learned", argv[2]);
+            return 0;
+        }
+        return cm_baseline_save(argv[2], &s->engine, s->engine_name, &s->baseline,
+                                s->settings.average)
+                   ? fail(c, "baseline save: not saved")
+                   : 0;
+    }
+    if (strcmp(argv[1], "load") == 0) {
+        cm_baseline b;
+        if (want(c, argc, 2, 2, usage))
+            return -1;
+        if (cm_baseline_load(argv[2], &s->engine, s->engine_name, &b))
+            return fail(c, "baseline load: not loaded");
+        s->baseline = b;
+        s->learn_pending = 0;
+        return 0;
+    }
+    return fail(c, "usage: %s", usage);
+}
+
+static int c_calibrate(struct ctx *c, int argc, char **argv)
+{
+    cm_session *s = c->s;
+    const char *usage = "calibrate save FILE | load FILE";
+    if (want(c, argc, 2, 2, usage))
+        return -1;
+    if (strcmp(argv[1], "save") == 0)
+        return cm_calibrate(s, argv[2], c->where, c->line);
+    if (strcmp(argv[1], "load") == 0) {
+        cm_calib cal;
+        cm_settings ns = s->settings;
+        if (cm_calib_load(argv[2], &s->engine, s->engine_name, &cal, &ns.tpl))
+            return fail(c, "calibrate load: not loaded");
+        if (apply(c, "calibrate load", &ns))
+            return -1;
+        s->calib = cal;
+        return 0;
+    }
+    return fail(c, "usage: %s", usage);
+}
+
+static int c_threshold(struct ctx *c, int argc, char **argv)
+{
+    cm_settings ns = c->s->settings;
+    if (want(c, argc, 1, 1, "threshold K (faulty below mu - K sd)") ||
+        number(c, "threshold", argv[1], &ns.k))
+        return -1;
+    return apply(c, "threshold", &ns);
+}
+
+static int c_template(struct ctx *c, int argc, char **argv)
+{
+    cm_settings ns = c->s->settings;
+    const char *usage = "template w X | pmax MPA | p0 MPA | peak DEG|auto";
+    double v;
+    if (want(c, argc, 2, 2, usage))
+        return -1;
+    if (strcmp(argv[1], "peak") == 0 && strcmp(argv[2], "auto") == 0) {
+        ns.tpl.estimate_peak = 1;
+        return apply(c, "template", &ns);
+    }
+    if (number(c, "template", argv[2], &v))
+        return -1;
+    if (strcmp(argv[1], "w") == 0)
+        ns.tpl.w = v;
+    else if (strcmp(argv[1], "pmax") == 0)
+        ns.tpl.pmax = v * 1e6;
+    else if (strcmp(argv[1], "p0") == 0)
+        ns.tpl.p0 = v * 1e6;
+    else if (strcmp(argv[1], "peak") == 0) {
+        ns.tpl.peak = v * M_PI / 180;
+        ns.tpl.estimate_peak = 0;
+    } else
+        return fail(c, "usage: %s", usage);
+    return apply(c, "template", &ns);
+}
+
+static int c_export(struct ctx *c, int argc, char **argv)
+{
+    const char *usage = "export results|pressure FILE";
+    if (want(c, argc, 2, 2, usage))
+        return -1;
+    char *dst = strcmp(argv[1], "results") == 0    ? c->s->export_results
+                : strcmp(argv[1], "pressure") == 0 ? c->s->export_pressure
+                                                   : NULL;
+    if (!dst)
+        return fail(c, "usage: %s", usage);
+    snprintf(dst, 4096, "%s", argv[2]);
+    return 0;
+}
+
 static int c_help(struct ctx *c, int argc, char **argv);
 
 static const char *const est_args[] = {"sls", "ge", "lsef", NULL};
-static const char *const show_args[] = {"params", "engine", NULL};
+static const char *const show_args[] = {"params", "engine", "faults", NULL};
 static const char *const form_args[] = {"speed", "energy", "torque", NULL};
+static const char *const baseline_args[] = {"learn", "set", "floor", "save", "load", NULL};
+static const char *const calibrate_args[] = {"save", "load", NULL};
+static const char *const template_args[] = {"w", "pmax", "p0", "peak", NULL};
+static const char *const export_args[] = {"results", "pressure", NULL};
 
 static const struct cmd cmds[] = {
     {"estimator", "estimator sls | ge [normalised|plain] | lsef [discrete|bounded]",
@@ -228,8 +392,19 @@ static const struct cmd cmds[] = {
     {"orders", "orders X", "cut-off of the speed derivative, in engine orders", c_orders, NULL},
     {"form", "form speed|energy|torque", "regression of the identification", c_form,
      form_args},
-    {"show", "show [params|engine]", "the settings, or the engine description", c_show,
-     show_args},
+    {"template", "template w X | pmax MPA | p0 MPA | peak DEG|auto",
+     "the pressure template; peak auto estimates its angle", c_template, template_args},
+    {"baseline", "baseline learn N | set MU SIGMA | floor X | save FILE | load FILE",
+     "the healthy baseline of the fault decision", c_baseline, baseline_args},
+    {"calibrate", "calibrate save FILE | load FILE",
+     "drive-line calibration, learned from a run with pressures", c_calibrate,
+     calibrate_args},
+    {"threshold", "threshold K", "a cylinder is faulty below its baseline mean - K sd",
+     c_threshold, NULL},
+    {"export", "export results|pressure FILE",
+     "write the results, or the reconstructed pressures, to FILE", c_export, export_args},
+    {"show", "show [params|engine|faults]", "the settings, the engine, or the baseline",
+     c_show, show_args},
     {"report", "report", "thesis tables 4.1-4.3 for the recording, all three estimators",
      c_report, NULL},
     {"source", "source FILE", "run the commands in FILE", c_source, NULL},

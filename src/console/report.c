@@ -10,12 +10,34 @@ struct acc {
     long n, nfail;
     double je, je2, jm, js, ts, tc, rms, rsr, rms0, rsr0, rpm;
     long ncyc;
+    /* reconstruction (the same for every estimator: kept in acc[0]) */
+    long nr, nrp, faults[CM_MAX_CYL + 1];
+    double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL];
+    double tp_rms, tp_rsr, p_rms, p_rsr, fitpk;
 };
 
 static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *last)
 {
     (void)last;
     struct acc *a = (struct acc *)ctx + which;
+    if (which == 0 && r->recon_ok) {
+        a->nr++;
+        for (int i = 0; i < r->ncyl; i++) {
+            a->dp[i] += r->dp[i];
+            a->pmax[i] += r->pmax[i];
+            a->thpk[i] += r->thpk[i];
+            a->imep[i] += r->imep[i];
+        }
+        if (r->fault >= 0)
+            a->faults[r->fault]++;
+        if (isfinite(r->tp_rms)) {
+            a->nrp++;
+            a->tp_rms += r->tp_rms;
+            a->tp_rsr += r->tp_rsr;
+            a->p_rms += r->p_rms;
+            a->p_rsr += r->p_rsr;
+        }
+    }
     if (r->estimator < 0)
         return 0;
     if (!isfinite(r->je)) {
@@ -45,10 +67,11 @@ int cm_report(cm_session *s, const char *where, long line)
     memset(acc, 0, sizeof acc);
     int status = 0;
     for (int i = 0; i < 3; i++) {
-        cm_settings st = s->settings;
-        st.ident.estimator = i; /* CM_EST_SLS, CM_EST_GE, CM_EST_LSEF */
+        cm_session one = *s; /* the session's calibration and baseline, another estimator */
+        one.settings.ident.estimator = i; /* CM_EST_SLS, CM_EST_GE, CM_EST_LSEF */
+        one.learn_pending = 0;
         an[i] = cm_analysis_alloc(&s->engine);
-        if (!an[i] || cm_analysis_set(an[i], &st)) {
+        if (!an[i] || cm_session_prepare(&one, an[i])) {
             cm_diag(where, line, "report: cannot set up the analysis");
             status = -1;
             goto out;
@@ -60,8 +83,8 @@ int cm_report(cm_session *s, const char *where, long line)
         status = -1;
         goto out;
     }
-    if (acc[0].n + acc[1].n + acc[2].n == 0) {
-        cm_diag(where, line, "report: no window with pressures: identification needs them");
+    if (acc[0].n + acc[1].n + acc[2].n + acc[0].nr == 0) {
+        cm_diag(where, line, "report: no window could be analysed");
         status = -1;
         goto out;
     }
@@ -73,6 +96,11 @@ int cm_report(cm_session *s, const char *where, long line)
            cm_form_name(st->ident.form));
     cm_say(s, "mean speed %.1f rpm; lambda %g; gain %g", acc[2].rpm / fmax(1, (double)acc[2].n),
            st->ident.lambda, st->ident.gain);
+    if (acc[0].n + acc[1].n + acc[2].n == 0) {
+        cm_say(s, "%s", "");
+        cm_say(s, "(no pressures: no identification, tables 4.1-4.3 left out)");
+        goto table51;
+    }
     cm_say(s, "%s", "");
     cm_say(s, "Table 4.1  Engine inertia J_E [kg m^2] (engine file: %.4f)", s->engine.je);
     cm_say(s, "%s", hdr);
@@ -107,6 +135,33 @@ int cm_report(cm_session *s, const char *where, long line)
     for (int i = 0; i < 3; i++)
         if (acc[i].nfail)
             cm_say(s, "%s: %ld windows without an estimate", cm_est_name(i), acc[i].nfail);
+table51:
+    if (acc[0].nr) {
+        const struct acc *a = &acc[0];
+        const cm_engine *e = &s->engine;
+        double n = (double)a->nr;
+        cm_say(s, "%s", "");
+        cm_say(s, "Table 5.1  Pressure variation dP from speed alone (%ld windows%s)", a->nr,
+               s->calib.m ? ", drive-line calibration applied" : "");
+        cm_say(s, "  cylinder        dP   pmax [MPa]  thpk [deg]  IMEP [MPa]");
+        for (int i = 0; i < e->ncyl; i++)
+            cm_say(s, "  %d %-4s     %7.4f   %9.3f   %9.2f   %9.4f", i + 1, e->label[i],
+                   a->dp[i] / n, a->pmax[i] / n / 1e6, a->thpk[i] / n * 180 / M_PI,
+                   a->imep[i] / n / 1e6);
+        char buf[512];
+        int len = snprintf(buf, sizeof buf, "  decision: healthy in %ld windows", a->faults[0]);
+        for (int i = 1; i <= e->ncyl; i++)
+            if (a->faults[i] && len < (int)sizeof buf)
+                len += snprintf(buf + len, sizeof buf - (size_t)len, ", %s faulty in %ld",
+                                e->label[i - 1], a->faults[i]);
+        cm_say(s, "%s", buf);
+        if (a->nrp) {
+            double m = (double)a->nrp;
+            cm_say(s, "  against the measured pressures: torque RMS %.1f N m (RSR %.1f %%), "
+                      "pressure RMS %.3f MPa (RSR %.1f %%)",
+                   a->tp_rms / m, a->tp_rsr / m, a->p_rms / m / 1e6, a->p_rsr / m);
+        }
+    }
     s->reported = 1;
 out:
     for (int i = 0; i < 3; i++)

@@ -21,6 +21,38 @@ int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
         s->engine_name[n - 4] = '\0';
     snprintf(s->recpath, sizeof s->recpath, "%s", recpath);
     cm_settings_defaults(&s->engine, &s->settings);
+    cm_baseline_defaults(&s->engine, &s->baseline);
+    return 0;
+}
+
+int cm_session_prepare(cm_session *s, cm_analysis *an)
+{
+    if (cm_analysis_set(an, &s->settings))
+        return -1;
+    *cm_analysis_baseline(an) = s->baseline;
+    cm_analysis_set_calibration(an, s->calib.m ? &s->calib : NULL);
+    if (s->learn_pending > 0) {
+        cm_baseline_learn(cm_analysis_baseline(an), s->learn_pending);
+        s->learn_pending = 0;
+    }
+    return 0;
+}
+
+int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r)
+{
+    cm_baseline *b = cm_analysis_baseline(an);
+    if (!r->baseline_done)
+        return 0;
+    s->baseline = *b;
+    cm_say(s, "baseline learned from %ld windows at %.0f rpm", b->windows, b->rpm);
+    if (s->baseline_save[0]) {
+        int rc = cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b,
+                                  s->settings.average);
+        if (rc == 0)
+            cm_say(s, "baseline saved to %s", s->baseline_save);
+        s->baseline_save[0] = '\0';
+        return rc;
+    }
     return 0;
 }
 

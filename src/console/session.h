@@ -5,6 +5,7 @@
 
 #include "io/recording.h"
 #include "io/results.h"
+#include "io/statefile.h"
 #include "lib/analysis.h"
 
 typedef void (*cm_say_fn)(void *ctx, const char *line);
@@ -15,8 +16,14 @@ typedef struct cm_session {
     char engine_name[4096];
     char recpath[4096];
     cm_settings settings; /* applied to the analysis from the next cycle */
+    cm_baseline baseline; /* of the fault decision */
+    long learn_pending;   /* baseline learn N: windows still to start learning from */
+    char baseline_save[4096]; /* baseline save FILE, waiting for the learning to end */
+    cm_calib calib;       /* drive-line calibration (m = 0: none) */
+    char export_results[4096], export_pressure[4096];
     int quit;             /* a quit command was given */
     int reported;         /* a report was printed */
+    int calibrated;       /* a calibration was learned */
     int source_depth;
     cm_say_fn say;        /* one line of command output (no newline) */
     void *say_ctx;
@@ -26,6 +33,13 @@ typedef struct cm_session {
 int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath);
 /* printf-like output through s->say. */
 void cm_say(cm_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Give an analysis the session's settings, baseline and calibration (and start a pending
+ * baseline learning in it); 0 or -1. */
+int cm_session_prepare(cm_session *s, cm_analysis *an);
+/* After each window of the session's main analysis: take a finished baseline back, and
+ * save it where 'baseline save' asked. 0 or -1 (save failed). */
+int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r);
 
 /* Called with each window's result by cm_session_run; nonzero stops the run. */
 typedef int (*cm_result_fn)(void *ctx, int which, const cm_result *r, const cm_cycle *last);

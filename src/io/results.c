@@ -9,35 +9,50 @@
 #include "diag.h"
 #include "results.h"
 
-enum { T_DBL, T_LONG, T_EST, T_FLAG };
+enum { T_DBL, T_LONG, T_EST, T_FLAG, T_CYL, T_LABEL };
 
 struct col {
-    const char *name;
+    const char *name; /* for T_CYL: the part before the cylinder number */
     size_t off;
     int type;
-    int prec; /* digits after the point */
+    int prec;     /* digits after the point */
+    double scale; /* SI -> file unit */
+    const char *suffix; /* T_CYL: the part after the cylinder number */
 };
 
 #define C(m) offsetof(cm_result, m)
+#define DEGREES (180.0 / M_PI)
 static const struct col cols[] = {
-    {"cycle", C(cycle), T_LONG, 0},
-    {"rpm", C(rpm), T_DBL, 2},
-    {"estimator", C(estimator), T_EST, 0},
-    {"JE_kgm2", C(je), T_DBL, 4},
-    {"Th_Nm", C(th), T_DBL, 1},
-    {"gamma_deg", C(gamma_deg), T_DBL, 1},
-    {"JE_mean_kgm2", C(je_mean), T_DBL, 4},
-    {"JE_std_kgm2", C(je_std), T_DBL, 4},
-    {"dw_rms", C(dw_rms), T_DBL, 5},
-    {"dw_rsr", C(dw_rsr), T_DBL, 2},
-    {"dw0_rms", C(dw0_rms), T_DBL, 5},
-    {"dw0_rsr", C(dw0_rsr), T_DBL, 2},
-    {"load_Nm", C(load_Nm), T_DBL, 1},
-    {"ident_flag", C(ident_flag), T_FLAG, 0},
+    {"cycle", C(cycle), T_LONG, 0, 1, ""},
+    {"rpm", C(rpm), T_DBL, 2, 1, ""},
+    {"estimator", C(estimator), T_EST, 0, 1, ""},
+    {"JE_kgm2", C(je), T_DBL, 4, 1, ""},
+    {"Th_Nm", C(th), T_DBL, 1, 1, ""},
+    {"gamma_deg", C(gamma_deg), T_DBL, 1, 1, ""},
+    {"JE_mean_kgm2", C(je_mean), T_DBL, 4, 1, ""},
+    {"JE_std_kgm2", C(je_std), T_DBL, 4, 1, ""},
+    {"dw_rms", C(dw_rms), T_DBL, 5, 1, ""},
+    {"dw_rsr", C(dw_rsr), T_DBL, 2, 1, ""},
+    {"dw0_rms", C(dw0_rms), T_DBL, 5, 1, ""},
+    {"dw0_rsr", C(dw0_rsr), T_DBL, 2, 1, ""},
+    {"load_Nm", C(load_Nm), T_DBL, 1, 1, ""},
+    {"ident_flag", C(ident_flag), T_FLAG, 0, 1, ""},
+    {"tp_rms", C(tp_rms), T_DBL, 1, 1, ""},
+    {"tp_rsr", C(tp_rsr), T_DBL, 2, 1, ""},
+    {"p_rms_MPa", C(p_rms), T_DBL, 4, 1e-6, ""},
+    {"p_rsr", C(p_rsr), T_DBL, 2, 1, ""},
+    {"peak_deg", C(peak), T_DBL, 2, DEGREES, ""},
+    {"dP", C(dp), T_CYL, 4, 1, ""},
+    {"pmax", C(pmax), T_CYL, 3, 1e-6, "_MPa"},
+    {"thpk", C(thpk), T_CYL, 2, DEGREES, "_deg"},
+    {"imep", C(imep), T_CYL, 4, 1e-6, "_MPa"},
+    {"fault", C(fault), T_FLAG, 0, 1, ""},
+    {"fault_label", C(fault), T_LABEL, 0, 1, ""},
 };
 #define NCOLS (sizeof cols / sizeof cols[0])
 
 struct cm_out {
+    const cm_engine *e;
     FILE *fp;
     char path[1024];
     int format, is_stdout, failed;
@@ -52,11 +67,23 @@ static int check(cm_out *o, int rc)
     return o->failed ? -1 : 0;
 }
 
-cm_out *cm_out_open(const char *path, int format)
+static int put_value(cm_out *o, const char *key, double v, int prec, const char *sep)
+{
+    int rc = o->format == CM_FMT_JSON ? fprintf(o->fp, "%s\"%s\":", sep, key)
+                                      : fprintf(o->fp, "%s", sep);
+    if (rc < 0)
+        return rc;
+    if (isfinite(v))
+        return fprintf(o->fp, "%.*f", prec, v);
+    return o->format == CM_FMT_JSON ? fputs("null", o->fp) : 0;
+}
+
+cm_out *cm_out_open(const char *path, int format, const cm_engine *e)
 {
     cm_out *o = calloc(1, sizeof *o);
     if (!o)
         return NULL;
+    o->e = e;
     o->format = format;
     snprintf(o->path, sizeof o->path, "%s", strcmp(path, "-") == 0 ? "(standard output)" : path);
     if (strcmp(path, "-") == 0) {
@@ -69,8 +96,15 @@ cm_out *cm_out_open(const char *path, int format)
     }
     if (format == CM_FMT_CSV) {
         int rc = 0;
-        for (size_t i = 0; i < NCOLS && rc >= 0; i++)
-            rc = fprintf(o->fp, "%s%s", i ? "," : "", cols[i].name);
+        for (size_t i = 0; i < NCOLS && rc >= 0; i++) {
+            if (cols[i].type != T_CYL) {
+                rc = fprintf(o->fp, "%s%s", i ? "," : "", cols[i].name);
+                continue;
+            }
+            for (int c = 0; c < e->ncyl && rc >= 0; c++) {
+                rc = fprintf(o->fp, ",%s%d%s", cols[i].name, c + 1, cols[i].suffix);
+            }
+        }
         if (rc >= 0)
             rc = fputc('\n', o->fp) == EOF ? -1 : 0;
         if (rc >= 0)
@@ -91,27 +125,41 @@ int cm_out_row(cm_out *o, const cm_result *r)
     for (size_t i = 0; i < NCOLS && rc >= 0; i++) {
         const struct col *c = &cols[i];
         const char *sep = i ? "," : "";
+        const char *p = (const char *)r + c->off;
+        if (c->type == T_CYL) {
+            for (int k = 0; k < o->e->ncyl && rc >= 0; k++) {
+                char name[64];
+                snprintf(name, sizeof name, "%s%d%s", c->name, k + 1, c->suffix);
+                rc = put_value(o, name, ((const double *)p)[k] * c->scale, c->prec, ",");
+            }
+            continue;
+        }
+        if (c->type == T_DBL) {
+            rc = put_value(o, c->name, *(const double *)p * c->scale, c->prec, sep);
+            continue;
+        }
         if (json)
             rc = fprintf(o->fp, "%s\"%s\":", sep, c->name);
         else
             rc = fprintf(o->fp, "%s", sep);
         if (rc < 0)
             break;
-        const char *p = (const char *)r + c->off;
+        if (c->type == T_LABEL) {
+            int f = *(const int *)p;
+            if (f > 0 && f <= o->e->ncyl)
+                rc = fprintf(o->fp, "%s%s%s", json ? "\"" : "", o->e->label[f - 1], json ? "\"" : "");
+            else if (json)
+                rc = fputs(f == 0 ? "\"\"" : "null", o->fp);
+            continue;
+        }
         if (c->type == T_LONG) {
             rc = fprintf(o->fp, "%ld", *(const long *)p);
         } else if (c->type == T_EST || c->type == T_FLAG) {
             int v = *(const int *)p;
             if (v >= 0 && c->type == T_EST)
-                rc = fprintf(o->fp, json ? "\"%s\"" : "%s", cm_est_name(v));
+                rc = fprintf(o->fp, "%s%s%s", json ? "\"" : "", cm_est_name(v), json ? "\"" : "");
             else if (v >= 0)
                 rc = fprintf(o->fp, "%d", v);
-            else if (json)
-                rc = fputs("null", o->fp);
-        } else {
-            double v = *(const double *)p;
-            if (isfinite(v))
-                rc = fprintf(o->fp, "%.*f", c->prec, v);
             else if (json)
                 rc = fputs("null", o->fp);
         }
@@ -134,4 +182,28 @@ int cm_out_close(cm_out *o)
         rc = check(o, -1);
     free(o);
     return rc;
+}
+
+void cm_pressure_header(FILE *fp, const cm_engine *e, const char *engine_name)
+{
+    fprintf(fp, "# engine: %s\n# source: crankmon, pressures reconstructed from speed\n",
+            engine_name);
+    fprintf(fp, "cycle,theta_deg");
+    for (int i = 0; i < e->ncyl; i++)
+        fprintf(fp, ",p%d_MPa", i + 1);
+    fputc('\n', fp);
+}
+
+int cm_pressure_rows(FILE *fp, const cm_engine *e, long cycle, const double *p)
+{
+    int np = cm_engine_cycle_points(e);
+    for (int j = 0; j < np; j++) {
+        if (fprintf(fp, "%ld,%.1f", cycle, j * e->pstep * 180 / M_PI) < 0)
+            return -1;
+        for (int i = 0; i < e->ncyl; i++)
+            fprintf(fp, ",%.4f", p[(size_t)i * np + j] / 1e6);
+        if (fputc('\n', fp) == EOF)
+            return -1;
+    }
+    return 0;
 }

@@ -28,6 +28,9 @@ struct cm_analysis {
     double *wsum, *psum, rpmsum;
     double *wavg, *pavg, *wmodel;
     double *bmeas, *bmodel; /* in the analysis band */
+    cm_recon *rc;
+    cm_baseline base;
+    cm_calib cal;
 };
 
 void cm_settings_defaults(const cm_engine *e, cm_settings *s)
@@ -39,6 +42,12 @@ void cm_settings_defaults(const cm_engine *e, cm_settings *s)
     s->ident_kstd = 3.0;
     s->je_ref = e->je;
     s->je_std_ref = NAN;
+    s->tpl.w = e->tpl.w;
+    s->tpl.pmax = e->tpl.pmax;
+    s->tpl.p0 = e->tpl.p0;
+    s->tpl.peak = e->tpl.peak;
+    s->tpl.estimate_peak = 1;
+    s->k = e->base.k;
 }
 
 int cm_settings_check(const cm_engine *e, const cm_settings *s, const char **why)
@@ -52,6 +61,14 @@ int cm_settings_check(const cm_engine *e, const cm_settings *s, const char **why
         *why = "the normalised gradient estimator's gain must be above 0 and below 2";
     else if (!(s->deriv_orders > 0 && s->deriv_orders * 2 < e->teeth))
         *why = "the derivative's cut-off must be above 0 and below half the teeth";
+    else if (s->deriv_orders * e->strokes < e->ncyl + 1)
+        *why = "the template fit needs more orders than cylinders / 2 in the analysis band";
+    else if (!(s->tpl.w > 0 && s->tpl.w <= 100) || !(s->tpl.pmax > 0 && s->tpl.pmax <= 100e6) ||
+             !(s->tpl.p0 >= 0 && s->tpl.p0 < s->tpl.pmax) ||
+             !(fabs(s->tpl.peak) <= M_PI / 2))
+        *why = "template: w in (0, 100], 0 < pmax <= 100 MPa, 0 <= p0 < pmax, |peak| <= 90 deg";
+    else if (!(s->k > 0 && s->k <= 100))
+        *why = "threshold: k must be above 0 and at most 100";
     return *why ? -1 : 0;
 }
 
@@ -70,6 +87,8 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->ws = a->deriv ? cm_series_alloc(a->deriv) : NULL;
     a->ys = a->deriv ? cm_series_alloc(a->deriv) : NULL;
     a->id = cm_ident_alloc(e, a->nteeth);
+    a->rc = cm_recon_alloc(e);
+    cm_baseline_defaults(e, &a->base);
     a->gJ = malloc(np * sizeof(double));
     a->gK = malloc(np * sizeof(double));
     a->tmid = malloc(nt * sizeof(double));
@@ -84,7 +103,7 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->bmodel = malloc(nt * sizeof(double));
     a->psum = malloc(pn * sizeof(double));
     a->pavg = malloc(pn * sizeof(double));
-    if (!a->fwd || !a->deriv || !a->ws || !a->ys || !a->id || !a->gJ || !a->gK || !a->tmid ||
+    if (!a->rc || !a->fwd || !a->deriv || !a->ws || !a->ys || !a->id || !a->gJ || !a->gK || !a->tmid ||
         !a->tq || !a->ygrid || !a->wdot || !a->yrow || !a->wsum || !a->wavg || !a->wmodel ||
         !a->bmeas || !a->bmodel || !a->psum || !a->pavg) {
         cm_analysis_free(a);
@@ -108,6 +127,7 @@ void cm_analysis_free(cm_analysis *a)
     cm_series_free(a->ys);
     cm_deriv_free(a->deriv);
     cm_ident_free(a->id);
+    cm_recon_free(a->rc);
     free(a->gJ);
     free(a->gK);
     free(a->tmid);
@@ -230,6 +250,62 @@ static void fwd_compare(cm_analysis *a, const cm_fwd_params *prm, double omega0,
         *load = -fr.tl;
 }
 
+/* From the window's speed alone (pressures only for the errors): template pressures and
+ * the fault decision. */
+static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
+{
+    cm_recon_result rr;
+    int n = a->e->ncyl;
+    res->ncyl = n;
+    res->fault = -1;
+    res->baseline_done = 0;
+    res->tp_rms = res->tp_rsr = res->p_rms = res->p_rsr = res->peak = NAN;
+    for (int i = 0; i < n; i++)
+        res->dp[i] = res->pmax[i] = res->thpk[i] = res->imep[i] = res->z[i] = NAN;
+    res->recon_ok = cm_recon_window(a->rc, a->deriv, &a->s.tpl, a->wavg, NAN,
+                                    a->cal.m ? &a->cal : NULL, p, &rr) == 0;
+    res->recon_why = rr.why;
+    if (!res->recon_ok)
+        return;
+    res->tp_rms = rr.tp_rms;
+    res->tp_rsr = rr.tp_rsr;
+    res->p_rms = rr.p_rms;
+    res->p_rsr = rr.p_rsr;
+    res->peak = rr.peak;
+    for (int i = 0; i < n; i++) {
+        res->dp[i] = rr.dp[i];
+        res->pmax[i] = rr.pmax[i];
+        res->thpk[i] = rr.thpk[i];
+        res->imep[i] = rr.imep[i];
+    }
+    res->baseline_done = cm_baseline_feed(&a->base, rr.dp, res->rpm);
+    res->fault = a->base.learn_left > 0 ? -1 : cm_fdi_decide(&a->base, a->s.k, rr.dp, res->z);
+
+}
+
+cm_baseline *cm_analysis_baseline(cm_analysis *a)
+{
+    return &a->base;
+}
+
+void cm_analysis_set_calibration(cm_analysis *a, const cm_calib *cal)
+{
+    if (cal)
+        a->cal = *cal;
+    else
+        a->cal.m = 0;
+}
+
+const cm_calib *cm_analysis_calibration(const cm_analysis *a)
+{
+    return &a->cal;
+}
+
+const cm_recon *cm_analysis_recon(const cm_analysis *a)
+{
+    return a->rc;
+}
+
 int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p,
                       double rpm, cm_result *res)
 {
@@ -269,10 +345,12 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
     res->why = NULL;
     for (size_t k = 0; k < nt; k++)
         a->wavg[k] = a->wsum[k] / n;
+    if (with_p)
+        for (size_t j = 0; j < pn; j++)
+            a->pavg[j] = a->psum[j] / n;
+    reconstruct(a, with_p ? a->pavg : NULL, res);
     if (!with_p)
         return 1;
-    for (size_t j = 0; j < pn; j++)
-        a->pavg[j] = a->psum[j] / n;
     double omega0 = cm_mean(a->wavg, nt);
     cm_gas_torque_table(a->e, a->pavg, (size_t)a->np, a->tq);
     if (cm_fwd_set_torque_table(a->fwd, a->tq, (size_t)a->np) != CM_FWD_OK)
@@ -307,4 +385,9 @@ const double *cm_analysis_measured_speed(const cm_analysis *a)
 const double *cm_analysis_model_speed(const cm_analysis *a)
 {
     return a->wmodel;
+}
+
+const double *cm_analysis_window_pressure(const cm_analysis *a)
+{
+    return a->pavg;
 }

@@ -6,8 +6,10 @@
 #define CM_ANALYSIS_H
 
 #include "engine.h"
+#include "fdi.h"
 #include "ident.h"
 #include "model.h"
+#include "recon.h"
 
 /* What a technician can change while it runs (the command language sets these). */
 typedef struct cm_settings {
@@ -17,6 +19,8 @@ typedef struct cm_settings {
     double ident_tol;    /* ident_flag: relative change of mean J_E that flags */
     double ident_kstd;   /* ident_flag: factor on the baseline's within-cycle std */
     double je_ref, je_std_ref; /* identification baseline (NAN std: not known) */
+    cm_tpl tpl;          /* pressure template (engine file, or a calibration) */
+    double k;            /* fault threshold: mu - k sd */
 } cm_settings;
 
 void cm_settings_defaults(const cm_engine *e, cm_settings *s);
@@ -36,6 +40,17 @@ typedef struct cm_result {
     double load_Nm; /* brake torque that closes the identified model's cycle [N m] */
     int ident_flag; /* 1 when J_E departs from the baseline, 0 when not, -1 unknown */
     const char *why; /* why identification gave nothing, or NULL */
+    /* reconstruction from speed alone */
+    int recon_ok;
+    const char *recon_why;
+    double tp_rms, tp_rsr; /* torque (5.8) against the measured pressures' [N m, %] */
+    double p_rms, p_rsr;   /* pressure, mean over cylinders [Pa, %] */
+    double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL]; /* Pa, rad */
+    double peak;           /* theta_pk [rad] */
+    int fault;             /* 0 healthy, else firing index; -1 no decision */
+    double z[CM_MAX_CYL];  /* decision statistic per cylinder */
+    int baseline_done;     /* the baseline learning ended with this window */
+    int ncyl;
 } cm_result;
 
 typedef struct cm_analysis cm_analysis;
@@ -53,6 +68,17 @@ void cm_analysis_reset(cm_analysis *a);
  * fills res when the cycle completes a window, else 0. */
 int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p,
                       double rpm, cm_result *res);
+
+/* The baseline of the fault decision, and the drive-line calibration (m = 0: none). */
+cm_baseline *cm_analysis_baseline(cm_analysis *a);
+void cm_analysis_set_calibration(cm_analysis *a, const cm_calib *cal);
+const cm_calib *cm_analysis_calibration(const cm_analysis *a);
+/* Harmonics of the last window with pressures, for learning a calibration. */
+const cm_recon *cm_analysis_recon(const cm_analysis *a);
+
+/* The last window's measured pressures (ensemble average, ncyl * np [Pa]), valid when its
+ * result had an estimator. */
+const double *cm_analysis_window_pressure(const cm_analysis *a);
 
 /* The last window's measured and model tooth speeds (identified model) [rad/s]. */
 const double *cm_analysis_measured_speed(const cm_analysis *a);

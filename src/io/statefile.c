@@ -1,0 +1,323 @@
+/* statefile.c — baseline and calibration files. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <ini.h>
+
+#include "diag.h"
+#include "statefile.h"
+
+int cm_atomic_open(cm_atomic *a, const char *path)
+{
+    snprintf(a->path, sizeof a->path, "%s", path);
+    snprintf(a->tmp, sizeof a->tmp, "%s.tmp", path);
+    a->fp = fopen(a->tmp, "w");
+    if (!a->fp) {
+        cm_diag(path, 0, "cannot write: %s", strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+int cm_atomic_commit(cm_atomic *a)
+{
+    int bad = ferror(a->fp);
+    if (fclose(a->fp) == EOF || bad) {
+        cm_diag(a->path, 0, "write error: %s", strerror(errno));
+        unlink(a->tmp);
+        return -1;
+    }
+    if (rename(a->tmp, a->path)) {
+        cm_diag(a->path, 0, "cannot replace: %s", strerror(errno));
+        unlink(a->tmp);
+        return -1;
+    }
+    return 0;
+}
+
+void cm_atomic_abort(cm_atomic *a)
+{
+    if (a->fp)
+        fclose(a->fp);
+    unlink(a->tmp);
+}
+
+static void put_list(FILE *fp, const char *key, const double *v, int n)
+{
+    fprintf(fp, "%s = ", key);
+    for (int i = 0; i < n; i++)
+        fprintf(fp, "%s%.6f", i ? ", " : "", v[i]);
+    fputc('\n', fp);
+}
+
+int cm_baseline_save(const char *path, const cm_engine *e, const char *engine_name,
+                     const cm_baseline *b, int average)
+{
+    cm_atomic a;
+    if (cm_atomic_open(&a, path))
+        return -1;
+    fprintf(a.fp, "# crankmon healthy baseline: dP of each cylinder over the median of its\n"
+                  "# window (mu), and its spread over the windows learned from (sd)\n");
+    fprintf(a.fp, "[baseline]\nengine = %s\ncylinders = %d\nwindows = %ld\naverage = %d\n",
+            engine_name, e->ncyl, b->windows, average);
+    fprintf(a.fp, "rpm = %.2f\nfloor = %.6f\n", b->rpm, b->floor);
+    put_list(a.fp, "mu", b->mu, e->ncyl);
+    put_list(a.fp, "sd", b->sd, e->ncyl);
+    return cm_atomic_commit(&a);
+}
+
+/* A small reader for both files: the handler records values by key, with line numbers. */
+struct rd {
+    const char *path;
+    FILE *fp;
+    long line;
+    int errors;
+    char section[32];
+    /* baseline */
+    cm_baseline *b;
+    int nmu, nsd;
+    /* calibration */
+    cm_calib *c;
+    cm_tpl *t;
+    int have_tpl[4];
+    const cm_engine *e;
+    const char *engine_name;
+    long engine_line;
+    char engine[256];
+};
+
+static char *rd_reader(char *str, int num, void *stream)
+{
+    struct rd *r = stream;
+    char *s = fgets(str, num, r->fp);
+    if (s)
+        r->line++;
+    return s;
+}
+
+static void rd_err(struct rd *r, const char *key, const char *what)
+{
+    cm_diag(r->path, r->line, "%s: %s", key, what);
+    r->errors++;
+}
+
+static int num(struct rd *r, const char *key, const char *v, double *out)
+{
+    char *end;
+    errno = 0;
+    double d = strtod(v, &end);
+    if (!*v || *end || errno || !isfinite(d)) {
+        rd_err(r, key, "not a number");
+        return -1;
+    }
+    *out = d;
+    return 0;
+}
+
+static int list(struct rd *r, const char *key, const char *v, double *out, int max)
+{
+    char buf[2048];
+    snprintf(buf, sizeof buf, "%s", v);
+    int n = 0;
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        while (*tok == ' ')
+            tok++;
+        char *end = tok + strlen(tok);
+        while (end > tok && end[-1] == ' ')
+            *--end = '\0';
+        if (n == max) {
+            rd_err(r, key, "more values than cylinders");
+            return -1;
+        }
+        if (num(r, key, tok, &out[n]))
+            return -1;
+        n++;
+    }
+    return n;
+}
+
+static int rd_handler(void *user, const char *section, const char *name, const char *value)
+{
+    struct rd *r = user;
+    if (!name)
+        return 1;
+    double v;
+    if (strcmp(name, "engine") == 0) {
+        snprintf(r->engine, sizeof r->engine, "%s", value);
+        r->engine_line = r->line;
+        return 1;
+    }
+    if (r->b && strcmp(section, "baseline") == 0) {
+        if (strcmp(name, "mu") == 0)
+            r->nmu = list(r, name, value, r->b->mu, CM_MAX_CYL);
+        else if (strcmp(name, "sd") == 0)
+            r->nsd = list(r, name, value, r->b->sd, CM_MAX_CYL);
+        else if (strcmp(name, "windows") == 0 && num(r, name, value, &v) == 0)
+            r->b->windows = (long)v;
+        else if (strcmp(name, "rpm") == 0 && num(r, name, value, &v) == 0)
+            r->b->rpm = v;
+        else if (strcmp(name, "floor") == 0 && num(r, name, value, &v) == 0) {
+            if (v < 0 || v > 1)
+                rd_err(r, name, "out of range (0 to 1)");
+            r->b->floor = v;
+        }
+        return 1;
+    }
+    if (r->c && strcmp(section, "template") == 0) {
+        static const char *const k[4] = {"w", "pmax_MPa", "p0_MPa", "peak_deg"};
+        for (int i = 0; i < 4; i++)
+            if (strcmp(name, k[i]) == 0 && num(r, name, value, &v) == 0) {
+                r->have_tpl[i] = 1;
+                if (i == 0)
+                    r->t->w = v;
+                else if (i == 1)
+                    r->t->pmax = v * 1e6;
+                else if (i == 2)
+                    r->t->p0 = v * 1e6;
+                else
+                    r->t->peak = v * M_PI / 180;
+            }
+        return 1;
+    }
+    if (r->c && strcmp(section, "calibration") == 0) {
+        if (strcmp(name, "rpm") == 0 && num(r, name, value, &v) == 0)
+            r->c->rpm = v;
+        else if (strcmp(name, "load_Nm") == 0 && num(r, name, value, &v) == 0)
+            r->c->load_Nm = v;
+        else if (strcmp(name, "windows") == 0 && num(r, name, value, &v) == 0)
+            r->c->windows = (long)v;
+        return 1;
+    }
+    if (r->c && strcmp(section, "gain") == 0) {
+        int h;
+        char tail;
+        double g[2];
+        if (sscanf(name, "h%d%c", &h, &tail) != 1 || h < 1 || h > CM_CAL_MAXH) {
+            rd_err(r, name, "not a harmonic h1 to h64");
+            return 1;
+        }
+        if (list(r, name, value, g, 2) != 2) {
+            if (!r->errors)
+                rd_err(r, name, "needs two numbers: real, imaginary");
+            return 1;
+        }
+        if (!(g[0] * g[0] + g[1] * g[1] > 1e-6) || g[0] * g[0] + g[1] * g[1] > 1e6) {
+            rd_err(r, name, "gain out of range (0.001 to 1000)");
+            return 1;
+        }
+        r->c->re[h] = g[0];
+        r->c->im[h] = g[1];
+        if (h > r->c->m)
+            r->c->m = h;
+        return 1;
+    }
+    return 1;
+}
+
+static int rd_run(struct rd *r)
+{
+    r->fp = fopen(r->path, "r");
+    if (!r->fp) {
+        cm_diag(r->path, 0, "cannot open: %s", strerror(errno));
+        return -1;
+    }
+    int rc = ini_parse_stream(rd_reader, r, rd_handler, r);
+    fclose(r->fp);
+    if (rc > 0) {
+        cm_diag(r->path, rc, "not an INI line");
+        return -1;
+    }
+    if (r->engine[0] && strcmp(r->engine, r->engine_name) != 0) {
+        r->line = r->engine_line;
+        char m[512];
+        snprintf(m, sizeof m, "made for engine '%s', not '%s'", r->engine, r->engine_name);
+        rd_err(r, "engine", m);
+    }
+    return r->errors ? -1 : 0;
+}
+
+int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_name,
+                     cm_baseline *b)
+{
+    cm_baseline nb;
+    cm_baseline_defaults(e, &nb);
+    struct rd r = {0};
+    r.path = path;
+    r.b = &nb;
+    r.e = e;
+    r.engine_name = engine_name;
+    r.nmu = r.nsd = -1;
+    if (rd_run(&r))
+        return -1;
+    if (r.nmu != e->ncyl || r.nsd != e->ncyl) {
+        cm_diag(path, r.line, "mu, sd: need %d values each, one a cylinder", e->ncyl);
+        return -1;
+    }
+    for (int i = 0; i < e->ncyl; i++)
+        if (!(nb.mu[i] > 0 && nb.mu[i] < 10) || !(nb.sd[i] >= 0 && nb.sd[i] < 10)) {
+            cm_diag(path, r.line, "mu, sd: cylinder %d out of range", i + 1);
+            return -1;
+        }
+    if (nb.windows < 1)
+        nb.windows = 1;
+    nb.learn_left = 0;
+    *b = nb;
+    return 0;
+}
+
+int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c,
+                  const cm_tpl *t)
+{
+    cm_atomic a;
+    if (cm_atomic_open(&a, path))
+        return -1;
+    fprintf(a.fp, "# crankmon drive-line calibration: torque from speed = gain x torque from\n"
+                  "# the pressures, per harmonic of the cycle; and the template fitted to the\n"
+                  "# measured pressures of the run it was learned from\n");
+    fprintf(a.fp, "[calibration]\nengine = %s\nrpm = %.2f\nload_Nm = %.1f\nwindows = %ld\n",
+            engine_name, c->rpm, c->load_Nm, c->windows);
+    fprintf(a.fp, "[template]\nw = %.4f\npmax_MPa = %.4f\np0_MPa = %.4f\npeak_deg = %.3f\n",
+            t->w, t->pmax / 1e6, t->p0 / 1e6, t->peak * 180 / M_PI);
+    fprintf(a.fp, "[gain]\n");
+    for (int h = 1; h <= c->m; h++)
+        fprintf(a.fp, "h%d = %.6f, %.6f\n", h, c->re[h], c->im[h]);
+    return cm_atomic_commit(&a);
+}
+
+int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name, cm_calib *c,
+                  cm_tpl *t)
+{
+    cm_calib nc;
+    memset(&nc, 0, sizeof nc);
+    cm_tpl nt = *t;
+    struct rd r = {0};
+    r.path = path;
+    r.c = &nc;
+    r.t = &nt;
+    r.e = e;
+    r.engine_name = engine_name;
+    if (rd_run(&r))
+        return -1;
+    for (int h = 1; h <= nc.m; h++)
+        if (nc.re[h] == 0 && nc.im[h] == 0) {
+            cm_diag(path, r.line, "h%d: missing (gains h1 to h%d needed)", h, nc.m);
+            return -1;
+        }
+    if (nc.m == 0) {
+        cm_diag(path, r.line, "[gain]: no harmonic");
+        return -1;
+    }
+    if (!(nt.w > 0 && nt.w <= 100 && nt.pmax > 0 && nt.p0 >= 0 && nt.p0 < nt.pmax &&
+          fabs(nt.peak) <= M_PI / 2)) {
+        cm_diag(path, r.line, "[template]: out of range");
+        return -1;
+    }
+    *c = nc;
+    *t = nt;
+    return 0;
+}

@@ -1,0 +1,30 @@
+/* statefile.h — what a technician learns and carries to other runs: the healthy baseline of
+ * the fault decision (baseline save/load, --baseline) and the drive-line calibration with
+ * its template (calibrate save/load, --calibration). INI files, read with libinih; errors
+ * are "FILE:LINE: key: what is wrong". Written to a temporary file and renamed. */
+#ifndef CM_STATEFILE_H
+#define CM_STATEFILE_H
+
+#include "lib/fdi.h"
+#include "lib/recon.h"
+
+/* 0, or -1 after reporting. engine_name is written and checked against. */
+int cm_baseline_save(const char *path, const cm_engine *e, const char *engine_name,
+                     const cm_baseline *b, int average);
+int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_name,
+                     cm_baseline *b);
+int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c,
+                  const cm_tpl *t);
+int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name, cm_calib *c,
+                  cm_tpl *t);
+
+/* Open PATH.tmp for writing, and on commit rename it to PATH (0, or -1 after reporting). */
+typedef struct cm_atomic {
+    char path[4096], tmp[4200];
+    FILE *fp;
+} cm_atomic;
+int cm_atomic_open(cm_atomic *a, const char *path);
+int cm_atomic_commit(cm_atomic *a);
+void cm_atomic_abort(cm_atomic *a);
+
+#endif

@@ -1,0 +1,43 @@
+/* fdi.h — fault detection and isolation from the template pressures (MODEL.md §6, thesis
+ * 5.11, and beyond it). Each window's dP_i is taken relative to the median of the window's
+ * cylinders, q_i = dP_i / median(dP), so that a change of operating point, which moves all
+ * cylinders together, does not read as a fault; q_i is compared with that cylinder's own
+ * healthy baseline (mean mu_i, spread sd_i), since the template fits the cylinders of a V
+ * engine's two banks differently. A cylinder is faulty when q_i < mu_i - k s_i; the fault
+ * is the one furthest below; with none below, the engine is healthy.
+ *
+ * s_i = sqrt(sd_i^2 + floor^2): the spread learned over the windows of one run misses how
+ * the pattern moves between operating points (measured on crankmon-sim from 1000 to 1800
+ * rpm with a baseline and calibration learned at 1200: up to 1.2 %), so a floor (default
+ * 1 %, `baseline floor`) is added. A baseline learned over a run that spans the operating
+ * range learns that spread itself. */
+#ifndef CM_FDI_H
+#define CM_FDI_H
+
+#include "engine.h"
+
+typedef struct cm_baseline {
+    int n;
+    long windows;               /* learned from this many windows; 0: engine-file defaults */
+    double mu[CM_MAX_CYL], sd[CM_MAX_CYL];
+    double rpm;                 /* mean speed where it was learned */
+    double floor;               /* added to the spread (relative) */
+    /* learning in progress */
+    long learn_left, nl;
+    double s1[CM_MAX_CYL], s2[CM_MAX_CYL], srpm;
+} cm_baseline;
+
+/* The engine file's baseline: mu = 1, sd = sigma / mu of its [baseline]. */
+void cm_baseline_defaults(const cm_engine *e, cm_baseline *b);
+/* Learn from the next n windows (replacing the baseline when done). */
+void cm_baseline_learn(cm_baseline *b, long n);
+/* Feed one window's dP (during learning); returns 1 when learning just finished. */
+int cm_baseline_feed(cm_baseline *b, const double *dp, double rpm);
+
+/* Relative pressures q[n] of one window. */
+void cm_fdi_relative(const double *dp, int n, double *q);
+/* The decision: 0 healthy, else the firing index (1-based) of the faulty cylinder; z[i]
+ * (may be NULL) gets (q_i - mu_i) / sd_i. */
+int cm_fdi_decide(const cm_baseline *b, double k, const double *dp, double *z);
+
+#endif

@@ -1,0 +1,77 @@
+/* recon.h — cylinder pressure from flywheel speed (thesis ch. 5, MODEL.md §6).
+ *
+ * The gas-pressure torque comes from the measured speed by inverse dynamics,
+ *     T_p = J(theta) omega' + K(theta) omega^2 + b omega - T_l - Delta T,
+ * within the analysis band (orders up to the derivative's cut-off; the mean is not
+ * observable from speed). A drive-line calibration, learned from a run with pressures,
+ * may correct each order's gain and phase. Its orders are fitted by one pressure template
+ * per cylinder,
+ *     P_i(psi) = Pmax / (w^2 z^2 + 1) - P0,  psi = theta - phi_i - theta_pk,
+ *     z = sin(psi / 2) (two-stroke) or 2 sin(psi / 4) (four-stroke: one pulse in 720 deg,
+ *         the same shape near the peak),
+ * so that T_p = sum_i dP_i A_p r P_i(theta) c1(theta - phi_i), by least squares over the
+ * harmonics (GSL SVD, with standard errors). theta_pk is estimated from the data, one for
+ * the engine, by minimising the fit's residual. Reconstructed pressure: dP_i P_i(theta). */
+#ifndef CM_RECON_H
+#define CM_RECON_H
+
+#include "deriv.h"
+#include "engine.h"
+
+typedef struct cm_tpl {
+    double w, pmax, p0; /* [-], [Pa], [Pa] */
+    double peak;        /* theta_pk [rad]: the starting value when estimated */
+    int estimate_peak;  /* search theta_pk in the data */
+} cm_tpl;
+
+/* Complex gain per cycle harmonic of the drive line: torque from speed = G_h x torque
+ * from pressures. m = 0: no calibration. */
+#define CM_CAL_MAXH 64
+typedef struct cm_calib {
+    int m;
+    double re[CM_CAL_MAXH + 1], im[CM_CAL_MAXH + 1];
+    double rpm, load_Nm; /* where it was learned */
+    long windows;
+} cm_calib;
+
+typedef struct cm_recon_result {
+    int ok;
+    const char *why;
+    double dp[CM_MAX_CYL], dp_se[CM_MAX_CYL];
+    double pmax[CM_MAX_CYL];  /* peak of the reconstructed pressure [Pa] */
+    double thpk[CM_MAX_CYL];  /* its angle after that cylinder's TDC [rad] */
+    double imep[CM_MAX_CYL];  /* [Pa] */
+    double peak;              /* theta_pk used [rad] */
+    double fit_rsr;           /* template fit residual over the speed torque, in band [%] */
+    double tp_rms, tp_rsr;    /* against the measured pressures' torque [N m, %] */
+    double p_rms, p_rsr;      /* pressure, mean over the cylinders [Pa, %] */
+    double p_rsr_max;         /* the worst cylinder [%] */
+} cm_recon_result;
+
+typedef struct cm_recon cm_recon;
+
+cm_recon *cm_recon_alloc(const cm_engine *e);
+void cm_recon_free(cm_recon *r);
+
+/* The window's tooth speeds omega[nteeth] (ensemble average) [rad/s]; load [N m] where
+ * known (else NAN: only the fluctuation is used); ts, tc a harmonic torque to remove [N m];
+ * cal or NULL; p (measured pressures, ncyl * np [Pa]) or NULL, used only for the errors. */
+int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *tpl, const double *omega,
+                    double load, const cm_calib *cal, const double *p, cm_recon_result *res);
+
+/* The speed torque's and the pressures' torque's complex harmonics of the last window with
+ * pressures (for learning a calibration): h = 1..m; returns m, 0 if none. */
+int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_re,
+                       double *p_im);
+
+/* The template of cylinder i at crank angle theta [Pa]: its peak at phi_i + peak. */
+double cm_tpl_pressure(const cm_engine *e, const cm_tpl *t, int i, double peak, double theta);
+/* Fit the template's w, Pmax, P0 and peak to measured pressures p (ncyl * np [Pa], one
+ * cycle or an average) by least squares over all cylinders: a grid over w and the peak
+ * angle, Pmax and P0 linear at each point. Returns the RSR of the fit [%]. */
+double cm_tpl_fit(const cm_engine *e, const double *p, cm_tpl *t);
+
+/* Reconstructed pressures of the last window: ncyl * np gauge [Pa], as the recording's. */
+const double *cm_recon_pressure(const cm_recon *r);
+
+#endif
