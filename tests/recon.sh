@@ -17,7 +17,9 @@ faults() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "fault") c = i
 run_cm -b -c "average 10" -c "calibrate save $T/cal.ini" -c "baseline learn 10" \
     -c "baseline save $T/base.ini" -o /dev/null "$T/comm"
 expect_status 0 "commissioning"
-check "commissioning: no complaint ($(head -c 200 "$T/err"))" test ! -s "$T/err"
+check "commissioning: news but no complaint ($(head -c 300 "$T/err"))" \
+    test -z "$(grep -v '^crankmon: baseline' "$T/err")"
+check "commissioning: the baseline was saved" grep -q "^crankmon: baseline saved to $T/base.ini" "$T/err"
 check "calibration written" grep -q '^h6 = ' "$T/cal.ini"
 check "baseline written" grep -q '^mu = ' "$T/base.ini"
 check "calibration says what it changed" grep -q 'torque RSR .* -> .*pressure RSR' "$T/out"

@@ -2,11 +2,13 @@
  * settings on a copy and only then replaces the session's, so a failing command changes
  * nothing. */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "console/commands.h"
 #include "io/diag.h"
@@ -248,7 +250,7 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
         if (v != floor(v) || v < 2 || v > 1e6)
             return fail(c, "baseline learn: %s is not a whole number of windows from 2", argv[2]);
         s->learn_pending = (long)v;
-        cm_say(s, "baseline: learning from the next %ld windows", s->learn_pending);
+        cm_note(s, "baseline: learning from the next %ld windows", s->learn_pending);
         return 0;
     }
     if (strcmp(argv[1], "set") == 0) {
@@ -280,7 +282,7 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
             return -1;
         if (s->learn_pending > 0) {
             snprintf(s->baseline_save, sizeof s->baseline_save, "%s", argv[2]);
-            cm_say(s, "baseline: saved to %s once learned", argv[2]);
+            cm_note(s, "baseline: saved to %s once learned", argv[2]);
             return 0;
         }
         return cm_baseline_save(argv[2], &s->engine, s->engine_name, &s->baseline,
@@ -372,6 +374,68 @@ static int c_export(struct ctx *c, int argc, char **argv)
     return 0;
 }
 
+static int c_pause(struct ctx *c, int argc, char **argv)
+{
+    (void)argv;
+    if (want(c, argc, 0, 0, argv[0][0] == 'p' ? "pause" : "resume"))
+        return -1;
+    c->s->pause_req = argv[0][0] == 'p' ? 1 : 2;
+    return 0;
+}
+
+static int c_step(struct ctx *c, int argc, char **argv)
+{
+    double v = 1;
+    if (want(c, argc, 0, 1, "step [N]") || (argc == 2 && number(c, "step", argv[1], &v)))
+        return -1;
+    if (v != floor(v) || v < 1 || v > 1e9)
+        return fail(c, "step: %s is not a whole number of cycles from 1", argv[1]);
+    c->s->step_req = (long)v;
+    c->s->pause_req = 1;
+    return 0;
+}
+
+static int c_rate(struct ctx *c, int argc, char **argv)
+{
+    double v;
+    if (want(c, argc, 1, 1, "rate X (1 = real time, 0 = as fast as possible)") ||
+        number(c, "rate", argv[1], &v))
+        return -1;
+    if (!(v >= 0 && v <= 1e6))
+        return fail(c, "rate: %s is not from 0 to 1000000", argv[1]);
+    c->s->rate = v;
+    return 0;
+}
+
+static int c_seek(struct ctx *c, int argc, char **argv)
+{
+    double v;
+    if (want(c, argc, 1, 1, "seek CYCLE") || number(c, "seek", argv[1], &v))
+        return -1;
+    if (v != floor(v) || fabs(v) > 2147483647.0)
+        return fail(c, "seek: %s is not a cycle number", argv[1]);
+    if (c->s->follow || strcmp(c->s->recpath, "-") == 0)
+        return fail(c, "seek: a live recording cannot be replayed");
+    c->s->seek = (long)v;
+    c->s->seek_req = 1;
+    return 0;
+}
+
+static int c_open(struct ctx *c, int argc, char **argv)
+{
+    if (want(c, argc, 1, 1, "open PATH"))
+        return -1;
+    struct stat st;
+    char sp[4200];
+    snprintf(sp, sizeof sp, "%s/speed.csv", argv[1]);
+    if (strcmp(argv[1], "-") != 0 && stat(sp, &st) != 0)
+        return fail(c, "open: %s: no speed.csv there", argv[1]);
+    snprintf(c->s->recpath, sizeof c->s->recpath, "%s", argv[1]);
+    c->s->seek = LONG_MIN;
+    c->s->open_req = 1;
+    return 0;
+}
+
 static int c_help(struct ctx *c, int argc, char **argv);
 
 static const char *const est_args[] = {"sls", "ge", "lsef", NULL};
@@ -405,8 +469,13 @@ static const struct cmd cmds[] = {
      "write the results, or the reconstructed pressures, to FILE", c_export, export_args},
     {"show", "show [params|engine|faults]", "the settings, the engine, or the baseline",
      c_show, show_args},
-    {"report", "report", "thesis tables 4.1-4.3 for the recording, all three estimators",
-     c_report, NULL},
+    {"report", "report", "thesis tables 4.1-4.3 and 5.1 for the recording", c_report, NULL},
+    {"pause", "pause", "stop the replay", c_pause, NULL},
+    {"resume", "resume", "go on with the replay", c_pause, NULL},
+    {"step", "step [N]", "analyse N more cycles (1), then pause", c_step, NULL},
+    {"rate", "rate X", "replay speed: 1 = real time, 0 = as fast as possible", c_rate, NULL},
+    {"seek", "seek CYCLE", "replay from CYCLE (the analysis starts again)", c_seek, NULL},
+    {"open", "open PATH", "analyse another recording", c_open, NULL},
     {"source", "source FILE", "run the commands in FILE", c_source, NULL},
     {"help", "help [COMMAND]", "list the commands, or explain one", c_help, NULL},
     {"quit", "quit", "leave crankmon", c_quit, NULL},

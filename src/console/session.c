@@ -1,4 +1,7 @@
 /* session.c — the engine, the settings, and one pass over a recording. */
+#include <limits.h>
+#include <poll.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -22,7 +25,29 @@ int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
     snprintf(s->recpath, sizeof s->recpath, "%s", recpath);
     cm_settings_defaults(&s->engine, &s->settings);
     cm_baseline_defaults(&s->engine, &s->baseline);
+    s->rate = 1.0;
+    s->seek = LONG_MIN;
     return 0;
+}
+
+void cm_note(cm_session *s, const char *fmt, ...)
+{
+    char line[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(line, sizeof line, fmt, ap);
+    va_end(ap);
+    if (s->note)
+        s->note(s->note_ctx, line);
+    else
+        fprintf(stderr, "crankmon: %s\n", line);
+}
+
+static volatile sig_atomic_t g_stop;
+
+void cm_session_stop(void)
+{
+    g_stop = 1;
 }
 
 int cm_session_prepare(cm_session *s, cm_analysis *an)
@@ -44,12 +69,12 @@ int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r)
     if (!r->baseline_done)
         return 0;
     s->baseline = *b;
-    cm_say(s, "baseline learned from %ld windows at %.0f rpm", b->windows, b->rpm);
+    cm_note(s, "baseline learned from %ld windows at %.0f rpm", b->windows, b->rpm);
     if (s->baseline_save[0]) {
         int rc = cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b,
                                   s->settings.average);
         if (rc == 0)
-            cm_say(s, "baseline saved to %s", s->baseline_save);
+            cm_note(s, "baseline saved to %s", s->baseline_save);
         s->baseline_save[0] = '\0';
         return rc;
     }
@@ -74,7 +99,9 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
 {
     int st;
     memset(counts, 0, sizeof *counts);
-    cm_rec *rec = cm_rec_open(s->recpath, &s->engine, 0, &st);
+    /* standard input without --follow is read to its end, blocking: a pipe ends when its
+     * writer closes it */
+    cm_rec *rec = cm_rec_open(s->recpath, &s->engine, s->follow, &st);
     if (!rec)
         return -st;
     int status = 0, checked = 0;
@@ -97,6 +124,24 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
             status = -rc;
             break;
         }
+        if (rc == CM_REC_AGAIN) {
+            /* following: wait for the writer, notice a truncated or replaced file */
+            char msg[512];
+            if (g_stop)
+                break;
+            if (cm_rec_check(rec, msg, sizeof msg))
+                cm_diag(msg, 0, "(following)");
+            struct pollfd pf = {cm_rec_fd(rec), POLLIN, 0};
+            if (strcmp(s->recpath, "-") == 0 && pf.fd >= 0)
+                poll(&pf, 1, 200);
+            else
+                poll(NULL, 0, 200);
+            if (strcmp(s->recpath, "-") == 0 && (pf.revents & POLLHUP) && !(pf.revents & POLLIN))
+                break;
+            continue;
+        }
+        if (cy->cycle < s->seek)
+            continue;
         int stop = 0;
         for (int i = 0; i < n && !stop; i++) {
             cm_result r;

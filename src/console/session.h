@@ -27,12 +27,23 @@ typedef struct cm_session {
     int source_depth;
     cm_say_fn say;        /* one line of command output (no newline) */
     void *say_ctx;
+    cm_say_fn note;       /* one line of news (batch: standard error) */
+    void *note_ctx;
+    /* the replay: set by commands, acted on by the console (or the batch run) */
+    double rate;          /* 1 = real time, 0 = as fast as possible */
+    int follow;           /* keep reading as the files grow */
+    long seek;            /* start at this cycle (LONG_MIN: from the start) */
+    int seek_req, open_req, pause_req; /* pause_req: 1 pause, 2 resume */
+    long step_req;
+    int console;          /* commands run at the console */
 } cm_session;
 
 /* Load the engine (reports errors; -1 on failure) and take default settings. */
 int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath);
 /* printf-like output through s->say. */
 void cm_say(cm_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* News that is not a command's answer (baseline learned, ...). */
+void cm_note(cm_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /* Give an analysis the session's settings, baseline and calibration (and start a pending
  * baseline learning in it); 0 or -1. */
@@ -44,10 +55,13 @@ int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r);
 /* Called with each window's result by cm_session_run; nonzero stops the run. */
 typedef int (*cm_result_fn)(void *ctx, int which, const cm_result *r, const cm_cycle *last);
 
-/* Read the session's recording through n analyses (each with its own settings) and hand
+/* Read the session's recording through n analyses (from s->seek; following the files when
+ * s->follow, until a stop is asked by cm_session_stop) (each with its own settings) and hand
  * every result to fn. Returns 0 or an exit status (sysexits.h); *counts gets the reader's
  * counts. */
 int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void *ctx,
                    cm_rec_counts *counts);
+/* Ask a following cm_session_run to end (from a signal handler: it only sets a flag). */
+void cm_session_stop(void);
 
 #endif

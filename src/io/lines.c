@@ -56,6 +56,8 @@ int cm_lines_next(cm_lines *l, int follow, size_t *len)
         if (r < 0) {
             if (errno == EINTR)
                 continue;
+            if (follow && (errno == EAGAIN || errno == EWOULDBLOCK))
+                return CM_LINE_EOF; /* a pipe with nothing more for now */
             return CM_LINE_ERROR;
         }
         if (r == 0) {

@@ -452,6 +452,10 @@ static int src_next(struct src *s, const cm_engine *e, cm_meta *m, int follow)
             }
         }
         if (ready)
+            return CM_REC_CYCLE; /* the row that began this group waits in it */
+        /* a group with every slot is whole: hand it out now, not when the next begins
+         * (a live recording's last cycle would otherwise wait for the next one) */
+        if (!s->cur_bad && s->nseen == s->nslots && group_finish(s))
             return CM_REC_CYCLE;
     }
 }
@@ -593,6 +597,57 @@ int cm_rec_next(cm_rec *r, const cm_cycle **cyc)
     r->counts.cycles++;
     *cyc = c;
     return CM_REC_CYCLE;
+}
+
+/* Reopen a source from its start (follow mode: truncated or replaced). */
+static int src_reopen(struct src *s, const char *path)
+{
+    if (s->fd > 0)
+        close(s->fd);
+    s->fd = open(path, O_RDONLY | O_CLOEXEC);
+    cm_lines_init(&s->lr, s->fd < 0 ? -1 : s->fd);
+    s->header_done = 0;
+    s->have_cur = s->have_last = s->have_ooo = 0;
+    s->eof = 0;
+    return s->fd < 0 ? -1 : 0;
+}
+
+/* What happened to one file of a followed recording: 0 nothing, 1 truncated, 2 replaced. */
+static int src_check(struct src *s, const char *path)
+{
+    struct stat now, cur;
+    if (s->fd <= 0 || stat(path, &now) || fstat(s->fd, &cur))
+        return 0;
+    if (now.st_ino != cur.st_ino || now.st_dev != cur.st_dev)
+        return src_reopen(s, path) ? 0 : 2;
+    off_t pos = lseek(s->fd, 0, SEEK_CUR);
+    if (pos > now.st_size)
+        return src_reopen(s, path) ? 0 : 1;
+    return 0;
+}
+
+int cm_rec_check(cm_rec *r, char *msg, size_t n)
+{
+    if (!r->follow || strcmp(r->sp.path, "(standard input)") == 0)
+        return 0;
+    static const char *const what[] = {"", "truncated: reading it from the start",
+                                       "replaced: reading the new file"};
+    int a = src_check(&r->sp, r->sp.path);
+    int b = r->has_pr ? src_check(&r->pr, r->pr.path) : 0;
+    if (b) {
+        r->pr_pending = 0;
+        r->pr_done = 0;
+    }
+    if (a || b) {
+        snprintf(msg, n, "%s %s", a ? r->sp.path : r->pr.path, what[a ? a : b]);
+        return 1;
+    }
+    return 0;
+}
+
+int cm_rec_fd(const cm_rec *r)
+{
+    return r->sp.fd;
 }
 
 const cm_meta *cm_rec_meta(const cm_rec *r)

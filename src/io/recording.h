@@ -57,5 +57,10 @@ const cm_rec_counts *cm_rec_counts_get(const cm_rec *r);
 int cm_rec_has_pressure_file(const cm_rec *r);
 const char *cm_rec_speed_path(const cm_rec *r);
 void cm_rec_close(cm_rec *r);
+/* Follow mode: notice a file truncated or replaced under us and read it again from its
+ * start; 1 with a message when it happened. */
+int cm_rec_check(cm_rec *r, char *msg, size_t n);
+/* The speed file's descriptor (to poll standard input). */
+int cm_rec_fd(const cm_rec *r);
 
 #endif
