@@ -31,8 +31,11 @@ bin_PROGRAMS = src/crankmon src/crankmon-sim
 src_crankmon_SOURCES = src/crankmon.c \
 	src/console/session.c src/console/session.h \
 	src/console/commands.c src/console/commands.h \
-	src/console/report.c src/console/calibrate.c
-src_crankmon_LDADD = $(LIBCM)
+	src/console/report.c src/console/calibrate.c \
+	src/console/screen.c src/console/screen.h \
+	src/console/tui.c src/console/tui.h
+src_crankmon_CFLAGS = $(AM_CFLAGS) $(NCURSESW_CFLAGS) $(READLINE_CFLAGS)
+src_crankmon_LDADD = $(LIBCM) $(READLINE_LIBS) $(NCURSESW_LIBS)
 src_crankmon_sim_SOURCES = src/sim/crankmon-sim.c \
 	src/sim/cylinder.c src/sim/cylinder.h \
 	src/sim/driveline.c src/sim/driveline.h
@@ -96,7 +99,7 @@ tests_test_ident_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
-SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh
+SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/console.sh tests/follow.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

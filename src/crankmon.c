@@ -3,6 +3,7 @@
 #include <config.h>
 
 #include <getopt.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,6 +14,7 @@
 
 #include "console/commands.h"
 #include "console/session.h"
+#include "console/tui.h"
 #include "io/diag.h"
 #include "io/engine_ini.h"
 
@@ -32,6 +34,9 @@ static void usage(FILE *fp)
             "\n"
             "  -e, --engine NAME|FILE    engine description (default %s)\n"
             "  -b, --batch               no screen: analyse, write results, exit\n"
+            "  -f, --follow              live: keep reading as the files grow (tail -F)\n"
+            "  -r, --rate X              replay speed: 1 = real time (default), 0 = as fast as\n"
+            "                            possible\n"
             "  -o, --output FILE         results per cycle ('-' = standard output, the default)\n"
             "      --format csv|json     results as CSV (default) or JSON lines\n"
             "      --baseline FILE       healthy baseline written by 'baseline save'\n"
@@ -49,6 +54,12 @@ static void usage(FILE *fp)
             "stopped the run, 66 input not found, 74 I/O error, 78 bad engine file.\n"
             "See crankmon(1).\n",
             DEFAULT_ENGINE);
+}
+
+static void stop_following(int sig)
+{
+    (void)sig;
+    cm_session_stop();
 }
 
 struct batch {
@@ -77,6 +88,8 @@ int main(int argc, char **argv)
     static const struct option opts[] = {
         {"engine", required_argument, NULL, 'e'},
         {"batch", no_argument, NULL, 'b'},
+        {"follow", no_argument, NULL, 'f'},
+        {"rate", required_argument, NULL, 'r'},
         {"output", required_argument, NULL, 'o'},
         {"format", required_argument, NULL, 'F'},
         {"baseline", required_argument, NULL, 'B'},
@@ -91,11 +104,12 @@ int main(int argc, char **argv)
         int file;
         const char *text;
     } cmds[MAX_CMDS];
-    int ncmds = 0, format = CM_FMT_CSV, batch = 0, c;
+    int ncmds = 0, format = CM_FMT_CSV, batch = 0, follow = 0, c;
+    double rate = 1.0;
 
     gsl_set_error_handler_off(); /* every GSL status is checked where it is returned */
     opterr = 0;
-    while ((c = getopt_long(argc, argv, ":e:bo:c:x:hV", opts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, ":e:bfr:o:c:x:hV", opts, NULL)) != -1) {
         switch (c) {
         case 'e':
             engine_arg = optarg;
@@ -103,6 +117,19 @@ int main(int argc, char **argv)
         case 'b':
             batch = 1;
             break;
+        case 'f':
+            follow = 1;
+            break;
+        case 'r': {
+            char *end;
+            rate = strtod(optarg, &end);
+            if (!*optarg || *end || !(rate >= 0 && rate <= 1e6)) {
+                fprintf(stderr, "crankmon: --rate: '%s' is not a number from 0 to 1000000\n",
+                        optarg);
+                return EX_USAGE;
+            }
+            break;
+        }
         case 'o':
             output = optarg;
             break;
@@ -157,12 +184,12 @@ int main(int argc, char **argv)
         snprintf(defrec, sizeof defrec, "%s/data/%s", cm_datadir(), DEFAULT_RECORDING);
         recpath = defrec;
     }
-    if (!batch)
-        fprintf(stderr, "crankmon: the screen is not built yet; analysing in batch mode\n");
 
     static cm_session s;
     if (cm_session_init(&s, engine_arg, recpath))
         return EX_CONFIG;
+    s.follow = follow;
+    s.rate = rate;
     if (basefile && cm_baseline_load(basefile, &s.engine, s.engine_name, &s.baseline))
         return access(basefile, R_OK) ? EX_NOINPUT : EX_DATAERR;
     if (calfile) {
@@ -184,6 +211,10 @@ int main(int argc, char **argv)
     }
     if (s.quit)
         return 0;
+    if (!batch) {
+        int st = cm_tui_run(&s);
+        return st;
+    }
     if (!output && s.export_results[0])
         output = s.export_results;
     /* a report or a calibration is the answer asked for; results per cycle then only where
@@ -214,6 +245,15 @@ int main(int argc, char **argv)
         }
         b.pexp_open = 1;
         cm_pressure_header(b.pexp.fp, &s.engine, s.engine_name);
+    }
+    if (s.follow) {
+        /* following never ends by itself: SIGINT or SIGTERM ends it, results kept */
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = stop_following;
+        sigemptyset(&sa.sa_mask);
+        sigaction(SIGINT, &sa, NULL);
+        sigaction(SIGTERM, &sa, NULL);
     }
     cm_rec_counts k;
     int status = cm_session_run(&s, &an, 1, write_row, &b, &k);

@@ -52,7 +52,7 @@ static void title(const cm_view *v, int y, int x, int w, const char *t)
 /* An ASCII plot of one or two series of n samples over w columns and h rows; a on top,
  * drawn with ca, b with cb. The scale is symmetric about zero, with its unit in the
  * title. */
-static void trace(const cm_view *v, int y0, int x0, int h, int w, const double *a, char ca,
+static void plot(const cm_view *v, int y0, int x0, int h, int w, const double *a, char ca,
                   const double *b, char cb, int n, double scale, const char *name,
                   const char *unit, const char *legend)
 {
@@ -162,18 +162,18 @@ static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h,
 
 static void history(const cm_view *v, int y0, int x0, int h, int w)
 {
-    title(v, y0, x0, w, "cycle     J_E kg m2  T_h N m  gamma deg  flag");
+    title(v, y0, x0, w, "cycle   J_E kg m2 T_h N m gamma deg");
     int rows = h - 1;
     int first = v->nhist > rows ? v->nhist - rows : 0;
     for (int k = first; k < v->nhist; k++) {
         const cm_hist_row *r = &v->hist[k % CM_HIST];
         char line[128];
         if (isfinite(r->je))
-            snprintf(line, sizeof line, "%-8ld  %7.4f  %8.1f  %8.1f   %s", r->cycle, r->je, r->th,
-                     r->gamma_deg, r->ident_flag > 0 ? "!" : r->ident_flag == 0 ? "ok" : "");
+            snprintf(line, sizeof line, "%-7ld %7.4f %7.1f %7.1f %s", r->cycle, r->je, r->th,
+                     r->gamma_deg, r->ident_flag > 0 ? "!" : "");
         else
-            snprintf(line, sizeof line, "%-8ld  %7s  %8s  %8s   %s", r->cycle, "-", "-", "-",
-                     "no pressures");
+            snprintf(line, sizeof line, "%-7ld %7s %7s %7s  (no pressures)", r->cycle, "-", "-",
+                     "-");
         clip_print(y0 + 1 + (k - first), x0, w, line);
     }
 }
@@ -192,12 +192,13 @@ void cm_screen_draw(const cm_view *v, const cm_settings *st, int rows, int cols)
     erase();
     /* status line */
     char s[512];
-    snprintf(s, sizeof s,
-             " crankmon | %s%s | cycle %ld | %.1f rpm | %s lambda %g gain %g | w %g | rate %g | "
-             "%s ",
-             v->source, v->live ? " (live)" : "", v->have ? v->cycle : 0, v->have ? v->rpm : 0.0,
-             cm_est_name(st->ident.estimator), st->ident.lambda, st->ident.gain, st->tpl.w,
-             v->rate, v->ended ? "ENDED" : v->paused ? "PAUSED" : v->live ? "LIVE" : "PLAYING");
+    const char *src = strrchr(v->source, '/');
+    src = src && src[1] ? src + 1 : v->source;
+    /* the source last: on a narrow terminal it is what gets cut */
+    snprintf(s, sizeof s, " %s cycle %ld %.0f rpm | %s lambda=%g gain=%g w=%g rate %g | %s",
+             v->ended ? "ENDED" : v->paused ? "PAUSED" : v->live ? "LIVE" : "PLAYING",
+             v->have ? v->cycle : 0, v->have ? v->rpm : 0.0, cm_est_name(st->ident.estimator),
+             st->ident.lambda, st->ident.gain, st->tpl.w, v->rate, src);
     attron(A_REVERSE);
     mvhline(0, 0, ' ', cols);
     clip_print(0, 0, cols, s);
@@ -211,10 +212,10 @@ void cm_screen_draw(const cm_view *v, const cm_settings *st, int rows, int cols)
     int lw = cols * 3 / 5, rw = cols - lw - 1;
     int h1 = body / 2, h2 = body - h1;
     if (v->have) {
-        trace(v, 1, 0, h1, lw, v->wmeas, '.', v->has_model ? v->wmodel : NULL, '*', v->nt, 1.0,
+        plot(v, 1, 0, h1, lw, v->wmeas, '.', v->has_model ? v->wmodel : NULL, '*', v->nt, 1.0,
               "delta omega", "rad/s", v->has_model ? "(. measured, * model)" : "(. measured)");
         if (v->has_tq_est)
-            trace(v, 1 + h1, 0, h2, lw, v->tq_est, 'o', v->has_tq_meas ? v->tq_meas : NULL, '.',
+            plot(v, 1 + h1, 0, h2, lw, v->tq_est, 'o', v->has_tq_meas ? v->tq_meas : NULL, '.',
                   v->np, 1e-3, "T_p", "kN m",
                   v->has_tq_meas ? "(o from speed, . measured)" : "(o from speed)");
         else
@@ -223,7 +224,7 @@ void cm_screen_draw(const cm_view *v, const cm_settings *st, int rows, int cols)
         title(v, 1, 0, lw, "delta omega: waiting for the first cycle");
         title(v, 1 + h1, 0, lw, "T_p");
     }
-    mvvline(1, lw, ACS_VLINE, body);
+    mvvline(1, lw, '|', body);
     bars(v, st, 1, lw + 1, h1, rw);
     if (v->show_out && v->nout)
         output(v, 1 + h1, lw + 1, h2, rw);

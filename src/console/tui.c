@@ -1,0 +1,599 @@
+/* tui.c — the console's event loop. One poll() waits on the keyboard, the live data, the
+ * replay timer and a self-pipe that turns SIGINT, SIGTERM and SIGWINCH into events; no real
+ * work happens in a signal handler. GNU readline runs through its callback interface inside
+ * ncurses (as in ulfalizer/readline-and-ncurses): readline never touches the terminal, we
+ * hand it each key and draw its line ourselves. */
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <curses.h>
+#include <readline/history.h>
+#include <readline/readline.h>
+
+#include "console/commands.h"
+#include "console/screen.h"
+#include "console/tui.h"
+#include "io/diag.h"
+#include "lib/geometry.h"
+
+#define PROMPT "crankmon> "
+
+struct tui {
+    cm_session *s;
+    cm_analysis *an;
+    cm_rec *rec;
+    int live, stdin_src, ended;
+    double next_due; /* monotonic time of the next cycle [s] */
+    int paused;
+    long step_left;
+    cm_view v;
+    int rows, cols, dirty;
+    FILE *tty_in, *tty_out;
+    SCREEN *scr;
+    int input, input_avail; /* the key handed to readline */
+    char histfile[4200];
+    int status;
+};
+
+static struct tui *g_t; /* for the readline callbacks, which take no context */
+static int g_sigpipe[2] = {-1, -1};
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void on_signal(int sig)
+{
+    int e = errno;
+    unsigned char c = (unsigned char)sig;
+    if (write(g_sigpipe[1], &c, 1) < 0) {
+        /* the pipe is full: the loop has signals to read already */
+    }
+    errno = e;
+}
+
+/* --- messages and command output --------------------------------------------------- */
+
+static void set_msg(struct tui *t, int error, const char *m)
+{
+    snprintf(t->v.msg, sizeof t->v.msg, "%s", m);
+    t->v.msg_error = error;
+    t->dirty = 1;
+}
+
+static void diag_sink(void *ctx, const char *msg)
+{
+    set_msg(ctx, 1, msg);
+}
+
+static void note_sink(void *ctx, const char *msg)
+{
+    set_msg(ctx, 0, msg);
+}
+
+static void say_sink(void *ctx, const char *line)
+{
+    struct tui *t = ctx;
+    if (t->v.nout == CM_OUT_LINES) {
+        free(t->v.out[0]);
+        memmove(t->v.out, t->v.out + 1, (CM_OUT_LINES - 1) * sizeof *t->v.out);
+        t->v.nout--;
+    }
+    t->v.out[t->v.nout++] = strdup(line);
+    t->v.show_out = 1;
+    set_msg(t, 0, line);
+}
+
+static void clear_out(struct tui *t)
+{
+    for (int i = 0; i < t->v.nout; i++)
+        free(t->v.out[i]);
+    t->v.nout = 0;
+}
+
+/* --- the recording --------------------------------------------------------------------- */
+
+static int open_recording(struct tui *t)
+{
+    cm_session *s = t->s;
+    if (t->rec)
+        cm_rec_close(t->rec);
+    t->rec = NULL;
+    t->stdin_src = strcmp(s->recpath, "-") == 0;
+    t->live = s->follow || t->stdin_src;
+    int st;
+    t->rec = cm_rec_open(s->recpath, &s->engine, t->live, &st);
+    if (!t->rec)
+        return -1;
+    if (t->stdin_src)
+        fcntl(0, F_SETFL, fcntl(0, F_GETFL) | O_NONBLOCK);
+    cm_analysis_reset(t->an);
+    cm_session_prepare(s, t->an);
+    t->v.source = t->stdin_src ? "standard input" : s->recpath;
+    t->v.live = t->live;
+    t->v.have = 0;
+    t->v.nhist = 0;
+    t->v.have_dp = 0;
+    t->ended = t->v.ended = 0;
+    t->next_due = now();
+    return 0;
+}
+
+/* Fill the view from a window's result. */
+static void take_result(struct tui *t, const cm_result *r)
+{
+    cm_view *v = &t->v;
+    const cm_engine *e = &t->s->engine;
+    const double *wm = cm_analysis_measured_speed(t->an);
+    double m = 0;
+    for (int k = 0; k < v->nt; k++)
+        m += wm[k] / v->nt;
+    for (int k = 0; k < v->nt; k++)
+        v->wmeas[k] = wm[k] - m;
+    v->has_model = isfinite(r->dw_rms) || isfinite(r->dw0_rms);
+    if (v->has_model) {
+        const double *mm = cm_analysis_model_speed(t->an);
+        for (int k = 0; k < v->nt; k++)
+            v->wmodel[k] = mm[k] - m;
+    }
+    v->has_tq_est = r->recon_ok;
+    if (r->recon_ok) {
+        cm_gas_torque_table(e, cm_recon_pressure(cm_analysis_recon(t->an)), (size_t)v->np,
+                            v->tq_est);
+        double a = 0;
+        for (int j = 0; j < v->np; j++)
+            a += v->tq_est[j] / v->np;
+        for (int j = 0; j < v->np; j++)
+            v->tq_est[j] -= a;
+    }
+    v->has_tq_meas = r->estimator >= 0;
+    if (v->has_tq_meas) {
+        cm_gas_torque_table(e, cm_analysis_window_pressure(t->an), (size_t)v->np, v->tq_meas);
+        double a = 0;
+        for (int j = 0; j < v->np; j++)
+            a += v->tq_meas[j] / v->np;
+        for (int j = 0; j < v->np; j++)
+            v->tq_meas[j] -= a;
+    }
+    v->cycle = r->cycle;
+    v->rpm = r->rpm;
+    v->have = 1;
+    cm_hist_row *h = &v->hist[v->nhist % CM_HIST];
+    h->cycle = r->cycle;
+    h->rpm = r->rpm;
+    h->je = r->je;
+    h->th = r->th;
+    h->gamma_deg = r->gamma_deg;
+    h->ident_flag = r->ident_flag;
+    h->fault = r->fault;
+    v->nhist++;
+    v->have_dp = r->recon_ok;
+    if (r->recon_ok) {
+        const cm_baseline *b = cm_analysis_baseline(t->an);
+        double q[CM_MAX_CYL];
+        cm_fdi_relative(r->dp, e->ncyl, q);
+        for (int i = 0; i < e->ncyl; i++) {
+            v->dp[i] = r->dp[i];
+            v->z[i] = r->z[i];
+            /* the limit in dP: baseline mean - k s, scaled back by the window's median */
+            double sd = sqrt(b->sd[i] * b->sd[i] + b->floor * b->floor);
+            v->limit[i] = (b->mu[i] - t->s->settings.k * sd) * r->dp[i] / q[i];
+        }
+        v->fault = r->fault;
+        v->learning = b->learn_left > 0;
+    }
+    cm_session_after_window(t->s, t->an, r);
+    t->dirty = 1;
+}
+
+/* Read and analyse one cycle; 1 if one was analysed, 0 if none is there yet (live) or the
+ * recording ended. */
+static int one_cycle(struct tui *t)
+{
+    const cm_cycle *cy;
+    for (;;) {
+        int rc = cm_rec_next(t->rec, &cy);
+        if (rc == CM_REC_AGAIN)
+            return 0;
+        if (rc != CM_REC_CYCLE) {
+            if (!t->ended) {
+                const cm_rec_counts *k = cm_rec_counts_get(t->rec);
+                char m[256];
+                snprintf(m, sizeof m, "end of the recording: %ld cycles, %ld skipped as bad",
+                         k->cycles, k->skipped);
+                set_msg(t, rc < 0, m);
+            }
+            t->ended = t->v.ended = 1;
+            return 0;
+        }
+        if (cy->cycle < t->s->seek)
+            continue;
+        cm_result r;
+        if (cm_analysis_cycle(t->an, cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm,
+                              &r))
+            take_result(t, &r);
+        /* the replay's clock: this cycle lasted period_s at rate 1 */
+        if (t->s->rate > 0)
+            t->next_due += cy->period_s / t->s->rate;
+        else
+            t->next_due = now();
+        return 1;
+    }
+}
+
+/* --- readline glue ------------------------------------------------------------------ */
+
+static int rl_getc_cb(FILE *f)
+{
+    (void)f;
+    g_t->input_avail = 0;
+    return g_t->input;
+}
+
+static int rl_avail_cb(void)
+{
+    return g_t->input_avail;
+}
+
+static void redisplay(void)
+{
+    struct tui *t = g_t;
+    cm_screen_prompt(rl_display_prompt ? rl_display_prompt : PROMPT, rl_line_buffer, rl_point,
+                     t->rows, t->cols);
+    refresh();
+}
+
+static void after_command(struct tui *t)
+{
+    cm_session *s = t->s;
+    if (s->open_req || s->seek_req) {
+        s->open_req = s->seek_req = 0;
+        if (open_recording(t))
+            set_msg(t, 1, "could not open the recording");
+    }
+    if (s->pause_req == 1)
+        t->paused = 1;
+    if (s->pause_req == 2) {
+        t->paused = 0;
+        t->step_left = 0;
+        t->next_due = now();
+    }
+    s->pause_req = 0;
+    if (s->step_req) {
+        t->step_left = s->step_req;
+        s->step_req = 0;
+    }
+    /* settings, baseline and calibration take effect from the next cycle */
+    cm_session_prepare(s, t->an);
+    t->v.rate = s->rate;
+    t->v.paused = t->paused;
+}
+
+static void got_line(char *line)
+{
+    struct tui *t = g_t;
+    if (!line) { /* end of input (^D on an empty line) */
+        t->s->quit = 1;
+        return;
+    }
+    if (*line) {
+        add_history(line);
+        clear_out(t);
+        t->v.show_out = 0;
+        t->v.msg[0] = '\0';
+        if (cm_cmd_exec(t->s, line, "command", 0) == 0 && !t->v.msg[0])
+            set_msg(t, 0, "");
+        after_command(t);
+    }
+    free(line);
+    t->dirty = 1;
+}
+
+static const char *const *g_words;
+static char *complete_word(const char *text, int state)
+{
+    static int i;
+    static size_t len;
+    if (!state) {
+        i = 0;
+        len = strlen(text);
+    }
+    while (g_words && g_words[i]) {
+        const char *w = g_words[i++];
+        if (strncmp(w, text, len) == 0)
+            return strdup(w);
+    }
+    return NULL;
+}
+
+static char **complete(const char *text, int start, int end)
+{
+    (void)end;
+    rl_attempted_completion_over = 1; /* no file names unless asked */
+    if (start == 0) {
+        g_words = cm_cmd_names();
+        return rl_completion_matches(text, complete_word);
+    }
+    char first[64];
+    int n = 0;
+    while (rl_line_buffer[n] == ' ')
+        n++;
+    int k = 0;
+    while (rl_line_buffer[n] && rl_line_buffer[n] != ' ' && k < 63)
+        first[k++] = rl_line_buffer[n++];
+    first[k] = '\0';
+    /* file names after open, source, save, load and export's second word */
+    if (strcmp(first, "open") == 0 || strcmp(first, "source") == 0 ||
+        strstr(rl_line_buffer, " save ") || strstr(rl_line_buffer, " load ") ||
+        (strcmp(first, "export") == 0 && strchr(rl_line_buffer + n + 1, ' '))) {
+        rl_attempted_completion_over = 0;
+        return NULL;
+    }
+    g_words = cm_cmd_args(first);
+    return g_words ? rl_completion_matches(text, complete_word) : NULL;
+}
+
+static void history_path(struct tui *t)
+{
+    const char *st = getenv("XDG_STATE_HOME"), *home = getenv("HOME");
+    char dir[4096];
+    if (st && *st)
+        snprintf(dir, sizeof dir, "%s/crankmon", st);
+    else if (home && *home)
+        snprintf(dir, sizeof dir, "%s/.local/state/crankmon", home);
+    else {
+        t->histfile[0] = '\0';
+        return;
+    }
+    /* make the directory and its parents */
+    for (char *p = dir + 1; *p; p++)
+        if (*p == '/') {
+            *p = '\0';
+            mkdir(dir, 0700);
+            *p = '/';
+        }
+    mkdir(dir, 0700);
+    snprintf(t->histfile, sizeof t->histfile, "%s/history", dir);
+}
+
+/* --- the screen -------------------------------------------------------------------- */
+
+static void resize(struct tui *t)
+{
+    struct winsize ws;
+    if (ioctl(fileno(t->tty_out), TIOCGWINSZ, &ws) == 0 && ws.ws_row > 0 && ws.ws_col > 0)
+        resizeterm(ws.ws_row, ws.ws_col);
+    getmaxyx(stdscr, t->rows, t->cols);
+    rl_set_screen_size(1, t->cols);
+    t->dirty = 1;
+}
+
+static void draw(struct tui *t)
+{
+    t->v.rate = t->s->rate;
+    t->v.paused = t->paused;
+    cm_screen_draw(&t->v, &t->s->settings, t->rows, t->cols);
+    redisplay();
+    t->dirty = 0;
+}
+
+static int setup_terminal(struct tui *t)
+{
+    /* the keyboard is the terminal, also when data come on standard input */
+    if (isatty(0) && strcmp(t->s->recpath, "-") != 0) {
+        t->tty_in = stdin;
+        t->tty_out = stdout;
+    } else {
+        t->tty_in = fopen("/dev/tty", "r");
+        t->tty_out = fopen("/dev/tty", "w");
+        if (!t->tty_in || !t->tty_out) {
+            fprintf(stderr, "crankmon: no terminal for the console (use --batch)\n");
+            return -1;
+        }
+    }
+    if (!isatty(fileno(t->tty_out))) {
+        fprintf(stderr, "crankmon: standard output is not a terminal (use --batch)\n");
+        return -1;
+    }
+    t->scr = newterm(NULL, t->tty_out, t->tty_in);
+    if (!t->scr) {
+        fprintf(stderr, "crankmon: cannot start the screen (TERM=%s)\n",
+                getenv("TERM") ? getenv("TERM") : "");
+        return -1;
+    }
+    set_term(t->scr);
+    cbreak();
+    noecho();
+    nonl();
+    intrflush(stdscr, FALSE);
+    keypad(stdscr, FALSE); /* readline reads the escape sequences itself */
+    nodelay(stdscr, TRUE);
+    const char *nc = getenv("NO_COLOR");
+    t->v.color = has_colors() && !(nc && *nc);
+    if (t->v.color) {
+        start_color();
+        use_default_colors();
+        cm_screen_colors();
+    }
+    curs_set(1);
+    getmaxyx(stdscr, t->rows, t->cols);
+    return 0;
+}
+
+static void setup_readline(struct tui *t)
+{
+    rl_readline_name = "crankmon";
+    rl_catch_signals = 0;
+    rl_catch_sigwinch = 0;
+    rl_change_environment = 0;
+    rl_deprep_term_function = NULL;
+    rl_prep_term_function = NULL;
+    rl_getc_function = rl_getc_cb;
+    rl_input_available_hook = rl_avail_cb;
+    rl_redisplay_function = redisplay;
+    rl_attempted_completion_function = complete;
+    rl_instream = t->tty_in;
+    rl_outstream = t->tty_out;
+    rl_variable_bind("enable-bracketed-paste", "off");
+    rl_set_screen_size(1, t->cols);
+    history_path(t);
+    using_history();
+    if (t->histfile[0])
+        read_history(t->histfile);
+    rl_callback_handler_install(PROMPT, got_line);
+}
+
+int cm_tui_run(cm_session *s)
+{
+    static struct tui T;
+    struct tui *t = &T;
+    memset(t, 0, sizeof *t);
+    g_t = t;
+    t->s = s;
+    const cm_engine *e = &s->engine;
+    t->v.nt = cm_engine_cycle_teeth(e);
+    t->v.np = cm_engine_cycle_points(e);
+    t->v.ncyl = e->ncyl;
+    t->v.labels = (const char (*)[CM_LABEL_MAX])e->label;
+    t->v.fault = -1;
+    t->v.wmeas = calloc((size_t)t->v.nt, sizeof(double));
+    t->v.wmodel = calloc((size_t)t->v.nt, sizeof(double));
+    t->v.tq_est = calloc((size_t)t->v.np, sizeof(double));
+    t->v.tq_meas = calloc((size_t)t->v.np, sizeof(double));
+    t->an = cm_analysis_alloc(e);
+    if (!t->an || !t->v.wmeas || !t->v.wmodel || !t->v.tq_est || !t->v.tq_meas) {
+        fprintf(stderr, "crankmon: out of memory\n");
+        return 71;
+    }
+    if (open_recording(t))
+        return 66;
+    if (pipe(g_sigpipe) == 0) {
+        fcntl(g_sigpipe[0], F_SETFL, O_NONBLOCK);
+        fcntl(g_sigpipe[1], F_SETFL, O_NONBLOCK);
+    }
+    if (setup_terminal(t))
+        return 64;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGWINCH, &sa, NULL);
+    setup_readline(t);
+    cm_diag_set_sink(diag_sink, t);
+    s->say = say_sink;
+    s->say_ctx = t;
+    s->note = note_sink;
+    s->note_ctx = t;
+    s->console = 1;
+    t->v.rate = s->rate;
+    set_msg(t, 0, "type 'help' for the commands, 'quit' to leave");
+    draw(t);
+
+    double last_draw = 0;
+    while (!s->quit) {
+        /* when is the next cycle due? */
+        double tmo = -1;
+        int want_cycle = !t->ended && (!t->paused || t->step_left > 0);
+        if (want_cycle) {
+            if (t->live)
+                tmo = 0.2; /* live: look at the files again (truncated, replaced, grown) */
+            else
+                tmo = fmax(0, t->next_due - now());
+        }
+        if (t->dirty) {
+            double wait = last_draw + 1.0 / 30 - now(); /* at most 30 frames a second */
+            if (tmo < 0 || tmo > wait)
+                tmo = fmax(0, wait);
+        }
+        struct pollfd pf[3];
+        int n = 0;
+        pf[n++] = (struct pollfd){fileno(t->tty_in), POLLIN, 0};
+        pf[n++] = (struct pollfd){g_sigpipe[0], POLLIN, 0};
+        if (t->stdin_src && want_cycle)
+            pf[n++] = (struct pollfd){0, POLLIN, 0};
+        int rc = poll(pf, (nfds_t)n, tmo < 0 ? -1 : (int)ceil(tmo * 1000));
+        if (rc < 0 && errno != EINTR)
+            break;
+        if (rc > 0 && (pf[1].revents & POLLIN)) {
+            unsigned char sig;
+            while (read(g_sigpipe[0], &sig, 1) == 1) {
+                if (sig == SIGWINCH)
+                    resize(t);
+                else
+                    s->quit = 1;
+            }
+        }
+        if (rc > 0 && (pf[0].revents & (POLLIN | POLLHUP))) {
+            int ch;
+            while ((ch = wgetch(stdscr)) != ERR) {
+                if (t->v.show_out && !rl_line_buffer[0] && ch != '\n' && ch != '\r') {
+                    t->v.show_out = 0; /* any key: back to the history */
+                    t->dirty = 1;
+                }
+                t->input = ch;
+                t->input_avail = 1;
+                rl_callback_read_char();
+                if (s->quit)
+                    break;
+            }
+            if (pf[0].revents & POLLHUP && !(pf[0].revents & POLLIN))
+                s->quit = 1;
+        }
+        if (s->quit)
+            break;
+        /* cycles that are due */
+        if (want_cycle) {
+            double start = now();
+            if (t->live) {
+                char m[512];
+                if (cm_rec_check(t->rec, m, sizeof m))
+                    set_msg(t, 0, m);
+                while (one_cycle(t) && now() - start < 0.05)
+                    ;
+            } else {
+                while (!t->ended && (!t->paused || t->step_left > 0) && now() >= t->next_due &&
+                       now() - start < 0.05) {
+                    if (one_cycle(t) && t->step_left > 0)
+                        t->step_left--;
+                }
+                if (now() > t->next_due + 1.0)
+                    t->next_due = now(); /* fell behind (a long command): do not race */
+            }
+        }
+        if (t->dirty && now() - last_draw >= 1.0 / 30) {
+            draw(t);
+            last_draw = now();
+        }
+    }
+    rl_callback_handler_remove();
+    if (t->histfile[0])
+        write_history(t->histfile);
+    endwin();
+    delscreen(t->scr);
+    cm_diag_set_sink(NULL, NULL);
+    s->say = s->note = NULL;
+    clear_out(t);
+    cm_rec_close(t->rec);
+    cm_analysis_free(t->an);
+    free(t->v.wmeas);
+    free(t->v.wmodel);
+    free(t->v.tq_est);
+    free(t->v.tq_meas);
+    return t->status;
+}

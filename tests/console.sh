@@ -1,0 +1,81 @@
+#!/bin/sh
+# console.sh — the real console under tmux: it starts on the bundled data, shows every
+# panel, takes commands at the prompt, redraws on resize and gives the terminal back.
+. "$srcdir/tests/lib.sh"
+command -v tmux >/dev/null 2>&1 || { echo "tmux missing: skipped"; exit 77; }
+[ -f "$srcdir/data/healthy/speed.csv" ] || { echo "no bundled data: skipped"; exit 77; }
+mkdir -p "$T/dd" "$T/state"
+ln -s "$srcdir/share/engines" "$T/dd/engines"
+ln -s "$srcdir/data" "$T/dd/data"
+TM="tmux -L crankmon-test-$$ -f /dev/null"
+trap '$TM kill-server 2>/dev/null; rm -rf "$T"' EXIT
+screen() { $TM capture-pane -p -t cm; }
+# wait_for TEXT: up to 10 s for TEXT to appear on the screen
+wait_for() {
+    i=0
+    while [ $i -lt 100 ]; do
+        screen | grep -qF -- "$1" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
+$TM new-session -d -s cm -x 80 -y 24 \
+    "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
+     '$CRANKMON' --rate 0.5; echo crankmon-exited-\$?; sleep 60"
+check "the console starts on the bundled recording" wait_for "| healthy"
+check "delta-omega panel" wait_for "delta omega"
+check "gas-torque panel" wait_for "T_p "
+check "cylinder panel, with labels" wait_for "dP per cylinder"
+check "the bars come with the first window" wait_for " 6 1R "
+check "every cylinder has a bar" test "$(screen | grep -cE '^.* [1-6] (1L|3R|3L|2R|2L|1R) ')" -eq 6
+check "J_E and harmonic-torque history" wait_for "J_E kg m2"
+check "the prompt" wait_for "crankmon>"
+check "the status line: estimator, lambda, gain, w, rate" \
+    sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lsef lambda=0.995 gain=0.1 w=5.5 rate 0.5'"
+check "the first cycle shows" wait_for "cycle 1"
+
+$TM send-keys -t cm "estimator ge" Enter
+check "estimator ge in the status line" wait_for "| ge lambda="
+$TM send-keys -t cm "lambda 0.95" Enter
+check "lambda 0.95 in the status line" wait_for "lambda=0.95 "
+$TM send-keys -t cm "template w 6" Enter
+check "w 6 in the status line" wait_for " w=6 rate"
+$TM send-keys -t cm "lambda 7" Enter
+check "a bad command says why" wait_for "lambda: lambda must be above 0 and at most 1"
+check "and changes nothing" sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lambda=0.95 '"
+$TM send-keys -t cm "frobnicate" Enter
+check "an unknown command says so" wait_for "unknown command 'frobnicate'"
+$TM send-keys -t cm "pause" Enter
+check "pause" wait_for " PAUSED cycle"
+$TM send-keys -t cm "rate 4" Enter "resume" Enter
+check "rate in the status line" wait_for "rate 4"
+$TM send-keys -t cm "show params" Enter
+check "command output shows" wait_for "estimator  ge normalised"
+# tab completion of a command and of its argument
+$TM send-keys -t cm "esti" Tab " sl" Tab Enter
+check "tab completion" wait_for "| sls lambda="
+
+$TM resize-window -t cm -x 120 -y 40 2>/dev/null || $TM resize-pane -t cm -x 120 -y 40
+sleep 0.5
+check "resize: the screen is redrawn at 120 columns" \
+    sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'rate 4'"
+check "resize: the prompt is on the last line (40)" \
+    sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon>'"
+check "resize: the panels fill the width" \
+    sh -c "$TM capture-pane -p -t cm | grep 'dP per cylinder' | awk '{ exit !(index(\$0, \"dP per\") > 60) }'"
+$TM send-keys -t cm "quit" Enter
+check "quit leaves with status 0" wait_for "crankmon-exited-0"
+check "quit gives the terminal back (no screen left over)" \
+    sh -c "! $TM capture-pane -p -t cm | grep -q 'crankmon>'"
+check "history is kept in XDG_STATE_HOME" grep -q "^estimator ge" "$T/state/crankmon/history"
+
+# NO_COLOR: the state still reads from the characters
+$TM kill-session -t cm
+$TM new-session -d -s cm -x 80 -y 24 \
+    "env LC_ALL=C TERM=xterm NO_COLOR=1 CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
+     '$CRANKMON' --rate 0 '$srcdir/data/underfuel-2R'; sleep 60"
+check "NO_COLOR: runs" wait_for "ENDED"
+check "the verdict line reads without colour" wait_for "healthy ('|' is each cylinder's"
+$TM send-keys -t cm "quit" Enter
+summary
