@@ -209,9 +209,9 @@ static void ident_rows(cm_analysis *a, const double *omega, const double *p)
     if (form != CM_FORM_TORQUE)
         cm_series_integrate(a->ys); /* I = integral of (Y - mean Y) */
     double w0 = a->ws->a0;
+    cm_deriv_eval_teeth(a->deriv, a->ws, a->bmeas, a->bmodel); /* scratch: w, dw */
     for (int k = 0; k < a->nteeth; k++) {
-        double w, dw, yk;
-        cm_series_eval(a->ws, a->tmid[k], &w, &dw);
+        double w = a->bmeas[k], dw = a->bmodel[k], yk;
         cm_series_eval(a->ys, a->tmid[k], &yk, NULL);
         double ek = 0.5 * (w * w - w0 * w0);
         /* regressor in wdot, left-hand side in yrow, as cm_ident_cycle wants them */
@@ -225,8 +225,7 @@ static void ident_rows(cm_analysis *a, const double *omega, const double *p)
 static void band(cm_analysis *a, const double *w, double *out)
 {
     cm_deriv_fit_speed(a->deriv, w, a->ws);
-    for (int k = 0; k < a->nteeth; k++)
-        cm_series_eval(a->ws, a->tmid[k], &out[k], NULL);
+    cm_deriv_eval_teeth(a->deriv, a->ws, out, NULL);
 }
 
 /* Forward model against the window's measured speed. The residual is taken within the
@@ -301,7 +300,7 @@ const cm_calib *cm_analysis_calibration(const cm_analysis *a)
     return &a->cal;
 }
 
-const cm_recon *cm_analysis_recon(const cm_analysis *a)
+cm_recon *cm_analysis_recon(cm_analysis *a)
 {
     return a->rc;
 }
@@ -312,10 +311,11 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
     size_t nt = (size_t)a->nteeth, pn = (size_t)a->np * (size_t)a->e->ncyl;
     if (a->nwin == 0) {
         memset(a->wsum, 0, nt * sizeof *a->wsum);
-        memset(a->psum, 0, pn * sizeof *a->psum);
         a->rpmsum = 0;
         a->npwin = 0;
     }
+    if (p && a->npwin == 0)
+        memset(a->psum, 0, pn * sizeof *a->psum);
     for (size_t k = 0; k < nt; k++)
         a->wsum[k] += omega[k];
     a->rpmsum += rpm;

@@ -74,7 +74,7 @@ cm_baseline *cm_analysis_baseline(cm_analysis *a);
 void cm_analysis_set_calibration(cm_analysis *a, const cm_calib *cal);
 const cm_calib *cm_analysis_calibration(const cm_analysis *a);
 /* Harmonics of the last window with pressures, for learning a calibration. */
-const cm_recon *cm_analysis_recon(const cm_analysis *a);
+cm_recon *cm_analysis_recon(cm_analysis *a);
 
 /* The last window's measured pressures (ensemble average, ncyl * np [Pa]), valid when its
  * result had an estimator. */

@@ -109,23 +109,53 @@ void cm_series_eval(const cm_series *s, double theta, double *v, double *dv)
         *dv = sd;
 }
 
-void cm_deriv_fit_speed(const cm_deriv *d, const double *omega, cm_series *s)
+static void fit_teeth(const cm_deriv *d, const double *y, cm_series *s, int sinc)
 {
     double sum = 0;
     for (int k = 0; k < d->nt; k++)
-        sum += omega[k];
+        sum += y[k];
     s->t0 = d->t0;
     s->a0 = sum / d->nt;
     for (int h = 1; h <= d->m; h++) {
         const double *c = d->cs + (size_t)(h - 1) * d->nt, *sn = d->sn + (size_t)(h - 1) * d->nt;
         double ac = 0, as = 0;
         for (int k = 0; k < d->nt; k++) {
-            ac += omega[k] * c[k];
-            as += omega[k] * sn[k];
+            ac += y[k] * c[k];
+            as += y[k] * sn[k];
         }
-        s->a[h] = 2 * ac / d->nt * d->gain[h];
-        s->b[h] = 2 * as / d->nt * d->gain[h];
+        double g = sinc ? d->gain[h] : 1.0;
+        s->a[h] = 2 * ac / d->nt * g;
+        s->b[h] = 2 * as / d->nt * g;
     }
+}
+
+void cm_deriv_fit_teeth(const cm_deriv *d, const double *y, cm_series *s)
+{
+    fit_teeth(d, y, s, 0);
+}
+
+void cm_deriv_eval_teeth(const cm_deriv *d, const cm_series *s, double *v, double *dv)
+{
+    double kk = 2 * M_PI / d->cyc;
+    for (int k = 0; k < d->nt; k++) {
+        v[k] = s->a0;
+        if (dv)
+            dv[k] = 0;
+    }
+    for (int h = 1; h <= d->m; h++) {
+        const double *c = d->cs + (size_t)(h - 1) * d->nt, *sn = d->sn + (size_t)(h - 1) * d->nt;
+        double a = s->a[h], b = s->b[h], da = h * kk * b, db = -h * kk * a;
+        for (int k = 0; k < d->nt; k++) {
+            v[k] += a * c[k] + b * sn[k];
+            if (dv)
+                dv[k] += da * c[k] + db * sn[k];
+        }
+    }
+}
+
+void cm_deriv_fit_speed(const cm_deriv *d, const double *omega, cm_series *s)
+{
+    fit_teeth(d, omega, s, 1);
 }
 
 void cm_deriv_fit_grid(const cm_deriv *d, const double *y, int n, double theta0, cm_series *s)

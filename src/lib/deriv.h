@@ -33,6 +33,12 @@ void cm_series_free(cm_series *s);
 /* Value and derivative d/dtheta at crank angle theta [rad]. */
 void cm_series_eval(const cm_series *s, double theta, double *v, double *dv);
 
+/* Values and derivatives d/dtheta of a series fitted by cm_deriv_fit_speed (or by
+ * cm_deriv_fit_teeth) at the n_teeth tooth midpoints, from tables: no trigonometry. */
+void cm_deriv_eval_teeth(const cm_deriv *d, const cm_series *s, double *v, double *dv);
+/* From point samples y[k] at the tooth midpoints (no tooth-average correction). */
+void cm_deriv_fit_teeth(const cm_deriv *d, const double *y, cm_series *s);
+
 /* Replace s by its zero-mean antiderivative in theta. */
 void cm_series_integrate(cm_series *s);
 

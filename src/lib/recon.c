@@ -31,6 +31,13 @@ struct cm_recon {
     gsl_vector *y, *c;
     gsl_matrix *cov;
     double *grid, *ptpl, *prec, *tq, *tqm;
+    double *wv, *wd;       /* speed and its derivative at the teeth */
+    double *tgrid;         /* NCAND * n * np: each candidate's template pressures [Pa] */
+    int last_best;         /* the candidate chosen last window (-1: none) */
+    /* the last fit, for the pressures on demand */
+    int have_fit, fit_c0, fit_c1;
+    double fit_f, fit_dp[CM_MAX_CYL];
+    int prec_valid;
     /* harmonics of the last window with pressures (calibration) */
     int have_h;
     double s_re[CM_CAL_MAXH + 1], s_im[CM_CAL_MAXH + 1];
@@ -61,7 +68,11 @@ cm_recon *cm_recon_alloc(const cm_engine *e)
     r->prec = malloc(np * (size_t)r->n * sizeof(double));
     r->tq = malloc(np * sizeof(double));
     r->tqm = malloc(np * sizeof(double));
-    if (!r->tmid || !r->gJ || !r->gK || !r->grid || !r->ptpl || !r->prec || !r->tq || !r->tqm) {
+    r->wv = malloc(nt * sizeof(double));
+    r->wd = malloc(nt * sizeof(double));
+    r->last_best = -1;
+    if (!r->tmid || !r->gJ || !r->gK || !r->grid || !r->ptpl || !r->prec || !r->tq || !r->tqm ||
+        !r->wv || !r->wd) {
         cm_recon_free(r);
         return NULL;
     }
@@ -95,6 +106,10 @@ static void free_cache(cm_recon *r)
     r->cov = NULL;
     free(r->basis);
     r->basis = NULL;
+    free(r->tgrid);
+    r->tgrid = NULL;
+    r->last_best = -1;
+    r->have_fit = 0;
     cm_series_free(r->s);
     cm_series_free(r->tmp);
     r->s = r->tmp = NULL;
@@ -114,6 +129,8 @@ void cm_recon_free(cm_recon *r)
     free(r->prec);
     free(r->tq);
     free(r->tqm);
+    free(r->wv);
+    free(r->wd);
     free(r);
 }
 
@@ -151,20 +168,23 @@ static int build_cache(cm_recon *r, const cm_deriv *d, const cm_tpl *t)
     const cm_engine *e = r->e;
     double lambda = e->r / e->l, apr = e->ap * e->r;
     r->basis = malloc((size_t)NCAND * rows * n * sizeof(double));
+    r->tgrid = malloc((size_t)NCAND * n * r->np * sizeof(double));
     r->full = gsl_multifit_linear_alloc((size_t)rows, (size_t)n);
     r->y = gsl_vector_alloc((size_t)rows);
     r->c = gsl_vector_alloc((size_t)n);
     r->cov = gsl_matrix_alloc((size_t)n, (size_t)n);
-    if (!r->basis || !r->full || !r->y || !r->c || !r->cov || rows <= n)
+    if (!r->basis || !r->tgrid || !r->full || !r->y || !r->c || !r->cov || rows <= n)
         return -1;
     for (int c = 0; c < NCAND; c++) {
         double peak = cand_peak(t, c);
         double *B = r->basis + (size_t)c * rows * n;
         for (int i = 0; i < n; i++) {
             double w = 0;
+            double *tg = r->tgrid + ((size_t)c * n + i) * r->np;
             for (int j = 0; j < r->np; j++) {
                 double th = j * e->pstep;
                 double p = cm_tpl_pressure(e, t, i, peak, th);
+                tg[j] = p;
                 r->grid[j] = apr * p * cm_c1(th - e->phase[i], lambda);
                 w += r->grid[j] * e->pstep;
             }
@@ -227,12 +247,12 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     /* inverse dynamics at the tooth midpoints, then its harmonics */
     cm_series *ws = r->tmp;
     cm_deriv_fit_speed(d, omega, ws);
+    cm_deriv_eval_teeth(d, ws, r->wv, r->wd);
     for (int k = 0; k < r->nt; k++) {
-        double w, dw;
-        cm_series_eval(ws, r->tmid[k], &w, &dw);
+        double w = r->wv[k], dw = r->wd[k];
         r->grid[k] = (e->je + r->gJ[k]) * w * dw + r->gK[k] * w * w + e->b * w;
     }
-    cm_deriv_fit_grid(d, r->grid, r->nt, r->tmid[0], r->s);
+    cm_deriv_fit_teeth(d, r->grid, r->s);
     /* the series is referred to tooth midpoint 0; refer it to theta = 0 like the bases */
     {
         double sh = 2 * M_PI / r->cyc * r->tmid[0];
@@ -269,16 +289,37 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     /* theta_pk: the candidate with the smallest residual, refined by a parabola */
     int best = (CAND_LO == 0 || !t->estimate_peak) ? -(int)CAND_LO : 0;
     double rn[NCAND];
-    int lo = t->estimate_peak ? 0 : best, hi = t->estimate_peak ? NCAND - 1 : best;
-    for (int c = lo; c <= hi; c++) {
-        double snorm;
-        if (gsl_multifit_linear_solve(0.0, r->X[c], r->y, r->c, &rn[c], &snorm, r->svd[c])) {
-            res->why = "template least squares failed";
-            return -1;
-        }
-        if (rn[c] < rn[best] || c == lo)
-            best = c;
+    /* the whole range the first time, then around the last choice, and the whole range
+     * again when the best lies at the edge of the searched part */
+    int lo = 0, hi = NCAND - 1;
+    if (!t->estimate_peak)
+        lo = hi = best;
+    else if (r->last_best >= 0) {
+        lo = r->last_best - 3 < 0 ? 0 : r->last_best - 3;
+        hi = r->last_best + 3 > NCAND - 1 ? NCAND - 1 : r->last_best + 3;
     }
+    for (int pass = 0; pass < 2; pass++) {
+        for (int c = lo; c <= hi; c++) {
+            double snorm;
+            if (gsl_multifit_linear_solve(0.0, r->X[c], r->y, r->c, &rn[c], &snorm,
+                                          r->svd[c])) {
+                res->why = "template least squares failed";
+                return -1;
+            }
+            if (c == lo || rn[c] < rn[best])
+                best = c;
+        }
+        if (!t->estimate_peak || ((best > lo || lo == 0) && (best < hi || hi == NCAND - 1)))
+            break;
+        lo = 0, hi = NCAND - 1;
+    }
+    r->last_best = t->estimate_peak ? best : -1;
+    /* the neighbours the parabola needs */
+    for (int c = best - 1; c <= best + 1; c += 2)
+        if (t->estimate_peak && c >= 0 && c < NCAND && (c < lo || c > hi)) {
+            double snorm;
+            gsl_multifit_linear_solve(0.0, r->X[c], r->y, r->c, &rn[c], &snorm, r->svd[c]);
+        }
     double peak = cand_peak(t, best);
     if (t->estimate_peak && best > 0 && best < NCAND - 1) {
         double a = rn[best - 1] * rn[best - 1], b = rn[best] * rn[best],
@@ -317,28 +358,34 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     }
     res->fit_rsr = 100 * sqrt(chisq / ynorm);
     double vd = cm_engine_swept_volume(e);
-    double lambda = e->r / e->l, apr = e->ap * e->r;
-    /* template work at the chosen angle, and the reconstructed pressures on the grid */
-    double wt = 0;
-    for (int j = 0; j < r->np; j++) {
-        double th = j * e->pstep;
-        wt += apr * cm_tpl_pressure(e, t, 0, peak, th) * cm_c1(th - e->phase[0], lambda) * e->pstep;
+    /* the chosen angle between two candidates: their templates interpolated */
+    int c0 = best, c1 = best;
+    double f = 0;
+    if (fabs(peak - cand_peak(t, best)) > 1e-12) {
+        c1 = peak > cand_peak(t, best) ? best + 1 : best - 1;
+        f = fabs(peak - cand_peak(t, best)) / (M_PI / 180);
     }
+    double wt = (1 - f) * r->work_tpl[c0] + f * r->work_tpl[c1];
+    r->have_fit = 1;
+    r->fit_c0 = c0;
+    r->fit_c1 = c1;
+    r->fit_f = f;
+    r->prec_valid = 0;
     for (int i = 0; i < n; i++) {
         double dp = gsl_vector_get(r->c, (size_t)i);
         res->dp[i] = dp;
+        r->fit_dp[i] = dp;
         res->dp_se[i] = sqrt(gsl_matrix_get(r->cov, (size_t)i, (size_t)i));
         res->pmax[i] = dp * (t->pmax - t->p0);
         res->thpk[i] = peak;
         res->imep[i] = dp * wt / vd;
-        for (int j = 0; j < r->np; j++)
-            r->prec[(size_t)i * r->np + j] = dp * cm_tpl_pressure(e, t, i, peak, j * e->pstep);
     }
     res->ok = 1;
 
     r->have_h = 0;
     if (p) {
         /* errors against the measured pressures: the torque (5.8) and each pressure */
+        cm_recon_pressure(r);
         cm_gas_torque_table(e, p, (size_t)r->np, r->tq);
         cm_gas_torque_table(e, r->prec, (size_t)r->np, r->tqm);
         res->tp_rms = cm_rms_residual(r->tq, r->tqm, (size_t)r->np);
@@ -378,8 +425,20 @@ int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_
     return m;
 }
 
-const double *cm_recon_pressure(const cm_recon *r)
+const double *cm_recon_pressure(cm_recon *r)
 {
+    /* made on demand: a speed-only run that exports nothing never needs them */
+    if (r->have_fit && !r->prec_valid) {
+        size_t np = (size_t)r->np;
+        for (int i = 0; i < r->n; i++) {
+            const double *a = r->tgrid + ((size_t)r->fit_c0 * r->n + i) * np;
+            const double *b = r->tgrid + ((size_t)r->fit_c1 * r->n + i) * np;
+            double *o = r->prec + (size_t)i * np;
+            for (size_t j = 0; j < np; j++)
+                o[j] = r->fit_dp[i] * ((1 - r->fit_f) * a[j] + r->fit_f * b[j]);
+        }
+        r->prec_valid = 1;
+    }
     return r->prec;
 }
 

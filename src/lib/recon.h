@@ -72,6 +72,6 @@ double cm_tpl_pressure(const cm_engine *e, const cm_tpl *t, int i, double peak, 
 double cm_tpl_fit(const cm_engine *e, const double *p, cm_tpl *t);
 
 /* Reconstructed pressures of the last window: ncyl * np gauge [Pa], as the recording's. */
-const double *cm_recon_pressure(const cm_recon *r);
+const double *cm_recon_pressure(cm_recon *r);
 
 #endif
