@@ -26,16 +26,21 @@ src_libcrankmon_a_SOURCES = \
 
 LIBCM = src/libcrankmon.a $(GSL_LIBS) $(INIH_LIBS) -lm
 
+# --- what batch mode and the console share: session, commands, report, calibration ---------
+noinst_LIBRARIES += src/libcmconsole.a
+src_libcmconsole_a_SOURCES = \
+	src/console/session.c src/console/session.h \
+	src/console/commands.c src/console/commands.h \
+	src/console/report.c src/console/calibrate.c
+LIBCONSOLE = src/libcmconsole.a $(LIBCM)
+
 # --- programs --------------------------------------------------------------------------------
 bin_PROGRAMS = src/crankmon src/crankmon-sim
 src_crankmon_SOURCES = src/crankmon.c \
-	src/console/session.c src/console/session.h \
-	src/console/commands.c src/console/commands.h \
-	src/console/report.c src/console/calibrate.c \
 	src/console/screen.c src/console/screen.h \
 	src/console/tui.c src/console/tui.h
 src_crankmon_CFLAGS = $(AM_CFLAGS) $(NCURSESW_CFLAGS) $(READLINE_CFLAGS)
-src_crankmon_LDADD = $(LIBCM) $(READLINE_LIBS) $(NCURSESW_LIBS)
+src_crankmon_LDADD = $(LIBCONSOLE) $(READLINE_LIBS) $(NCURSESW_LIBS)
 src_crankmon_sim_SOURCES = src/sim/crankmon-sim.c \
 	src/sim/cylinder.c src/sim/cylinder.h \
 	src/sim/driveline.c src/sim/driveline.h
@@ -85,7 +90,14 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
 	tests/test_ident
-check_PROGRAMS = $(UNIT_TESTS) tests/mkrec
+FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands
+check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest $(FUZZ_DRIVERS)
+tests_fuzz_fuzz_recording_SOURCES = tests/fuzz/fuzz_recording.c tests/fuzz/fuzz.h
+tests_fuzz_fuzz_recording_LDADD = $(LIBCM)
+tests_fuzz_fuzz_engine_SOURCES = tests/fuzz/fuzz_engine.c tests/fuzz/fuzz.h
+tests_fuzz_fuzz_engine_LDADD = $(LIBCM)
+tests_fuzz_fuzz_commands_SOURCES = tests/fuzz/fuzz_commands.c tests/fuzz/fuzz.h
+tests_fuzz_fuzz_commands_LDADD = $(LIBCONSOLE)
 tests_test_geometry_SOURCES = tests/test_geometry.c tests/check.h
 tests_test_geometry_LDADD = $(LIBCM)
 tests_test_model_SOURCES = tests/test_model.c tests/check.h
@@ -96,17 +108,52 @@ tests_test_stats_SOURCES = tests/test_stats.c tests/check.h
 tests_test_stats_LDADD = $(LIBCM)
 tests_test_ident_SOURCES = tests/test_ident.c tests/check.h
 tests_test_ident_LDADD = $(LIBCM)
+tests_bench_ingest_SOURCES = tests/bench_ingest.c
+tests_bench_ingest_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
-SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/console.sh tests/follow.sh
+SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/console.sh tests/follow.sh \
+	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \
 	CRANKMON='$(abs_top_builddir)/src/crankmon'; export CRANKMON; \
 	CRANKMON_SIM='$(abs_top_builddir)/src/crankmon-sim'; export CRANKMON_SIM; \
 	MKREC='$(abs_top_builddir)/tests/mkrec'; export MKREC; \
+	FUZZDIR='$(abs_top_builddir)/tests/fuzz'; export FUZZDIR; \
 	srcdir='$(abs_top_srcdir)'; export srcdir; \
 	LC_ALL=C; export LC_ALL;
 
-EXTRA_DIST = $(SH_TESTS) tests/lib.sh README.md .clang-format .ci/run
+EXTRA_DIST = $(SH_TESTS) tests/lib.sh README.md .clang-format .ci/run \
+	tests/fuzz/corpus tests/fuzz/run-fuzz.sh tests/lsan.supp tests/bench.sh
+
+# --- fuzzing with clang's libFuzzer: make fuzz [FUZZ_SECONDS=600] -------------------------
+FUZZ_SECONDS = 600
+fuzz:
+	$(SHELL) $(srcdir)/tests/fuzz/run-fuzz.sh '$(srcdir)' '$(abs_top_builddir)/fuzz-build' \
+	  $(FUZZ_SECONDS) '$(GSL_CFLAGS) $(INIH_CFLAGS)' '$(GSL_LIBS) $(INIH_LIBS) -lm'
+.PHONY: fuzz
+
+# --- the whole suite again, built with AddressSanitizer and UBSan (CI runs it) -------------
+# From the release tarball, so that it also proves the tarball whole.
+SANITIZE_CFLAGS = -g -O1 -fno-omit-frame-pointer -fsanitize=address,undefined \
+	-fno-sanitize-recover=undefined
+check-sanitize: dist
+	rm -rf sanitize-build && mkdir sanitize-build
+	cd sanitize-build && tar xzf ../$(PACKAGE)-$(VERSION).tar.gz && \
+	cd $(PACKAGE)-$(VERSION) && \
+	./configure --enable-werror CFLAGS='$(SANITIZE_CFLAGS)' LDFLAGS='-fsanitize=address,undefined' \
+	  >/dev/null && \
+	$(MAKE) && \
+	CM_SANITIZE=1 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
+	  LSAN_OPTIONS=suppressions=$$PWD/tests/lsan.supp UBSAN_OPTIONS=print_stacktrace=1 \
+	  $(MAKE) check
+.PHONY: check-sanitize
+
+# --- benchmarks: figures, not pass or fail ---------------------------------------------------
+bench: all $(check_PROGRAMS)
+	CRANKMON='$(abs_top_builddir)/src/crankmon' MKREC='$(abs_top_builddir)/tests/mkrec' \
+	CRANKMON_SIM='$(abs_top_builddir)/src/crankmon-sim' CRANKMON_DATADIR='$(abs_top_srcdir)/share' \
+	srcdir='$(abs_top_srcdir)' $(SHELL) $(srcdir)/tests/bench.sh
+.PHONY: bench

@@ -104,6 +104,22 @@ run_cm -b -o "$T/longline.csv" "$T/longline"
 expect_status 0 "long line"
 expect_rows "$T/longline.csv" 4 "long line"
 
+# a single line of 1 GB: skipped with its message, never held in memory (the run is given
+# 256 MB of address space where no sanitizer needs more), the cycles around it read
+variant giant "$(L 2 5)d"
+{ head -n "$(L 2 4)" "$T/good/speed.csv"; head -c 1073741824 /dev/zero | tr '\0' '7'; echo;
+  tail -n +"$(L 2 6)" "$T/good/speed.csv"; } >"$T/giant/speed.csv"
+if [ -z "${CM_SANITIZE:-}" ]; then
+    ( ulimit -v 262144; "$CRANKMON" -b -o "$T/giant.csv" "$T/giant" >"$T/out" 2>"$T/err" )
+else
+    "$CRANKMON" -b -o "$T/giant.csv" "$T/giant" >"$T/out" 2>"$T/err"
+fi
+st=$?
+expect_status 0 "a 1 GB line"
+expect_err "$T/giant/speed.csv:$(L 2 5): line longer than 4096 bytes; skipped" "a 1 GB line"
+expect_rows "$T/giant.csv" 4 "a 1 GB line: the other cycles"
+rm -f "$T/giant/speed.csv"
+
 # pressure.csv: a bad row leaves that cycle to speed alone, and says so
 P() { echo $((2 + 720 * $1 + $2)); }
 rm -rf "$T/poff" && cp -r "$T/good" "$T/poff"

@@ -18,5 +18,9 @@ int main(void)
     CHECK(isnan(cm_rsr(s, s, 0)), "rsr of no samples is NaN");
     double c[3] = {1, 1, 1};
     CHECK(isnan(cm_rsr(c, m, 3)), "rsr of a constant signal is NaN, not a number");
+    double r[3] = {125.66, 125.66 + 1e-13, 125.66 - 1e-13};
+    CHECK(isnan(cm_rsr(r, m, 3)), "rsr of a signal varying by rounding only is NaN");
+    double v[3] = {125.66, 125.66 + 1e-6, 125.66 - 1e-6}, z[3] = {125.66, 125.66, 125.66};
+    CHECK_NEAR(cm_rsr(v, z, 3), 100.0, 1e-6, "rsr of a small but real variation [%]");
     return check_summary("test_stats");
 }

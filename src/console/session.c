@@ -151,6 +151,9 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
             if (r.why && i == 0)
                 cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no identification: %s",
                         cy->cycle, r.why);
+            if (!r.recon_ok && r.recon_why && i == 0)
+                cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no reconstruction: %s",
+                        cy->cycle, r.recon_why);
             stop = fn(ctx, i, &r, cy);
         }
         if (stop) {

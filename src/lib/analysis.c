@@ -29,6 +29,7 @@ struct cm_analysis {
     double *wavg, *pavg, *wmodel;
     double *bmeas, *bmodel; /* in the analysis band */
     cm_recon *rc;
+    cm_fwd_result hint[2]; /* last solutions: nominal, identified */
     cm_baseline base;
     cm_calib cal;
 };
@@ -186,7 +187,15 @@ void cm_analysis_reset(cm_analysis *a)
 {
     a->nwin = a->npwin = 0;
     a->windows = 0;
+    a->hint[0].iterations = a->hint[1].iterations = 0;
     cm_ident_reset(a->id);
+}
+
+/* A speed that does not fluctuate (relative spread below 1e-7; a 10 MHz timer's
+ * quantisation alone gives 1e-5) excites nothing: no estimate can come from it. */
+static int flat(const double *w, int n)
+{
+    return !(cm_std(w, (size_t)n) > 1e-7 * cm_mean(w, (size_t)n));
 }
 
 /* The regression rows of one cycle (MODEL.md §5): omega and omega' from the smooth
@@ -233,14 +242,17 @@ static void band(cm_analysis *a, const double *w, double *out)
  * (0.29 rad/s rms for 0.005 deg edge errors at 1200 rpm) that no engine model explains,
  * and that would hide the model's error. */
 static void fwd_compare(cm_analysis *a, const cm_fwd_params *prm, double omega0, double *rms,
-                        double *rsr, double *load)
+                        double *rsr, double *load, cm_fwd_result *hint)
 {
     cm_fwd_result fr;
     *rms = *rsr = NAN;
     if (load)
         *load = NAN;
-    if (cm_fwd_periodic(a->fwd, prm, omega0, a->wmodel, &fr) != CM_FWD_OK)
+    if (cm_fwd_periodic_from(a->fwd, prm, omega0, hint, a->wmodel, &fr) != CM_FWD_OK) {
+        hint->iterations = 0;
         return;
+    }
+    *hint = fr;
     band(a, a->wavg, a->bmeas);
     band(a, a->wmodel, a->bmodel);
     *rms = cm_rms_residual(a->bmeas, a->bmodel, (size_t)a->nteeth);
@@ -261,6 +273,11 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     res->tp_rms = res->tp_rsr = res->p_rms = res->p_rsr = res->peak = NAN;
     for (int i = 0; i < n; i++)
         res->dp[i] = res->pmax[i] = res->thpk[i] = res->imep[i] = res->z[i] = NAN;
+    if (flat(a->wavg, a->nteeth)) {
+        res->recon_ok = 0;
+        res->recon_why = "no torque fluctuation in the speed";
+        return;
+    }
     res->recon_ok = cm_recon_window(a->rc, a->deriv, &a->s.tpl, a->wavg, NAN,
                                     a->cal.m ? &a->cal : NULL, p, &rr) == 0;
     res->recon_why = rr.why;
@@ -326,9 +343,20 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
         for (size_t j = 0; j < pn; j++)
             a->psum[j] += p[j];
         a->npwin++;
-        ident_rows(a, omega, p);
-        cm_ident_cycle(a->id, a->tmid, a->wdot, a->yrow, &ir);
         have_ident = 1;
+        if (!flat(omega, a->nteeth)) {
+            ident_rows(a, omega, p);
+            cm_ident_cycle(a->id, a->tmid, a->wdot, a->yrow, &ir);
+            /* a J_E ten times off the engine file's is no engine: the speed does not follow
+             * the torque (a broken sensor, a slipping coupling), not a number to print */
+            if (ir.ok && !(ir.je > 0.1 * a->e->je && ir.je < 10 * a->e->je)) {
+                ir.ok = 0;
+                ir.why = "implausible J_E: the speed does not follow the torque";
+            }
+        } else {
+            memset(&ir, 0, sizeof ir);
+            ir.why = "no excitation: the speed does not fluctuate";
+        }
     }
     if (a->nwin < a->s.average)
         return 0;
@@ -356,7 +384,7 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
     if (cm_fwd_set_torque_table(a->fwd, a->tq, (size_t)a->np) != CM_FWD_OK)
         return 1;
     cm_fwd_params nom = cm_fwd_params_nominal(a->e);
-    fwd_compare(a, &nom, omega0, &res->dw0_rms, &res->dw0_rsr, NULL);
+    fwd_compare(a, &nom, omega0, &res->dw0_rms, &res->dw0_rsr, NULL, &a->hint[0]);
     if (have_ident && ir.ok) {
         res->je = ir.je;
         res->th = ir.th;
@@ -364,7 +392,7 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
         res->je_mean = ir.je_mean;
         res->je_std = ir.je_std;
         cm_fwd_params idp = {ir.je, a->e->b, ir.ts, ir.tc};
-        fwd_compare(a, &idp, omega0, &res->dw_rms, &res->dw_rsr, &res->load_Nm);
+        fwd_compare(a, &idp, omega0, &res->dw_rms, &res->dw_rsr, &res->load_Nm, &a->hint[1]);
         int flag = fabs(ir.je_mean - a->s.je_ref) > a->s.ident_tol * a->s.je_ref;
         if (isfinite(a->s.je_std_ref) && ir.je_std > a->s.ident_kstd * a->s.je_std_ref)
             flag = 1;

@@ -29,14 +29,17 @@ struct cm_fwd {
      * costs three spline evaluations and no trigonometry */
     double *gj, *gk;
     gsl_interp *ij, *ik;
+    /* the three splines again as value and slope at each knot: on the uniform grid the
+     * right-hand side evaluates each as the Hermite cubic of its interval, which is the
+     * spline itself, without a search or a call */
+    double *dty, *dgj, *dgk, h, cyc;
     cm_torque_fn fn;
     void *ctx;
     /* ODE */
     const cm_fwd_params *p;
     double tl;
     gsl_odeiv2_system sys;
-    gsl_odeiv2_driver *drv;
-    double scale[NSTATE];
+    gsl_odeiv2_step *step;
     double *qe; /* q and sensitivities at the tooth edges: 3 * (nteeth + 1) */
 };
 
@@ -45,6 +48,23 @@ static double wrap(const cm_fwd *f, double theta)
     double cyc = f->ta[f->np];
     double th = fmod(theta, cyc);
     return th < 0 ? th + cyc : th;
+}
+
+/* Knot slopes of a periodic spline (n + 1 knots, the last the first again). */
+static void slopes(const gsl_interp *in, const double *xa, const double *ya, size_t n,
+                   gsl_interp_accel *acc, double *d)
+{
+    for (size_t j = 0; j < n; j++)
+        d[j] = gsl_interp_eval_deriv(in, xa, ya, xa[j], acc);
+    d[n] = d[0];
+}
+
+/* Hermite cubics of interval j at u in [0, 1) for three tabulated functions at once. */
+static inline double hermite(const double *y, const double *d, size_t j, double u, double h)
+{
+    double u2 = u * u, u3 = u2 * u;
+    return (2 * u3 - 3 * u2 + 1) * y[j] + (u3 - 2 * u2 + u) * h * d[j] + (-2 * u3 + 3 * u2) * y[j + 1] +
+           (u3 - u2) * h * d[j + 1];
 }
 
 static double ext_torque(cm_fwd *f, double theta)
@@ -60,11 +80,18 @@ static int rhs(double theta, const double y[], double dydt[], void *params)
     double x = y[0];
     if (!(x > 0.0) || !isfinite(x))
         return GSL_EBADFUNC;
-    double th = wrap(f, theta);
     double w = sqrt(x);
-    double J = f->p->je + gsl_interp_eval(f->ij, f->ta, f->gj, th, f->acc);
-    double K = gsl_interp_eval(f->ik, f->ta, f->gk, th, f->acc);
-    double T = ext_torque(f, theta) + f->tl - f->p->b * w;
+    double q = theta / f->h;
+    double fl = floor(q);
+    double u = q - fl;
+    long jj = (long)fl % (long)f->np;
+    if (jj < 0)
+        jj += (long)f->np;
+    size_t j = (size_t)jj;
+    double J = f->p->je + hermite(f->gj, f->dgj, j, u, f->h);
+    double K = hermite(f->gk, f->dgk, j, u, f->h);
+    double text = f->fn ? ext_torque(f, theta) : hermite(f->ty, f->dty, j, u, f->h);
+    double T = text + f->tl - f->p->b * w;
     double dfdx = 2.0 * (-f->p->b / (2.0 * w) - K) / J;
     double dqdx = -0.5 / (x * w);
     dydt[0] = 2.0 * (T - K * x) / J;
@@ -90,18 +117,18 @@ cm_fwd *cm_fwd_alloc(const cm_engine *e)
     f->tq0 = calloc(f->np + 1, sizeof *f->tq0);
     f->gj = malloc((f->np + 1) * sizeof *f->gj);
     f->gk = malloc((f->np + 1) * sizeof *f->gk);
+    f->dty = calloc(f->np + 1, sizeof *f->dty);
+    f->dgj = malloc((f->np + 1) * sizeof *f->dgj);
+    f->dgk = malloc((f->np + 1) * sizeof *f->dgk);
     f->qe = malloc(3 * ((size_t)f->nteeth + 1) * sizeof *f->qe);
     f->interp = gsl_interp_alloc(gsl_interp_cspline_periodic, f->np + 1);
     f->ij = gsl_interp_alloc(gsl_interp_cspline_periodic, f->np + 1);
     f->ik = gsl_interp_alloc(gsl_interp_cspline_periodic, f->np + 1);
     f->acc = gsl_interp_accel_alloc();
     f->sys = (gsl_odeiv2_system){rhs, NULL, NSTATE, f};
-    for (int i = 0; i < NSTATE; i++)
-        f->scale[i] = 1.0;
-    f->drv = gsl_odeiv2_driver_alloc_scaled_new(&f->sys, gsl_odeiv2_step_rk8pd, f->dtooth / 4,
-                                                1e-12, 1e-12, 1.0, 0.0, f->scale);
-    if (!f->ta || !f->ty || !f->tq0 || !f->gj || !f->gk || !f->qe || !f->interp || !f->ij ||
-        !f->ik || !f->acc || !f->drv) {
+    f->step = gsl_odeiv2_step_alloc(gsl_odeiv2_step_rk8pd, NSTATE);
+    if (!f->step || !f->ta || !f->ty || !f->tq0 || !f->gj || !f->gk || !f->dty || !f->dgj || !f->dgk ||
+        !f->qe || !f->interp || !f->ij || !f->ik || !f->acc) {
         cm_fwd_free(f);
         return NULL;
     }
@@ -118,6 +145,10 @@ cm_fwd *cm_fwd_alloc(const cm_engine *e)
         cm_fwd_free(f);
         return NULL;
     }
+    f->cyc = cm_engine_cycle_angle(e);
+    f->h = f->cyc / (double)f->np;
+    slopes(f->ij, f->ta, f->gj, f->np, f->acc, f->dgj);
+    slopes(f->ik, f->ta, f->gk, f->np, f->acc, f->dgk);
     return f;
 }
 
@@ -125,8 +156,8 @@ void cm_fwd_free(cm_fwd *f)
 {
     if (!f)
         return;
-    if (f->drv)
-        gsl_odeiv2_driver_free(f->drv);
+    if (f->step)
+        gsl_odeiv2_step_free(f->step);
     if (f->interp)
         gsl_interp_free(f->interp);
     if (f->ij)
@@ -136,6 +167,9 @@ void cm_fwd_free(cm_fwd *f)
     free(f->tq0);
     free(f->gj);
     free(f->gk);
+    free(f->dty);
+    free(f->dgj);
+    free(f->dgk);
     if (f->acc)
         gsl_interp_accel_free(f->acc);
     free(f->ta);
@@ -158,8 +192,10 @@ static int build_torque(cm_fwd *f, double ts, double tc)
     f->ts = ts;
     f->tc = tc;
     gsl_interp_accel_reset(f->acc);
-    return gsl_interp_init(f->interp, f->ta, f->ty, f->np + 1) == GSL_SUCCESS ? CM_FWD_OK
-                                                                             : CM_FWD_EFAIL;
+    if (gsl_interp_init(f->interp, f->ta, f->ty, f->np + 1) != GSL_SUCCESS)
+        return CM_FWD_EFAIL;
+    slopes(f->interp, f->ta, f->ty, f->np, f->acc, f->dty);
+    return CM_FWD_OK;
 }
 
 int cm_fwd_set_torque_table(cm_fwd *f, const double *tq, size_t n)
@@ -193,24 +229,25 @@ static int integrate(cm_fwd *f, const cm_fwd_params *p, double x0, double tl, do
         return CM_FWD_EFAIL;
     f->p = p;
     f->tl = tl;
-    double w0 = sqrt(x0);
-    f->scale[0] = x0;
-    f->scale[1] = 1.0;
-    f->scale[2] = 1.0;
-    f->scale[3] = 1.0 / w0;
-    f->scale[4] = f->scale[5] = 1.0 / (w0 * x0);
     double theta = f->e->tooth0;
     y[0] = x0;
     y[1] = 1.0;
     for (int i = 2; i < NSTATE; i++)
         y[i] = 0.0;
-    gsl_odeiv2_driver_reset(f->drv);
-    gsl_odeiv2_driver_reset_hstart(f->drv, f->dtooth / 4);
+    gsl_odeiv2_step_reset(f->step);
     for (int k = 0; k <= f->nteeth; k++) {
         if (k > 0) {
             double target = f->e->tooth0 + k * f->dtooth;
-            if (gsl_odeiv2_driver_apply(f->drv, &theta, target, y) != GSL_SUCCESS)
-                return CM_FWD_EFAIL;
+            /* four fixed rk8pd steps a tooth: an adaptive step chases the transducer noise
+             * in a measured torque (30 times the work, for nothing the model can use) */
+            double hs = (target - theta) / 4, yerr[NSTATE];
+            for (int sub = 0; sub < 4; sub++) {
+                if (gsl_odeiv2_step_apply(f->step, theta, hs, y, yerr, NULL, NULL, &f->sys) !=
+                    GSL_SUCCESS)
+                    return CM_FWD_EFAIL;
+                theta += hs;
+            }
+            theta = target;
         }
         if (xe)
             xe[k] = y[0];
@@ -248,10 +285,22 @@ static double tl_guess(cm_fwd *f, const cm_fwd_params *p, double omega0)
 int cm_fwd_periodic(cm_fwd *f, const cm_fwd_params *p, double omega0, double *wbar,
                     cm_fwd_result *res)
 {
+    return cm_fwd_periodic_from(f, p, omega0, NULL, wbar, res);
+}
+
+int cm_fwd_periodic_from(cm_fwd *f, const cm_fwd_params *p, double omega0,
+                         const cm_fwd_result *start, double *wbar, cm_fwd_result *res)
+{
     if (!(omega0 > 0.0) || !isfinite(omega0))
         return CM_FWD_EBADARG;
     double x0 = omega0 * omega0;
     double tl = tl_guess(f, p, omega0);
+    if (start && start->iterations > 0 && isfinite(start->tl) && start->x0 > 0 &&
+        isfinite(start->omega0) && start->omega0 > 0) {
+        /* the last cycle's solution, scaled to this cycle's speed: one or two Newton steps */
+        x0 = start->x0 * (omega0 / start->omega0) * (omega0 / start->omega0);
+        tl = start->tl;
+    }
     double y[NSTATE];
     int nt = f->nteeth;
     for (int it = 1; it <= 30; it++) {
@@ -281,6 +330,7 @@ int cm_fwd_periodic(cm_fwd *f, const cm_fwd_params *p, double omega0, double *wb
             res->x0 = x0;
             res->xend = y[0];
             res->iterations = it;
+            res->omega0 = omega0;
         }
         /* Newton converges quadratically to about 1e-10, where the ODE's own error (1e-12 a
          * step) takes over; 1e-9 of omega0 is 1e-7 rad/s, far below any measurement. */

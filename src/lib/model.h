@@ -2,7 +2,8 @@
  *
  *     J(theta) omega' + K(theta) omega^2 = T_ext(theta) + T_l - b omega,   ' = d/dt,
  *
- * integrated for x = omega^2 with GSL gsl_odeiv2 from tooth edge 0 through one cycle.
+ * integrated for x = omega^2 with GSL gsl_odeiv2 (rk8pd, four fixed steps a tooth interval)
+ * from tooth edge 0 through one cycle.
  * T_ext is the gas-pressure torque plus the harmonic torque T_s sin(theta) + T_c cos(theta).
  * cm_fwd_periodic returns the periodic steady state: the constant torque T_l that makes the
  * work over the cycle zero and the initial speed that makes the mean of the tooth-averaged
@@ -29,6 +30,7 @@ typedef struct cm_fwd_result {
     double x0;      /* omega^2 at tooth edge 0 [rad^2/s^2] */
     double xend;    /* omega^2 at the end of the cycle */
     int iterations; /* Newton iterations used */
+    double omega0;  /* the mean speed it was solved for [rad/s] */
 } cm_fwd_result;
 
 /* Status codes (0 = success). */
@@ -57,6 +59,11 @@ int cm_fwd_integrate(cm_fwd *f, const cm_fwd_params *p, double x0, double tl, do
 /* Periodic steady state with mean tooth speed omega0 [rad/s]; wbar as above. */
 int cm_fwd_periodic(cm_fwd *f, const cm_fwd_params *p, double omega0, double *wbar,
                     cm_fwd_result *res);
+
+/* The same, starting Newton from an earlier solution (start, or NULL): a cycle like the
+ * last one then needs one or two iterations instead of four. */
+int cm_fwd_periodic_from(cm_fwd *f, const cm_fwd_params *p, double omega0,
+                         const cm_fwd_result *start, double *wbar, cm_fwd_result *res);
 
 /* Gas-pressure torque on the pressure grid: p is N rows of n gauge pressures [Pa]
  * (p[i * n + j] for cylinder i at theta = j * pstep), tq receives n values [N m]. */

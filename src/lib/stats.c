@@ -36,8 +36,9 @@ double cm_rms_residual(const double *meas, const double *model, size_t n)
 
 double cm_rsr(const double *meas, const double *model, size_t n)
 {
-    double sd = cm_std(meas, n);
-    if (!(sd > 0.0))
+    double sd = cm_std(meas, n), m = fabs(cm_mean(meas, n));
+    /* a signal whose spread is rounding next to its level has no ratio to report */
+    if (!(sd > 1e-12 * m) || !(sd > 0.0))
         return NAN;
     return 100.0 * cm_rms_residual(meas, model, n) / sd;
 }

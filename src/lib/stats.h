@@ -9,7 +9,8 @@ double cm_mean(const double *x, size_t n);
 double cm_std(const double *x, size_t n);
 /* RMS of the zero-mean residual meas - model, in the units of the signal. */
 double cm_rms_residual(const double *meas, const double *model, size_t n);
-/* RSR = RMS(residual) / std(meas) * 100 [%]; NAN when meas does not vary. */
+/* RSR = RMS(residual) / std(meas) * 100 [%]; NAN when meas does not vary (its spread is
+ * below 1e-12 of its level). */
 double cm_rsr(const double *meas, const double *model, size_t n);
 
 #endif

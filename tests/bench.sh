@@ -1,0 +1,76 @@
+#!/bin/sh
+# bench.sh — make bench: the speed and memory figures of issue 7, measured on this machine.
+# Benchmarks print figures; they do not pass or fail.
+set -u
+: "${CRANKMON:?}" "${MKREC:?}" "${srcdir:?}"
+ENGINE=$srcdir/share/engines/ddc-6v92ta.ini
+B=$(mktemp -d "${TMPDIR:-/tmp}/crankmon-bench.XXXXXX")
+trap 'rm -rf "$B"' EXIT
+ING=$(dirname "$MKREC")/bench_ingest
+cpu() { awk -F: '/model name/ { print $2; exit }' /proc/cpuinfo | sed 's/^ *//'; }
+echo "machine: $(cpu), $(nproc) cores, $(awk '/MemTotal/ { printf "%.0f GiB", $2 / 1048576 }' /proc/meminfo)"
+
+# a speed-only recording of N cycles: 2000 made by the model, the cycles renumbered
+"$MKREC" "$B/base" "$ENGINE" 2000 ticks 1e7 >/dev/null
+make_speed() { # make_speed DIR CYCLES
+    mkdir -p "$1"
+    awk -F, -v n="$2" 'NR <= 5 { print; next } { rows[++m] = $2 "," $3 }
+        END { for (c = 0; c < n; c++) for (k = 0; k < 118; k++) print c "," rows[(c % 2000) * 118 + k + 1] }' \
+        "$B/base/speed.csv" >"$1/speed.csv"
+}
+make_speed "$B/s20k" 20000
+make_speed "$B/s100k" 100000
+
+# peak memory of a command: its VmHWM, sampled until it ends
+peak_kb() {
+    "$@" >/dev/null 2>&1 &
+    pid=$! hwm=0
+    while kill -0 $pid 2>/dev/null; do
+        v=$(awk '/VmHWM/ { print $2 }' /proc/$pid/status 2>/dev/null)
+        [ -n "$v" ] && [ "$v" -gt "$hwm" ] && hwm=$v
+        sleep 0.02
+    done
+    wait $pid
+    echo $hwm
+}
+for n in 20k 100k; do
+    t0=$(date +%s.%N)
+    "$CRANKMON" -b -o /dev/null "$B/s$n" 2>/dev/null
+    t1=$(date +%s.%N)
+    cycles=$(( $(wc -l <"$B/s$n/speed.csv") / 118 ))
+    awk -v a="$t0" -v b="$t1" -v c="$cycles" -v n="$n" 'BEGIN { s = b - a;
+        printf "speed-only batch, reconstruction and fault decision on, %s cycles: %.2f s, %.0f cycles/s, %.0f x real time at 1200 rpm\n", n, s, c / s, c / s / 20 }'
+done
+for n in 20k 100k; do
+    kb=$(peak_kb "$CRANKMON" -b -o /dev/null "$B/s$n")
+    echo "peak memory, speed-only batch of $n cycles: $((kb / 1024)) MB ($kb kB)"
+done
+
+# CSV ingest with pressure channels
+cp "$B/base/pressure.csv" "$B/s20k/" 2>/dev/null
+"$ING" "$ENGINE" "$B/base"
+t0=$(date +%s.%N)
+"$CRANKMON" -b -o /dev/null "$B/base" 2>/dev/null
+t1=$(date +%s.%N)
+awk -v a="$t0" -v b="$t1" 'BEGIN { printf "with pressures, identification and forward models on, 2000 cycles: %.2f s, %.0f cycles/s\n", b - a, 2000 / (b - a) }'
+
+# the console replaying at real time: its processor time over 5 s
+if command -v tmux >/dev/null 2>&1; then
+    "$MKREC" "$B/long" "$ENGINE" 300 ticks 1e7 >/dev/null
+    TM="tmux -L crankmon-bench-$$ -f /dev/null"
+    $TM new-session -d -s b -x 100 -y 32 "env TERM=xterm CRANKMON_DATADIR='$srcdir/share' '$CRANKMON' --rate 1 '$B/long'"
+    sleep 1
+    pid=$($TM list-panes -t b -F '#{pane_pid}')
+    t0=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
+    sleep 5
+    t1=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
+    tck=$(getconf CLK_TCK)
+    awk -v a="$t0" -v b="$t1" -v t="$tck" 'BEGIN { printf "console replaying at real time (1200 rpm, 20 cycles/s): %.1f %% of one core\n", 100 * (b - a) / t / 5 }'
+    $TM send-keys -t b "pause" Enter
+    sleep 1
+    t0=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
+    sleep 3
+    t1=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
+    awk -v a="$t0" -v b="$t1" -v t="$tck" 'BEGIN { printf "console paused (idle): %.2f %% of one core\n", 100 * (b - a) / t / 3 }'
+    $TM kill-server
+fi
