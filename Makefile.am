@@ -89,7 +89,7 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
 
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
-	tests/test_ident tests/test_csv
+	tests/test_ident tests/test_csv tests/test_recon
 FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands
 check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest $(FUZZ_DRIVERS)
 tests_fuzz_fuzz_recording_SOURCES = tests/fuzz/fuzz_recording.c tests/fuzz/fuzz.h
@@ -108,6 +108,8 @@ tests_test_stats_SOURCES = tests/test_stats.c tests/check.h
 tests_test_stats_LDADD = $(LIBCM)
 tests_test_ident_SOURCES = tests/test_ident.c tests/check.h
 tests_test_ident_LDADD = $(LIBCM)
+tests_test_recon_SOURCES = tests/test_recon.c tests/check.h
+tests_test_recon_LDADD = $(LIBCM)
 tests_test_csv_SOURCES = tests/test_csv.c tests/check.h
 tests_test_csv_LDADD = $(LIBCM)
 tests_bench_ingest_SOURCES = tests/bench_ingest.c

@@ -98,6 +98,13 @@ run_cm -b -o "$T/back.csv" "$T/back"
 expect_status 0 "the exported pressures read back"
 check "exported pressures: every window's cycle has them" test "$(grep -c '^[0-9]*,0.0,' "$T/rec.csv")" -eq 3
 
+# the per-cylinder refinement is kept only where it is worth its parameters: on this
+# engine one template fits every cylinder, and the results stay those of the linear fit
+analyse -c "template refine on" -o "$T/f3r.csv" "$T/f3" 2>"$T/err"
+cut -d, -f19-50 "$T/f3.csv" >"$T/f3.cut"
+cut -d, -f19-50 "$T/f3r.csv" >"$T/f3r.cut"
+check "template refine on: the same dP and faults as the linear fit" cmp -s "$T/f3.cut" "$T/f3r.cut"
+
 # the report adds table 5.1
 analyse -c report "$T/f2" >"$T/rep" 2>"$T/err"
 check "report: table 5.1" grep -q 'Table 5.1' "$T/rep"

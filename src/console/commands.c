@@ -166,6 +166,7 @@ static void show_params(cm_session *s)
     cm_say(s, "template   w %g, pmax %g MPa, p0 %g MPa, peak %s%g deg", st->tpl.w,
            st->tpl.pmax / 1e6, st->tpl.p0 / 1e6, st->tpl.estimate_peak ? "estimated from " : "",
            st->tpl.peak * 180 / M_PI);
+    cm_say(s, "refine     %s (w and peak per cylinder)", st->tpl.refine ? "on" : "off");
     cm_say(s, "threshold  %g", st->k);
     cm_say(s, "calibration %s", s->calib.m ? "loaded" : "none");
 }
@@ -336,10 +337,16 @@ static int c_threshold(struct ctx *c, int argc, char **argv)
 static int c_template(struct ctx *c, int argc, char **argv)
 {
     cm_settings ns = c->s->settings;
-    const char *usage = "template w X | pmax MPA | p0 MPA | peak DEG|auto";
+    const char *usage = "template w X | pmax MPA | p0 MPA | peak DEG|auto | refine on|off";
     double v;
     if (want(c, argc, 2, 2, usage))
         return -1;
+    if (strcmp(argv[1], "refine") == 0) {
+        if (strcmp(argv[2], "on") && strcmp(argv[2], "off"))
+            return fail(c, "template refine: '%s' is not on or off", argv[2]);
+        ns.tpl.refine = strcmp(argv[2], "on") == 0;
+        return apply(c, "template", &ns);
+    }
     if (strcmp(argv[1], "peak") == 0 && strcmp(argv[2], "auto") == 0) {
         ns.tpl.estimate_peak = 1;
         return apply(c, "template", &ns);
@@ -443,7 +450,7 @@ static const char *const show_args[] = {"params", "engine", "faults", NULL};
 static const char *const form_args[] = {"speed", "energy", "torque", NULL};
 static const char *const baseline_args[] = {"learn", "set", "floor", "save", "load", NULL};
 static const char *const calibrate_args[] = {"save", "load", NULL};
-static const char *const template_args[] = {"w", "pmax", "p0", "peak", NULL};
+static const char *const template_args[] = {"w", "pmax", "p0", "peak", "refine", NULL};
 static const char *const export_args[] = {"results", "pressure", NULL};
 
 static const struct cmd cmds[] = {
@@ -456,7 +463,7 @@ static const struct cmd cmds[] = {
     {"orders", "orders X", "cut-off of the speed derivative, in engine orders", c_orders, NULL},
     {"form", "form speed|energy|torque", "regression of the identification", c_form,
      form_args},
-    {"template", "template w X | pmax MPA | p0 MPA | peak DEG|auto",
+    {"template", "template w X | pmax MPA | p0 MPA | peak DEG|auto | refine on|off",
      "the pressure template; peak auto estimates its angle", c_template, template_args},
     {"baseline", "baseline learn N | set MU SIGMA | floor X | save FILE | load FILE",
      "the healthy baseline of the fault decision", c_baseline, baseline_args},

@@ -30,17 +30,24 @@ int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
     return 0;
 }
 
-void cm_note(cm_session *s, const char *fmt, ...)
+/* One line through fn, or to fallback (with prefix) when there is none. */
+static void vemit(cm_say_fn fn, void *ctx, FILE *fallback, const char *prefix, const char *fmt,
+                  va_list ap)
 {
     char line[1024];
+    vsnprintf(line, sizeof line, fmt, ap);
+    if (fn)
+        fn(ctx, line);
+    else
+        fprintf(fallback, "%s%s\n", prefix, line);
+}
+
+void cm_note(cm_session *s, const char *fmt, ...)
+{
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(line, sizeof line, fmt, ap);
+    vemit(s->note, s->note_ctx, stderr, "crankmon: ", fmt, ap);
     va_end(ap);
-    if (s->note)
-        s->note(s->note_ctx, line);
-    else
-        fprintf(stderr, "crankmon: %s\n", line);
 }
 
 static volatile sig_atomic_t g_stop;
@@ -83,15 +90,10 @@ int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r)
 
 void cm_say(cm_session *s, const char *fmt, ...)
 {
-    char line[1024];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(line, sizeof line, fmt, ap);
+    vemit(s->say, s->say_ctx, stdout, "", fmt, ap);
     va_end(ap);
-    if (s->say)
-        s->say(s->say_ctx, line);
-    else
-        puts(line);
 }
 
 int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void *ctx,

@@ -48,6 +48,7 @@ void cm_settings_defaults(const cm_engine *e, cm_settings *s)
     s->tpl.p0 = e->tpl.p0;
     s->tpl.peak = e->tpl.peak;
     s->tpl.estimate_peak = 1;
+    s->tpl.refine = 0;
     s->k = e->base.k;
 }
 

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include <gsl/gsl_multifit.h>
+#include <gsl/gsl_multifit_nlinear.h>
 
 #include "geometry.h"
 #include "model.h"
@@ -38,6 +39,11 @@ struct cm_recon {
     int have_fit, fit_c0, fit_c1;
     double fit_f, fit_dp[CM_MAX_CYL];
     int prec_valid;
+    /* the per-cylinder refinement */
+    const cm_deriv *d;
+    const cm_tpl *t;
+    int refined;
+    double ref_w[CM_MAX_CYL], ref_pk[CM_MAX_CYL];
     /* harmonics of the last window with pressures (calibration) */
     int have_h;
     double s_re[CM_CAL_MAXH + 1], s_im[CM_CAL_MAXH + 1];
@@ -230,6 +236,115 @@ static void from_c(cm_series *s, int h, double re, double im)
     s->b[h] = -im;
 }
 
+/* Harmonic rows of cylinder i's torque with its own width w and peak angle pk into out. */
+static void cyl_rows(cm_recon *r, int i, double w, double pk, double *out, size_t stride)
+{
+    const cm_engine *e = r->e;
+    cm_tpl u = *r->t;
+    u.w = w;
+    double lambda = e->r / e->l, apr = e->ap * e->r;
+    for (int j = 0; j < r->np; j++) {
+        double th = j * e->pstep;
+        r->grid[j] = apr * cm_tpl_pressure(e, &u, i, pk, th) * cm_c1(th - e->phase[i], lambda);
+    }
+    cm_deriv_fit_grid(r->d, r->grid, r->np, 0.0, r->tmp);
+    put_rows(r->tmp, r->m, out, stride);
+}
+
+/* Residuals y - sum dp_i g_i(w_i, pk_i) for x = [dp, w, pk] (3 N). */
+static int refine_f(const gsl_vector *x, void *params, gsl_vector *f)
+{
+    cm_recon *r = params;
+    int n = r->n, rows = rows_of(r->m);
+    double g[2 * CM_CAL_MAXH];
+    for (int k = 0; k < rows; k++)
+        gsl_vector_set(f, (size_t)k, gsl_vector_get(r->y, (size_t)k));
+    for (int i = 0; i < n; i++) {
+        double dp = gsl_vector_get(x, (size_t)i), w = gsl_vector_get(x, (size_t)(n + i));
+        double pk = gsl_vector_get(x, (size_t)(2 * n + i));
+        if (!(w > 0.5 * r->t->w && w < 2 * r->t->w) || fabs(pk - r->t->peak) > 0.35)
+            w = fmin(fmax(w, 0.5 * r->t->w), 2 * r->t->w); /* kept in its range */
+        cyl_rows(r, i, w, pk, g, 1);
+        for (int k = 0; k < rows; k++)
+            gsl_vector_set(f, (size_t)k, gsl_vector_get(f, (size_t)k) - dp * g[k]);
+    }
+    return GSL_SUCCESS;
+}
+
+/* Refine w and peak per cylinder from the linear solution; kept where Akaike's criterion
+ * says it is worth its parameters and the parameters stay plausible. */
+static void refine(cm_recon *r, const cm_tpl *t, double peak, double chisq, cm_recon_result *res)
+{
+    int n = r->n, rows = rows_of(r->m), np3 = 3 * n;
+    r->refined = 0;
+    if (rows <= np3 || rows > 2 * CM_CAL_MAXH)
+        return;
+    gsl_multifit_nlinear_fdf fdf;
+    fdf.f = refine_f;
+    fdf.df = NULL;
+    fdf.fvv = NULL;
+    fdf.n = (size_t)rows;
+    fdf.p = (size_t)np3;
+    fdf.params = r;
+    gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
+    gsl_multifit_nlinear_workspace *w =
+        gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &par, (size_t)rows, (size_t)np3);
+    gsl_vector *x = gsl_vector_alloc((size_t)np3);
+    if (!w || !x)
+        goto out;
+    for (int i = 0; i < n; i++) {
+        gsl_vector_set(x, (size_t)i, res->dp[i]);
+        gsl_vector_set(x, (size_t)(n + i), t->w);
+        gsl_vector_set(x, (size_t)(2 * n + i), peak);
+    }
+    int info;
+    if (gsl_multifit_nlinear_init(x, &fdf, w) ||
+        gsl_multifit_nlinear_driver(40, 1e-8, 1e-8, 1e-8, NULL, NULL, &info, w))
+        goto out;
+    const gsl_vector *xs = gsl_multifit_nlinear_position(w);
+    const gsl_vector *fs = gsl_multifit_nlinear_residual(w);
+    double ss = 0;
+    for (int k = 0; k < rows; k++)
+        ss += gsl_vector_get(fs, (size_t)k) * gsl_vector_get(fs, (size_t)k);
+    /* Akaike: rows ln(ss) + 2 (3N) against rows ln(chisq) + 2 (N + 1) */
+    if (!(ss > 0) || rows * log(ss / chisq) + 2.0 * (np3 - n - 1) >= 0)
+        goto out;
+    for (int i = 0; i < n; i++) {
+        double dp = gsl_vector_get(xs, (size_t)i), wi = gsl_vector_get(xs, (size_t)(n + i));
+        double pk = gsl_vector_get(xs, (size_t)(2 * n + i));
+        if (!(dp > 0) || !(wi > 0.5 * t->w && wi < 2 * t->w) || fabs(pk - peak) > 5 * M_PI / 180)
+            goto out; /* outside what a pressure pulse looks like: keep the linear fit */
+    }
+    double vd = cm_engine_swept_volume(r->e), lambda = r->e->r / r->e->l, apr = r->e->ap * r->e->r;
+    for (int i = 0; i < n; i++) {
+        double dp = gsl_vector_get(xs, (size_t)i), wi = gsl_vector_get(xs, (size_t)(n + i));
+        double pk = gsl_vector_get(xs, (size_t)(2 * n + i));
+        cm_tpl u = *t;
+        u.w = wi;
+        double wt = 0;
+        for (int j = 0; j < r->np; j++) {
+            double th = j * r->e->pstep;
+            wt += apr * cm_tpl_pressure(r->e, &u, i, pk, th) *
+                  cm_c1(th - r->e->phase[i], lambda) * r->e->pstep;
+        }
+        r->ref_w[i] = wi;
+        r->ref_pk[i] = pk;
+        r->fit_dp[i] = dp;
+        res->dp[i] = dp;
+        res->pmax[i] = dp * (t->pmax - t->p0);
+        res->thpk[i] = pk;
+        res->imep[i] = dp * wt / vd;
+        res->w[i] = wi;
+    }
+    r->refined = res->refined = 1;
+    res->fit_rsr = res->fit_rsr * sqrt(ss / chisq);
+out:
+    if (w)
+        gsl_multifit_nlinear_free(w);
+    if (x)
+        gsl_vector_free(x);
+}
+
 int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const double *omega,
                     double load, const cm_calib *cal, const double *p, cm_recon_result *res)
 {
@@ -367,6 +482,7 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     }
     double wt = (1 - f) * r->work_tpl[c0] + f * r->work_tpl[c1];
     r->have_fit = 1;
+    r->refined = 0;
     r->fit_c0 = c0;
     r->fit_c1 = c1;
     r->fit_f = f;
@@ -379,6 +495,12 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
         res->pmax[i] = dp * (t->pmax - t->p0);
         res->thpk[i] = peak;
         res->imep[i] = dp * wt / vd;
+        res->w[i] = t->w;
+    }
+    if (t->refine) {
+        r->d = d;
+        r->t = t;
+        refine(r, t, peak, chisq, res);
     }
     res->ok = 1;
 
@@ -428,6 +550,16 @@ int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_
 const double *cm_recon_pressure(cm_recon *r)
 {
     /* made on demand: a speed-only run that exports nothing never needs them */
+    if (r->have_fit && !r->prec_valid && r->refined) {
+        for (int i = 0; i < r->n; i++) {
+            cm_tpl u = *r->t;
+            u.w = r->ref_w[i];
+            for (int j = 0; j < r->np; j++)
+                r->prec[(size_t)i * r->np + j] =
+                    r->fit_dp[i] * cm_tpl_pressure(r->e, &u, i, r->ref_pk[i], j * r->e->pstep);
+        }
+        r->prec_valid = 1;
+    }
     if (r->have_fit && !r->prec_valid) {
         size_t np = (size_t)r->np;
         for (int i = 0; i < r->n; i++) {
@@ -455,7 +587,7 @@ double cm_tpl_fit(const cm_engine *e, const double *p, cm_tpl *t)
      * P = Pmax f - P0 */
     for (double w = 2.0; w <= 12.0 + 1e-9; w += 0.05)
         for (double pk = -5.0; pk <= 20.0 + 1e-9; pk += 0.25) {
-            cm_tpl u = {w, 1.0, 0.0, pk * M_PI / 180, 0};
+            cm_tpl u = {w, 1.0, 0.0, pk * M_PI / 180, 0, 0};
             double sf = 0, sff = 0, sfp = 0, sp = 0, spp = 0;
             long cnt = 0;
             for (int i = 0; i < n; i++)

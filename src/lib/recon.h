@@ -11,7 +11,10 @@
  *         the same shape near the peak),
  * so that T_p = sum_i dP_i A_p r P_i(theta) c1(theta - phi_i), by least squares over the
  * harmonics (GSL SVD, with standard errors). theta_pk is estimated from the data, one for
- * the engine, by minimising the fit's residual. Reconstructed pressure: dP_i P_i(theta). */
+ * the engine, by minimising the fit's residual. Reconstructed pressure: dP_i P_i(theta).
+ * Optionally (template refine on) w and theta_pk are then refined per cylinder with GSL
+ * gsl_multifit_nlinear, and the refinement is kept only where it improves the fit by more
+ * than its 2 N extra parameters can (Akaike's criterion over the 2 M harmonic rows). */
 #ifndef CM_RECON_H
 #define CM_RECON_H
 
@@ -22,6 +25,7 @@ typedef struct cm_tpl {
     double w, pmax, p0; /* [-], [Pa], [Pa] */
     double peak;        /* theta_pk [rad]: the starting value when estimated */
     int estimate_peak;  /* search theta_pk in the data */
+    int refine;         /* refine w and theta_pk per cylinder by non-linear least squares */
 } cm_tpl;
 
 /* Complex gain per cycle harmonic of the drive line: torque from speed = G_h x torque
@@ -46,6 +50,8 @@ typedef struct cm_recon_result {
     double tp_rms, tp_rsr;    /* against the measured pressures' torque [N m, %] */
     double p_rms, p_rsr;      /* pressure, mean over the cylinders [Pa, %] */
     double p_rsr_max;         /* the worst cylinder [%] */
+    int refined;              /* the per-cylinder refinement was kept */
+    double w[CM_MAX_CYL];     /* the width each cylinder was fitted with */
 } cm_recon_result;
 
 typedef struct cm_recon cm_recon;
