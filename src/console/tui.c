@@ -517,7 +517,7 @@ int cm_tui_run(cm_session *s)
                 tmo = fmax(0, t->next_due - now());
         }
         if (t->dirty) {
-            double wait = last_draw + 1.0 / 30 - now(); /* at most 30 frames a second */
+            double wait = last_draw + 1.0 / 12 - now(); /* at most 12 frames a second */
             if (tmo < 0 || tmo > wait)
                 tmo = fmax(0, wait);
         }
@@ -576,7 +576,7 @@ int cm_tui_run(cm_session *s)
                     t->next_due = now(); /* fell behind (a long command): do not race */
             }
         }
-        if (t->dirty && now() - last_draw >= 1.0 / 30) {
+        if (t->dirty && now() - last_draw >= 1.0 / 12) {
             draw(t);
             last_draw = now();
         }

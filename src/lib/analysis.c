@@ -22,6 +22,7 @@ struct cm_analysis {
     double *tmid;
     /* per cycle work */
     double *tq, *ygrid, *wdot, *yrow;
+    double *gw, *gdw; /* speed and its derivative on the pressure grid */
     /* window */
     int nwin, npwin;
     long windows; /* windows since the estimator started */
@@ -96,6 +97,8 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->tmid = malloc(nt * sizeof(double));
     a->tq = malloc(np * sizeof(double));
     a->ygrid = malloc(np * sizeof(double));
+    a->gw = malloc(np * sizeof(double));
+    a->gdw = malloc(np * sizeof(double));
     a->wdot = malloc(nt * sizeof(double));
     a->yrow = malloc(nt * sizeof(double));
     a->wsum = malloc(nt * sizeof(double));
@@ -106,7 +109,8 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->psum = malloc(pn * sizeof(double));
     a->pavg = malloc(pn * sizeof(double));
     if (!a->rc || !a->fwd || !a->deriv || !a->ws || !a->ys || !a->id || !a->gJ || !a->gK || !a->tmid ||
-        !a->tq || !a->ygrid || !a->wdot || !a->yrow || !a->wsum || !a->wavg || !a->wmodel ||
+        !a->tq || !a->ygrid || !a->gw || !a->gdw || !a->wdot || !a->yrow || !a->wsum ||
+        !a->wavg || !a->wmodel ||
         !a->bmeas || !a->bmodel || !a->psum || !a->pavg) {
         cm_analysis_free(a);
         return NULL;
@@ -135,6 +139,8 @@ void cm_analysis_free(cm_analysis *a)
     free(a->tmid);
     free(a->tq);
     free(a->ygrid);
+    free(a->gw);
+    free(a->gdw);
     free(a->wdot);
     free(a->yrow);
     free(a->wsum);
@@ -207,9 +213,9 @@ static void ident_rows(cm_analysis *a, const double *omega, const double *p)
     const cm_engine *e = a->e;
     cm_deriv_fit_speed(a->deriv, omega, a->ws);
     cm_gas_torque_table(e, p, (size_t)a->np, a->tq);
+    cm_deriv_eval_grid(a->deriv, a->ws, a->np, e->pstep, a->gw, a->gdw);
     for (int j = 0; j < a->np; j++) {
-        double th = j * e->pstep, w, dw;
-        cm_series_eval(a->ws, th, &w, &dw);
+        double w = a->gw[j], dw = a->gdw[j];
         double wd = w * dw; /* d omega / dt */
         /* gJ = J(theta) - J_E = m_p r^2 c11 - J_cr c33, so Y = T_p + T_f - gJ w' - K w^2 */
         a->ygrid[j] = a->tq[j] - e->b * w - a->gJ[j] * wd - a->gK[j] * w * w;

@@ -9,6 +9,8 @@ struct cm_deriv {
     double orders, cyc, t0;
     double *cs, *sn; /* cos/sin(h u_k) at the tooth midpoints, h = 1..m */
     double *gain;    /* sinc correction per harmonic */
+    int gnp;         /* pressure-grid tables, made on first use */
+    double *gcs, *gsn;
 };
 
 double cm_deriv_default_orders(const cm_engine *e)
@@ -63,6 +65,8 @@ void cm_deriv_free(cm_deriv *d)
     free(d->gain);
     free(d->cs);
     free(d->sn);
+    free(d->gcs);
+    free(d->gsn);
     free(d);
 }
 
@@ -149,6 +153,48 @@ void cm_deriv_eval_teeth(const cm_deriv *d, const cm_series *s, double *v, doubl
             v[k] += a * c[k] + b * sn[k];
             if (dv)
                 dv[k] += da * c[k] + db * sn[k];
+        }
+    }
+}
+
+void cm_deriv_eval_grid(cm_deriv *d, const cm_series *s, int np, double pstep, double *v,
+                        double *dv)
+{
+    if (d->gnp != np || !d->gcs) {
+        free(d->gcs);
+        free(d->gsn);
+        d->gcs = malloc((size_t)d->m * (size_t)np * sizeof *d->gcs);
+        d->gsn = malloc((size_t)d->m * (size_t)np * sizeof *d->gsn);
+        d->gnp = np;
+        if (!d->gcs || !d->gsn) {
+            free(d->gcs);
+            free(d->gsn);
+            d->gcs = d->gsn = NULL;
+            d->gnp = 0;
+            for (int j = 0; j < np; j++) /* no memory for tables: the slow way */
+                cm_series_eval(s, j * pstep, &v[j], dv ? &dv[j] : NULL);
+            return;
+        }
+        for (int h = 1; h <= d->m; h++)
+            for (int j = 0; j < np; j++) {
+                double u = 2 * M_PI * h * (j * pstep - d->t0) / d->cyc;
+                d->gcs[(size_t)(h - 1) * np + j] = cos(u);
+                d->gsn[(size_t)(h - 1) * np + j] = sin(u);
+            }
+    }
+    double kk = 2 * M_PI / d->cyc;
+    for (int j = 0; j < np; j++) {
+        v[j] = s->a0;
+        if (dv)
+            dv[j] = 0;
+    }
+    for (int h = 1; h <= d->m; h++) {
+        const double *c = d->gcs + (size_t)(h - 1) * np, *sn = d->gsn + (size_t)(h - 1) * np;
+        double a = s->a[h], b = s->b[h], da = h * kk * b, db = -h * kk * a;
+        for (int j = 0; j < np; j++) {
+            v[j] += a * c[j] + b * sn[j];
+            if (dv)
+                dv[j] += da * c[j] + db * sn[j];
         }
     }
 }

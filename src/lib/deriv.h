@@ -36,6 +36,11 @@ void cm_series_eval(const cm_series *s, double theta, double *v, double *dv);
 /* Values and derivatives d/dtheta of a series fitted by cm_deriv_fit_speed (or by
  * cm_deriv_fit_teeth) at the n_teeth tooth midpoints, from tables: no trigonometry. */
 void cm_deriv_eval_teeth(const cm_deriv *d, const cm_series *s, double *v, double *dv);
+/* The same at the np points of the pressure grid (theta = j pstep), from tables made on
+ * first use. */
+void cm_deriv_eval_grid(cm_deriv *d, const cm_series *s, int np, double pstep, double *v,
+                        double *dv);
+
 /* From point samples y[k] at the tooth midpoints (no tooth-average correction). */
 void cm_deriv_fit_teeth(const cm_deriv *d, const double *y, cm_series *s);
 

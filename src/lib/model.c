@@ -13,6 +13,7 @@
 
 /* State: x, dx/dx0, dx/dtl, q = integral dtheta/omega, dq/dx0, dq/dtl. */
 #define NSTATE 6
+#define SUBSTEPS 2
 
 struct cm_fwd {
     const cm_engine *e;
@@ -238,10 +239,11 @@ static int integrate(cm_fwd *f, const cm_fwd_params *p, double x0, double tl, do
     for (int k = 0; k <= f->nteeth; k++) {
         if (k > 0) {
             double target = f->e->tooth0 + k * f->dtooth;
-            /* four fixed rk8pd steps a tooth: an adaptive step chases the transducer noise
-             * in a measured torque (30 times the work, for nothing the model can use) */
-            double hs = (target - theta) / 4, yerr[NSTATE];
-            for (int sub = 0; sub < 4; sub++) {
+            /* fixed rk8pd steps, two a tooth (1.5 deg on 118 teeth): an adaptive step chases
+             * the transducer noise in a measured torque (30 times the work, for nothing the
+             * model can use); four a tooth moved dw_rms on the bundled data by 1e-5 rad/s */
+            double hs = (target - theta) / SUBSTEPS, yerr[NSTATE];
+            for (int sub = 0; sub < SUBSTEPS; sub++) {
                 if (gsl_odeiv2_step_apply(f->step, theta, hs, y, yerr, NULL, NULL, &f->sys) !=
                     GSL_SUCCESS)
                     return CM_FWD_EFAIL;
