@@ -70,6 +70,19 @@ check "quit gives the terminal back (no screen left over)" \
     sh -c "! $TM capture-pane -p -t cm | grep -q 'crankmon>'"
 check "history is kept in XDG_STATE_HOME" grep -q "^estimator ge" "$T/state/crankmon/history"
 
+# live: --follow shows cycles as a writer appends them, and says LIVE
+"$MKREC" "$T/src" "$ENGINE" 6 ticks 1e7 >/dev/null || exit 99
+mkdir -p "$T/live"
+head -n $((5 + 118 * 2)) "$T/src/speed.csv" >"$T/live/speed.csv"
+$TM kill-session -t cm
+$TM new-session -d -s cm -x 80 -y 24 \
+    "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
+     '$CRANKMON' --follow '$T/live'; sleep 60"
+check "follow: LIVE in the status line" wait_for " LIVE cycle 1 "
+tail -n +$((6 + 118 * 2)) "$T/src/speed.csv" >>"$T/live/speed.csv"
+check "follow: the appended cycles show" wait_for " LIVE cycle 5 "
+$TM send-keys -t cm "quit" Enter
+
 # NO_COLOR: the state still reads from the characters
 $TM kill-session -t cm
 $TM new-session -d -s cm -x 80 -y 24 \
