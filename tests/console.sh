@@ -20,6 +20,16 @@ wait_for() {
     done
     return 1
 }
+# retry CMD...: up to 10 s for CMD to succeed (a loaded machine redraws late)
+retry() {
+    i=0
+    while [ $i -lt 100 ]; do
+        "$@" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
      '$CRANKMON' --rate 0.5; echo crankmon-exited-\$?; sleep 60"
@@ -32,7 +42,7 @@ check "every cylinder has a bar" test "$(screen | grep -cE '^.* [1-6] (1L|3R|3L|
 check "J_E and harmonic-torque history" wait_for "J_E kg m2"
 check "the prompt" wait_for "crankmon>"
 check "the status line: estimator, lambda, gain, w, rate" \
-    sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lsef lambda=0.995 gain=0.1 w=5.5 rate 0.5'"
+    retry sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lsef lambda=0.995 gain=0.1 w=5.5 rate 0.5'"
 check "the first cycle shows" wait_for "cycle 1"
 
 $TM send-keys -t cm "estimator ge" Enter
@@ -43,7 +53,7 @@ $TM send-keys -t cm "template w 6" Enter
 check "w 6 in the status line" wait_for " w=6 rate"
 $TM send-keys -t cm "lambda 7" Enter
 check "a bad command says why" wait_for "lambda: lambda must be above 0 and at most 1"
-check "and changes nothing" sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lambda=0.95 '"
+check "and changes nothing" retry sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lambda=0.95 '"
 $TM send-keys -t cm "frobnicate" Enter
 check "an unknown command says so" wait_for "unknown command 'frobnicate'"
 $TM send-keys -t cm "pause" Enter
@@ -57,17 +67,16 @@ $TM send-keys -t cm "esti" Tab " sl" Tab Enter
 check "tab completion" wait_for "| sls lambda="
 
 $TM resize-window -t cm -x 120 -y 40 2>/dev/null || $TM resize-pane -t cm -x 120 -y 40
-sleep 0.5
+check "resize: the prompt is on the last line (40)" \
+    retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon>'"
 check "resize: the screen is redrawn at 120 columns" \
     sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'rate 4'"
-check "resize: the prompt is on the last line (40)" \
-    sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon>'"
 check "resize: the panels fill the width" \
-    sh -c "$TM capture-pane -p -t cm | grep 'dP per cylinder' | awk '{ exit !(index(\$0, \"dP per\") > 60) }'"
+    retry sh -c "$TM capture-pane -p -t cm | grep 'dP per cylinder' | awk '{ exit !(index(\$0, \"dP per\") > 60) }'"
 $TM send-keys -t cm "quit" Enter
 check "quit leaves with status 0" wait_for "crankmon-exited-0"
 check "quit gives the terminal back (no screen left over)" \
-    sh -c "! $TM capture-pane -p -t cm | grep -q 'crankmon>'"
+    retry sh -c "! $TM capture-pane -p -t cm | grep -q 'crankmon>'"
 check "history is kept in XDG_STATE_HOME" grep -q "^estimator ge" "$T/state/crankmon/history"
 
 # live: --follow shows cycles as a writer appends them, and says LIVE
