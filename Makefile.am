@@ -161,3 +161,14 @@ bench: all $(check_PROGRAMS)
 	CRANKMON_SIM='$(abs_top_builddir)/src/crankmon-sim' CRANKMON_DATADIR='$(abs_top_srcdir)/share' \
 	srcdir='$(abs_top_srcdir)' $(SHELL) $(srcdir)/tests/bench.sh
 .PHONY: bench
+
+# --- one style: .clang-format (make format rewrites, make format-check only looks) -----------
+FORMAT_FILES = src/*.c src/lib/*.[ch] src/io/*.[ch] src/console/*.[ch] src/sim/*.[ch] \
+	tests/*.[ch] tests/fuzz/*.[ch]
+format:
+	cd $(srcdir) && clang-format --style=file -i $(FORMAT_FILES)
+format-check:
+	cd $(srcdir) && for f in $(FORMAT_FILES); do \
+	  clang-format --style=file "$$f" | cmp -s - "$$f" || { echo "$$f: not in the .clang-format style"; exit 1; }; \
+	done
+.PHONY: format format-check

@@ -78,27 +78,27 @@ static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *l
     if (cm_out_row(b->out, r))
         return EX_IOERR;
     if (b->pexp_open && r->recon_ok &&
-        cm_pressure_rows(b->pexp.fp, &b->s->engine, r->cycle, cm_recon_pressure(cm_analysis_recon(b->an))))
+        cm_pressure_rows(b->pexp.fp, &b->s->engine, r->cycle,
+                         cm_recon_pressure(cm_analysis_recon(b->an))))
         return EX_IOERR;
     return cm_session_after_window(b->s, b->an, r) ? EX_IOERR : 0;
 }
 
 int main(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"engine", required_argument, NULL, 'e'},
-        {"batch", no_argument, NULL, 'b'},
-        {"follow", no_argument, NULL, 'f'},
-        {"rate", required_argument, NULL, 'r'},
-        {"output", required_argument, NULL, 'o'},
-        {"format", required_argument, NULL, 'F'},
-        {"baseline", required_argument, NULL, 'B'},
-        {"calibration", required_argument, NULL, 'C'},
-        {"command", required_argument, NULL, 'c'},
-        {"command-file", required_argument, NULL, 'x'},
-        {"help", no_argument, NULL, 'h'},
-        {"version", no_argument, NULL, 'V'},
-        {NULL, 0, NULL, 0}};
+    static const struct option opts[] = {{"engine", required_argument, NULL, 'e'},
+                                         {"batch", no_argument, NULL, 'b'},
+                                         {"follow", no_argument, NULL, 'f'},
+                                         {"rate", required_argument, NULL, 'r'},
+                                         {"output", required_argument, NULL, 'o'},
+                                         {"format", required_argument, NULL, 'F'},
+                                         {"baseline", required_argument, NULL, 'B'},
+                                         {"calibration", required_argument, NULL, 'C'},
+                                         {"command", required_argument, NULL, 'c'},
+                                         {"command-file", required_argument, NULL, 'x'},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {"version", no_argument, NULL, 'V'},
+                                         {NULL, 0, NULL, 0}};
     const char *engine_arg = DEFAULT_ENGINE, *output = NULL, *basefile = NULL, *calfile = NULL;
     struct {
         int file;

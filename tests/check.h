@@ -9,24 +9,24 @@
 
 static int check_failed, check_passed;
 
-#define CHECK(cond, ...)                                                                      \
-    do {                                                                                      \
-        if (cond) {                                                                           \
-            check_passed++;                                                                   \
-        } else {                                                                              \
-            check_failed++;                                                                   \
-            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);                              \
-            fprintf(stderr, __VA_ARGS__);                                                     \
-            fputc('\n', stderr);                                                              \
-        }                                                                                     \
+#define CHECK(cond, ...)                                                                           \
+    do {                                                                                           \
+        if (cond) {                                                                                \
+            check_passed++;                                                                        \
+        } else {                                                                                   \
+            check_failed++;                                                                        \
+            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);                                   \
+            fprintf(stderr, __VA_ARGS__);                                                          \
+            fputc('\n', stderr);                                                                   \
+        }                                                                                          \
     } while (0)
 
 /* |got - want| <= tol */
-#define CHECK_NEAR(got, want, tol, what)                                                      \
-    do {                                                                                      \
-        double g_ = (got), w_ = (want), t_ = (tol);                                           \
-        CHECK(fabs(g_ - w_) <= t_ && isfinite(g_), "%s: got %.12g, want %.12g +- %.3g", what, \
-              g_, w_, t_);                                                                    \
+#define CHECK_NEAR(got, want, tol, what)                                                           \
+    do {                                                                                           \
+        double g_ = (got), w_ = (want), t_ = (tol);                                                \
+        CHECK(fabs(g_ - w_) <= t_ && isfinite(g_), "%s: got %.12g, want %.12g +- %.3g", what, g_,  \
+              w_, t_);                                                                             \
     } while (0)
 
 static inline int check_summary(const char *name)

@@ -15,8 +15,8 @@ int main(void)
         char s[64];
         int intd = (int)(x % 7), fracd = (int)((x >> 8) % 10);
         unsigned long long a = (x >> 16) % 10000000ULL, b = (x >> 24) % 10000000000ULL;
-        snprintf(s, sizeof s, "%s%llu.%0*llu", (x >> 40) & 1 ? "-" : "", a % (intd ? 1ULL << (3 * intd) : 1),
-                 fracd, fracd ? b % 10000000000ULL : 0ULL);
+        snprintf(s, sizeof s, "%s%llu.%0*llu", (x >> 40) & 1 ? "-" : "",
+                 a % (intd ? 1ULL << (3 * intd) : 1), fracd, fracd ? b % 10000000000ULL : 0ULL);
         if (!fracd)
             s[strlen(s) - 1] = '\0'; /* "12." and "12" both */
         double v, w = strtod(s, NULL);
@@ -27,15 +27,25 @@ int main(void)
             fprintf(stderr, "differs: '%s' %.17g %.17g\n", s, v, w);
     }
     CHECK(same == n, "fast path equals strtod bit for bit: %d of %d", same, n);
-    const char *good[] = {"0", "-0", "4237", "0.0004237", "11.0817", "1e7", "1.5E-3", ".5",
-                          "5.", "+3", "123456789012345678", "0.000000000000000001"};
+    const char *good[] = {"0",
+                          "-0",
+                          "4237",
+                          "0.0004237",
+                          "11.0817",
+                          "1e7",
+                          "1.5E-3",
+                          ".5",
+                          "5.",
+                          "+3",
+                          "123456789012345678",
+                          "0.000000000000000001"};
     for (size_t i = 0; i < sizeof good / sizeof *good; i++) {
         double v;
         CHECK(cm_parse_double(good[i], &v) == 0 && v == strtod(good[i], NULL), "'%s' parses",
               good[i]);
     }
-    const char *bad[] = {"", "-", ".", "1.2.3", "12a", "nan", "inf", "-inf", "1e400", "0x10",
-                         "1,5", " 1"};
+    const char *bad[] = {"",    "-",    ".",     "1.2.3", "12a", "nan",
+                         "inf", "-inf", "1e400", "0x10",  "1,5", " 1"};
     for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
         double v;
         CHECK(cm_parse_double(bad[i], &v) != 0, "'%s' refused", bad[i]);

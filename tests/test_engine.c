@@ -110,16 +110,16 @@ int main(void)
           "four-stroke: 120 teeth and 1440 pressure points a cycle");
 
     read_good();
-    expect_bad("crank_radius_m", NULL, "crank_radius_m", line_of("[engine]") - line_of("crank_radius_m"),
-               "missing from [engine]");
+    expect_bad("crank_radius_m", NULL, "crank_radius_m",
+               line_of("[engine]") - line_of("crank_radius_m"), "missing from [engine]");
     expect_bad("crank_radius_m", "crank_radius_m = -0.1", "crank_radius_m", 0, "-0.1 is out");
     expect_bad("crank_radius_m", "crank_radius_m = 0", "crank_radius_m", 0, "0 is out");
     expect_bad("crank_radius_m", "crank_radius_m = abc", "crank_radius_m", 0, "not a number");
     expect_bad("crank_radius_m", "crank_radius_m = nan", "crank_radius_m", 0, "not a number");
     expect_bad("cylinders", "cylinders = 6.5", "cylinders", 0, "not a whole number");
     expect_bad("cylinders", "cylinders = 0", "cylinders", 0, "0 is out of range");
-    expect_bad("cylinders", "cylinders = 5", "phase_deg", line_of("phase_deg") - line_of("cylinders"),
-               "6 values for 5 cylinders");
+    expect_bad("cylinders", "cylinders = 5", "phase_deg",
+               line_of("phase_deg") - line_of("cylinders"), "6 values for 5 cylinders");
     expect_bad("strokes", "strokes = 3", "strokes", 0, "must be 2 or 4");
     expect_bad("rod_length_m", "rod_length_m = 0.05", "rod_length_m", 0, "must be longer");
     expect_bad("phase_deg", "phase_deg = 0, 56.5, 120, 176.5, 240", "phase_deg", 0,
@@ -167,8 +167,7 @@ int main(void)
         close(fd);
         write_variant(path, NULL, "[simulator]\nport_open_deg = 120");
         nmsg = 0;
-        CHECK(cm_engine_load(path, &e) == 0 && nmsg == 0, "foreign section ignored: '%s'",
-              last);
+        CHECK(cm_engine_load(path, &e) == 0 && nmsg == 0, "foreign section ignored: '%s'", last);
         unlink(path);
     }
     return check_summary("test_engine");

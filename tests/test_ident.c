@@ -56,8 +56,10 @@ static void recovery(const cm_engine *e, int est, int form, int bounded, const c
     CHECK_NEAR(r.gamma_deg, 40, 1, what);
     snprintf(what, sizeof what, "%s: identified model residual [rad/s]", name);
     CHECK_NEAR(r.dw_rms, 0, 2e-4, what);
-    CHECK(r.dw0_rms > 10 * r.dw_rms, "%s: the nominal model (J_E 4.004, no Delta T) is worse: "
-          "%.3g vs %.3g rad/s", name, r.dw0_rms, r.dw_rms);
+    CHECK(r.dw0_rms > 10 * r.dw_rms,
+          "%s: the nominal model (J_E 4.004, no Delta T) is worse: "
+          "%.3g vs %.3g rad/s",
+          name, r.dw0_rms, r.dw_rms);
     cm_analysis_free(a);
     cm_fwd_free(f);
     free(p);

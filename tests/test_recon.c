@@ -37,7 +37,8 @@ int main(void)
     cm_engine e;
     check_load_engine("ddc-6v92ta", &e);
     int np = cm_engine_cycle_points(&e), nt = cm_engine_cycle_teeth(&e);
-    double *p = malloc((size_t)np * e.ncyl * sizeof *p), *omega = malloc((size_t)nt * sizeof *omega);
+    double *p = malloc((size_t)np * e.ncyl * sizeof *p),
+           *omega = malloc((size_t)nt * sizeof *omega);
     cm_deriv *d = cm_deriv_alloc(&e, 29); /* noise-free: many orders */
     cm_recon *rc = cm_recon_alloc(&e);
     cm_recon_result res;

@@ -160,16 +160,17 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
         gmax = fmax(gmax, g);
         phmax = fmax(phmax, ph * 180 / M_PI);
     }
-    cm_say(s, "calibration learned from %ld windows at %.0f rpm, saved to %s", L.nw, cal.rpm,
-           path);
-    cm_say(s, "  drive line: gain %.3f to %.3f, phase up to %.1f deg over %d harmonics (%d "
-              "measured, the others interpolated)",
+    cm_say(s, "calibration learned from %ld windows at %.0f rpm, saved to %s", L.nw, cal.rpm, path);
+    cm_say(s,
+           "  drive line: gain %.3f to %.3f, phase up to %.1f deg over %d harmonics (%d "
+           "measured, the others interpolated)",
            gmin, gmax, phmax, cal.m, nmeas);
     cm_say(s, "  template: w %.2f, pmax %.2f MPa, p0 %.3f MPa, peak %.2f deg (fit RSR %.1f %%)",
            ns.tpl.w, ns.tpl.pmax / 1e6, ns.tpl.p0 / 1e6, ns.tpl.peak * 180 / M_PI, fit);
     if (A.nw)
-        cm_say(s, "  on this recording: torque RSR %.1f %% -> %.1f %%, pressure RSR %.1f %% -> "
-                  "%.1f %%",
+        cm_say(s,
+               "  on this recording: torque RSR %.1f %% -> %.1f %%, pressure RSR %.1f %% -> "
+               "%.1f %%",
                L.tp / L.nw, A.tp / A.nw, L.pr / L.nw, A.pr / A.nw);
     status = 0;
 out:

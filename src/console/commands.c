@@ -190,11 +190,11 @@ static void show_faults(cm_session *s)
     else
         cm_say(s, "baseline   the engine file's: mu %g, sigma %g", s->engine.base.mu,
                s->engine.base.sigma);
-    cm_say(s, "threshold  faulty below mu - %g s, s = sqrt(sd^2 + %g^2)", s->settings.k,
-           b->floor);
+    cm_say(s, "threshold  faulty below mu - %g s, s = sqrt(sd^2 + %g^2)", s->settings.k, b->floor);
     for (int i = 0; i < b->n; i++)
         cm_say(s, "  %d %-4s   mu %.4f  sd %.4f  limit %.4f", i + 1, s->engine.label[i], b->mu[i],
-               b->sd[i], b->mu[i] - s->settings.k * sqrt(b->sd[i] * b->sd[i] + b->floor * b->floor));
+               b->sd[i],
+               b->mu[i] - s->settings.k * sqrt(b->sd[i] * b->sd[i] + b->floor * b->floor));
 }
 
 static int c_show(struct ctx *c, int argc, char **argv)
@@ -461,21 +461,19 @@ static const struct cmd cmds[] = {
     {"gain", "gain X", "gain of the gradient estimator (normalised: 0 < X < 2)", c_gain, NULL},
     {"average", "average N", "cycles per window: one result per N cycles", c_average, NULL},
     {"orders", "orders X", "cut-off of the speed derivative, in engine orders", c_orders, NULL},
-    {"form", "form speed|energy|torque", "regression of the identification", c_form,
-     form_args},
+    {"form", "form speed|energy|torque", "regression of the identification", c_form, form_args},
     {"template", "template w X | pmax MPA | p0 MPA | peak DEG|auto | refine on|off",
      "the pressure template; peak auto estimates its angle", c_template, template_args},
     {"baseline", "baseline learn N | set MU SIGMA | floor X | save FILE | load FILE",
      "the healthy baseline of the fault decision", c_baseline, baseline_args},
     {"calibrate", "calibrate save FILE | load FILE",
-     "drive-line calibration, learned from a run with pressures", c_calibrate,
-     calibrate_args},
-    {"threshold", "threshold K", "a cylinder is faulty below its baseline mean - K sd",
-     c_threshold, NULL},
+     "drive-line calibration, learned from a run with pressures", c_calibrate, calibrate_args},
+    {"threshold", "threshold K", "a cylinder is faulty below its baseline mean - K sd", c_threshold,
+     NULL},
     {"export", "export results|pressure FILE",
      "write the results, or the reconstructed pressures, to FILE", c_export, export_args},
-    {"show", "show [params|engine|faults]", "the settings, the engine, or the baseline",
-     c_show, show_args},
+    {"show", "show [params|engine|faults]", "the settings, the engine, or the baseline", c_show,
+     show_args},
     {"report", "report", "thesis tables 4.1-4.3 and 5.1 for the recording", c_report, NULL},
     {"pause", "pause", "stop the replay", c_pause, NULL},
     {"resume", "resume", "go on with the replay", c_pause, NULL},

@@ -104,16 +104,16 @@ int cm_report(cm_session *s, const char *where, long line)
     cm_say(s, "%s", "");
     cm_say(s, "Table 4.1  Engine inertia J_E [kg m^2] (engine file: %.4f)", s->engine.je);
     cm_say(s, "%s", hdr);
-#define ROW(label, expr, fmt)                                                                   \
-    do {                                                                                        \
-        double v_[3];                                                                           \
-        for (int i = 0; i < 3; i++) {                                                           \
-            const struct acc *a = &acc[i];                                                      \
-            double n = (double)a->n;                                                            \
-            v_[i] = a->n ? (expr) : NAN;                                                        \
-            (void)n;                                                                            \
-        }                                                                                       \
-        cm_say(s, "  %-26s " fmt " " fmt " " fmt, label, v_[0], v_[1], v_[2]);                  \
+#define ROW(label, expr, fmt)                                                                      \
+    do {                                                                                           \
+        double v_[3];                                                                              \
+        for (int i = 0; i < 3; i++) {                                                              \
+            const struct acc *a = &acc[i];                                                         \
+            double n = (double)a->n;                                                               \
+            v_[i] = a->n ? (expr) : NAN;                                                           \
+            (void)n;                                                                               \
+        }                                                                                          \
+        cm_say(s, "  %-26s " fmt " " fmt " " fmt, label, v_[0], v_[1], v_[2]);                     \
     } while (0)
     ROW("mean over windows", a->je / n, "%9.4f");
     ROW("std over windows", sqrt(fmax(0, a->je2 / n - (a->je / n) * (a->je / n))), "%9.4f");
@@ -157,8 +157,9 @@ table51:
         cm_say(s, "%s", buf);
         if (a->nrp) {
             double m = (double)a->nrp;
-            cm_say(s, "  against the measured pressures: torque RMS %.1f N m (RSR %.1f %%), "
-                      "pressure RMS %.3f MPa (RSR %.1f %%)",
+            cm_say(s,
+                   "  against the measured pressures: torque RMS %.1f N m (RSR %.1f %%), "
+                   "pressure RMS %.3f MPa (RSR %.1f %%)",
                    a->tp_rms / m, a->tp_rsr / m, a->p_rms / m / 1e6, a->p_rsr / m);
         }
     }

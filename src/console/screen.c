@@ -53,8 +53,8 @@ static void title(const cm_view *v, int y, int x, int w, const char *t)
  * drawn with ca, b with cb. The scale is symmetric about zero, with its unit in the
  * title. */
 static void plot(const cm_view *v, int y0, int x0, int h, int w, const double *a, char ca,
-                  const double *b, char cb, int n, double scale, const char *name,
-                  const char *unit, const char *legend)
+                 const double *b, char cb, int n, double scale, const char *name, const char *unit,
+                 const char *legend)
 {
     char t[160];
     double mx = 0;
@@ -196,7 +196,10 @@ void cm_screen_draw(const cm_view *v, const cm_settings *st, int rows, int cols)
     src = src && src[1] ? src + 1 : v->source;
     /* the source last: on a narrow terminal it is what gets cut */
     snprintf(s, sizeof s, " %s cycle %ld %.0f rpm | %s lambda=%g gain=%g w=%g rate %g | %s",
-             v->ended ? "ENDED" : v->paused ? "PAUSED" : v->live ? "LIVE" : "PLAYING",
+             v->ended    ? "ENDED"
+             : v->paused ? "PAUSED"
+             : v->live   ? "LIVE"
+                         : "PLAYING",
              v->have ? v->cycle : 0, v->have ? v->rpm : 0.0, cm_est_name(st->ident.estimator),
              st->ident.lambda, st->ident.gain, st->tpl.w, v->rate, src);
     attron(A_REVERSE);
@@ -213,11 +216,11 @@ void cm_screen_draw(const cm_view *v, const cm_settings *st, int rows, int cols)
     int h1 = body / 2, h2 = body - h1;
     if (v->have) {
         plot(v, 1, 0, h1, lw, v->wmeas, '.', v->has_model ? v->wmodel : NULL, '*', v->nt, 1.0,
-              "delta omega", "rad/s", v->has_model ? "(. measured, * model)" : "(. measured)");
+             "delta omega", "rad/s", v->has_model ? "(. measured, * model)" : "(. measured)");
         if (v->has_tq_est)
             plot(v, 1 + h1, 0, h2, lw, v->tq_est, 'o', v->has_tq_meas ? v->tq_meas : NULL, '.',
-                  v->np, 1e-3, "T_p", "kN m",
-                  v->has_tq_meas ? "(o from speed, . measured)" : "(o from speed)");
+                 v->np, 1e-3, "T_p", "kN m",
+                 v->has_tq_meas ? "(o from speed, . measured)" : "(o from speed)");
         else
             title(v, 1 + h1, 0, lw, "T_p: no reconstruction yet");
     } else {

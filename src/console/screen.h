@@ -16,13 +16,13 @@ typedef struct cm_hist_row {
 
 typedef struct cm_view {
     /* status */
-    const char *source;  /* recording path, or "standard input" */
-    int live;            /* following or standard input */
+    const char *source; /* recording path, or "standard input" */
+    int live;           /* following or standard input */
     int paused, ended;
     double rate;
     long cycle;
     double rpm;
-    int have;            /* a window has been analysed */
+    int have; /* a window has been analysed */
     /* traces over the last window */
     int nt, np;
     double *wmeas, *wmodel; /* delta omega [rad/s] at the teeth */

@@ -78,8 +78,8 @@ int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r)
     s->baseline = *b;
     cm_note(s, "baseline learned from %ld windows at %.0f rpm", b->windows, b->rpm);
     if (s->baseline_save[0]) {
-        int rc = cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b,
-                                  s->settings.average);
+        int rc =
+            cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b, s->settings.average);
         if (rc == 0)
             cm_note(s, "baseline saved to %s", s->baseline_save);
         s->baseline_save[0] = '\0';
@@ -147,8 +147,8 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
         int stop = 0;
         for (int i = 0; i < n && !stop; i++) {
             cm_result r;
-            if (!cm_analysis_cycle(an[i], cy->cycle, cy->omega, cy->has_p ? cy->p : NULL,
-                                   cy->rpm, &r))
+            if (!cm_analysis_cycle(an[i], cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm,
+                                   &r))
                 continue;
             if (r.why && i == 0)
                 cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no identification: %s",

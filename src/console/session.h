@@ -15,27 +15,27 @@ typedef struct cm_session {
     char engine_path[4096];
     char engine_name[4096];
     char recpath[4096];
-    cm_settings settings; /* applied to the analysis from the next cycle */
-    cm_baseline baseline; /* of the fault decision */
-    long learn_pending;   /* baseline learn N: windows still to start learning from */
+    cm_settings settings;     /* applied to the analysis from the next cycle */
+    cm_baseline baseline;     /* of the fault decision */
+    long learn_pending;       /* baseline learn N: windows still to start learning from */
     char baseline_save[4096]; /* baseline save FILE, waiting for the learning to end */
-    cm_calib calib;       /* drive-line calibration (m = 0: none) */
+    cm_calib calib;           /* drive-line calibration (m = 0: none) */
     char export_results[4096], export_pressure[4096];
-    int quit;             /* a quit command was given */
-    int reported;         /* a report was printed */
-    int calibrated;       /* a calibration was learned */
+    int quit;       /* a quit command was given */
+    int reported;   /* a report was printed */
+    int calibrated; /* a calibration was learned */
     int source_depth;
-    cm_say_fn say;        /* one line of command output (no newline) */
+    cm_say_fn say; /* one line of command output (no newline) */
     void *say_ctx;
-    cm_say_fn note;       /* one line of news (batch: standard error) */
+    cm_say_fn note; /* one line of news (batch: standard error) */
     void *note_ctx;
     /* the replay: set by commands, acted on by the console (or the batch run) */
-    double rate;          /* 1 = real time, 0 = as fast as possible */
-    int follow;           /* keep reading as the files grow */
-    long seek;            /* start at this cycle (LONG_MIN: from the start) */
+    double rate;                       /* 1 = real time, 0 = as fast as possible */
+    int follow;                        /* keep reading as the files grow */
+    long seek;                         /* start at this cycle (LONG_MIN: from the start) */
     int seek_req, open_req, pause_req; /* pause_req: 1 pause, 2 resume */
     long step_req;
-    int console;          /* commands run at the console */
+    int console; /* commands run at the console */
 } cm_session;
 
 /* Load the engine (reports errors; -1 on failure) and take default settings. */

@@ -223,8 +223,7 @@ static int one_cycle(struct tui *t)
         if (cy->cycle < t->s->seek)
             continue;
         cm_result r;
-        if (cm_analysis_cycle(t->an, cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm,
-                              &r))
+        if (cm_analysis_cycle(t->an, cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm, &r))
             take_result(t, &r);
         /* the replay's clock: this cycle lasted period_s at rate 1 */
         if (t->s->rate > 0)
@@ -468,7 +467,7 @@ int cm_tui_run(cm_session *s)
     t->v.nt = cm_engine_cycle_teeth(e);
     t->v.np = cm_engine_cycle_points(e);
     t->v.ncyl = e->ncyl;
-    t->v.labels = (const char (*)[CM_LABEL_MAX])e->label;
+    t->v.labels = (const char(*)[CM_LABEL_MAX])e->label;
     t->v.fault = -1;
     t->v.wmeas = calloc((size_t)t->v.nt, sizeof(double));
     t->v.wmodel = calloc((size_t)t->v.nt, sizeof(double));

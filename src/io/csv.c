@@ -34,9 +34,8 @@ int cm_csv_split(char *line, char **f, int maxf)
 }
 
 /* Exact powers of ten (up to 1e22 every one is a double exactly). */
-static const double p10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                             1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                             1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+static const double p10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                             1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
 /* The common case of a recording, [-]digits[.digits] with at most 15 significant digits:
  * the digits as an exact integer divided by an exact power of ten, which IEEE division

@@ -24,10 +24,10 @@ enum kind { K_STR, K_INT, K_DBL, K_LIST, K_LABELS };
 struct key {
     const char *section, *name;
     enum kind kind;
-    size_t off;      /* offset into cm_engine */
-    double lo, hi;   /* range in file units (inclusive unless noted) */
-    int lo_open;     /* lo excluded */
-    double scale;    /* file unit -> SI */
+    size_t off;    /* offset into cm_engine */
+    double lo, hi; /* range in file units (inclusive unless noted) */
+    int lo_open;   /* lo excluded */
+    double scale;  /* file unit -> SI */
 };
 
 #define OFF(m) offsetof(cm_engine, m)
@@ -64,9 +64,9 @@ struct ctx {
     const char *path;
     cm_engine *e;
     FILE *fp;
-    long line;          /* line being parsed */
-    long seen[NKEYS];   /* line of each key, 0 if absent */
-    long sect_line[8];  /* line of each known section header */
+    long line;         /* line being parsed */
+    long seen[NKEYS];  /* line of each key, 0 if absent */
+    long sect_line[8]; /* line of each known section header */
     int nphase, nlabel;
     long phase_line, label_line;
     int errors;

@@ -10,12 +10,12 @@
 
 typedef struct cm_lines {
     int fd;
-    long lineno;       /* number of the line last returned (1-based) */
+    long lineno; /* number of the line last returned (1-based) */
     char buf[65536];
-    size_t beg, end;   /* unread bytes buf[beg..end) */
+    size_t beg, end; /* unread bytes buf[beg..end) */
     char line[CM_LINE_MAX + 1];
-    size_t len;        /* bytes of the line being assembled */
-    int overlong;      /* the line being assembled passed CM_LINE_MAX */
+    size_t len;   /* bytes of the line being assembled */
+    int overlong; /* the line being assembled passed CM_LINE_MAX */
     int eof;
 } cm_lines;
 

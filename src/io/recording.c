@@ -28,10 +28,10 @@ struct src {
     int fd;
     cm_lines lr;
     int header_done;
-    int ncols;                 /* columns in the header */
+    int ncols;                  /* columns in the header */
     int c_cycle, c_slot, c_val; /* column indexes */
     int c_p[CM_MAX_CYL];
-    int width;                 /* values per slot */
+    int width; /* values per slot */
     int nslots;
     /* the group being built */
     int have_cur, cur_bad;
@@ -180,8 +180,9 @@ static int header(struct src *s, const cm_engine *e, cm_meta *m, char *line)
             return CM_REC_EDATA;
         }
         if (s->form == F_TICKS && !isfinite(m->clock_hz)) {
-            cm_diag(s->path, ln, "ticks need the clock rate: no '# clock_hz:' line before "
-                                 "the header");
+            cm_diag(s->path, ln,
+                    "ticks need the clock rate: no '# clock_hz:' line before "
+                    "the header");
             return CM_REC_EDATA;
         }
     } else {
@@ -195,8 +196,8 @@ static int header(struct src *s, const cm_engine *e, cm_meta *m, char *line)
             snprintf(name, sizeof name, "p%d_MPa", i + 1);
             s->c_p[i] = find_col(f, n, name);
             if (s->c_p[i] < 0) {
-                cm_diag(s->path, ln, "header has no column %s (the engine has %d cylinders)",
-                        name, e->ncyl);
+                cm_diag(s->path, ln, "header has no column %s (the engine has %d cylinders)", name,
+                        e->ncyl);
                 return CM_REC_EDATA;
             }
         }
@@ -206,8 +207,8 @@ static int header(struct src *s, const cm_engine *e, cm_meta *m, char *line)
 }
 
 /* Parse a row into slot and values; 0 or -1 after reporting. */
-static int parse_row(struct src *s, const cm_engine *e, const cm_meta *m, char **f,
-                     int *slot, double *v)
+static int parse_row(struct src *s, const cm_engine *e, const cm_meta *m, char **f, int *slot,
+                     double *v)
 {
     long ln = s->lr.lineno;
     if (s->kind == SPEED) {
@@ -263,8 +264,8 @@ static int parse_row(struct src *s, const cm_engine *e, const cm_meta *m, char *
         }
         /* 1 rad/s to 100,000 rpm: outside this no engine turns on a test bed */
         if (!(*v >= 1.0 && *v <= 1.0e4)) {
-            src_msg(s, ln, "%s: %s gives a tooth speed of %.4g rad/s, outside 1 to 10000",
-                    col, f[s->c_val], *v);
+            src_msg(s, ln, "%s: %s gives a tooth speed of %.4g rad/s, outside 1 to 10000", col,
+                    f[s->c_val], *v);
             return -1;
         }
         return 0;
@@ -424,8 +425,10 @@ static int src_next(struct src *s, const cm_engine *e, cm_meta *m, int follow)
         if (!s->have_cur || cycle != s->cur) {
             if (s->have_last && cycle <= s->last) {
                 if (!s->have_ooo || s->ooo != cycle)
-                    src_msg(s, ln, "cycle %ld after cycle %ld: cycle numbers must increase; "
-                                   "its rows are skipped", cycle, s->last);
+                    src_msg(s, ln,
+                            "cycle %ld after cycle %ld: cycle numbers must increase; "
+                            "its rows are skipped",
+                            cycle, s->last);
                 s->have_ooo = 1;
                 s->ooo = cycle;
                 s->bad_rows++;

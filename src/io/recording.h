@@ -29,20 +29,20 @@ typedef struct cm_meta {
 } cm_meta;
 
 typedef struct cm_rec_counts {
-    long cycles;          /* handed out */
-    long skipped;         /* speed cycles skipped as bad */
-    long pressure_bad;    /* cycles handed out without their (bad or missing) pressures */
-    long bad_rows;        /* rows reported */
+    long cycles;       /* handed out */
+    long skipped;      /* speed cycles skipped as bad */
+    long pressure_bad; /* cycles handed out without their (bad or missing) pressures */
+    long bad_rows;     /* rows reported */
 } cm_rec_counts;
 
 typedef struct cm_rec cm_rec;
 
 /* Status of open and next. */
 enum {
-    CM_REC_CYCLE = 1, /* a cycle */
-    CM_REC_END = 0,   /* end of the recording */
-    CM_REC_AGAIN = 2, /* follow mode: no whole cycle yet, wait for more data */
-    CM_REC_EDATA = -65,   /* bad data that stops the run (no usable header, ...) */
+    CM_REC_CYCLE = 1,      /* a cycle */
+    CM_REC_END = 0,        /* end of the recording */
+    CM_REC_AGAIN = 2,      /* follow mode: no whole cycle yet, wait for more data */
+    CM_REC_EDATA = -65,    /* bad data that stops the run (no usable header, ...) */
     CM_REC_ENOINPUT = -66, /* recording not found */
     CM_REC_EIO = -74       /* read error */
 };

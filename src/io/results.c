@@ -15,8 +15,8 @@ struct col {
     const char *name; /* for T_CYL: the part before the cylinder number */
     size_t off;
     int type;
-    int prec;     /* digits after the point */
-    double scale; /* SI -> file unit */
+    int prec;           /* digits after the point */
+    double scale;       /* SI -> file unit */
     const char *suffix; /* T_CYL: the part after the cylinder number */
 };
 
@@ -147,7 +147,8 @@ int cm_out_row(cm_out *o, const cm_result *r)
         if (c->type == T_LABEL) {
             int f = *(const int *)p;
             if (f > 0 && f <= o->e->ncyl)
-                rc = fprintf(o->fp, "%s%s%s", json ? "\"" : "", o->e->label[f - 1], json ? "\"" : "");
+                rc = fprintf(o->fp, "%s%s%s", json ? "\"" : "", o->e->label[f - 1],
+                             json ? "\"" : "");
             else if (json)
                 rc = fputs(f == 0 ? "\"\"" : "null", o->fp);
             continue;

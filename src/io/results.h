@@ -7,8 +7,6 @@
 
 #include "../lib/analysis.h"
 
-
-
 enum { CM_FMT_CSV, CM_FMT_JSON };
 
 typedef struct cm_out cm_out;

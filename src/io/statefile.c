@@ -241,8 +241,7 @@ static int rd_run(struct rd *r)
     return r->errors ? -1 : 0;
 }
 
-int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_name,
-                     cm_baseline *b)
+int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_name, cm_baseline *b)
 {
     cm_baseline nb;
     cm_baseline_defaults(e, &nb);
@@ -270,8 +269,7 @@ int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_na
     return 0;
 }
 
-int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c,
-                  const cm_tpl *t)
+int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c, const cm_tpl *t)
 {
     cm_atomic a;
     if (cm_atomic_open(&a, path))
@@ -281,8 +279,8 @@ int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c,
                   "# measured pressures of the run it was learned from\n");
     fprintf(a.fp, "[calibration]\nengine = %s\nrpm = %.2f\nload_Nm = %.1f\nwindows = %ld\n",
             engine_name, c->rpm, c->load_Nm, c->windows);
-    fprintf(a.fp, "[template]\nw = %.4f\npmax_MPa = %.4f\np0_MPa = %.4f\npeak_deg = %.3f\n",
-            t->w, t->pmax / 1e6, t->p0 / 1e6, t->peak * 180 / M_PI);
+    fprintf(a.fp, "[template]\nw = %.4f\npmax_MPa = %.4f\np0_MPa = %.4f\npeak_deg = %.3f\n", t->w,
+            t->pmax / 1e6, t->p0 / 1e6, t->peak * 180 / M_PI);
     fprintf(a.fp, "[gain]\n");
     for (int h = 1; h <= c->m; h++)
         fprintf(a.fp, "h%d = %.6f, %.6f\n", h, c->re[h], c->im[h]);

@@ -11,10 +11,8 @@
 /* 0, or -1 after reporting. engine_name is written and checked against. */
 int cm_baseline_save(const char *path, const cm_engine *e, const char *engine_name,
                      const cm_baseline *b, int average);
-int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_name,
-                     cm_baseline *b);
-int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c,
-                  const cm_tpl *t);
+int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_name, cm_baseline *b);
+int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c, const cm_tpl *t);
 int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name, cm_calib *c,
                   cm_tpl *t);
 

@@ -67,8 +67,7 @@ int cm_settings_check(const cm_engine *e, const cm_settings *s, const char **why
     else if (s->deriv_orders * e->strokes < e->ncyl + 1)
         *why = "the template fit needs more orders than cylinders / 2 in the analysis band";
     else if (!(s->tpl.w > 0 && s->tpl.w <= 100) || !(s->tpl.pmax > 0 && s->tpl.pmax <= 100e6) ||
-             !(s->tpl.p0 >= 0 && s->tpl.p0 < s->tpl.pmax) ||
-             !(fabs(s->tpl.peak) <= M_PI / 2))
+             !(s->tpl.p0 >= 0 && s->tpl.p0 < s->tpl.pmax) || !(fabs(s->tpl.peak) <= M_PI / 2))
         *why = "template: w in (0, 100], 0 < pmax <= 100 MPa, 0 <= p0 < pmax, |peak| <= 90 deg";
     else if (!(s->k > 0 && s->k <= 100))
         *why = "threshold: k must be above 0 and at most 100";
@@ -108,10 +107,9 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->bmodel = malloc(nt * sizeof(double));
     a->psum = malloc(pn * sizeof(double));
     a->pavg = malloc(pn * sizeof(double));
-    if (!a->rc || !a->fwd || !a->deriv || !a->ws || !a->ys || !a->id || !a->gJ || !a->gK || !a->tmid ||
-        !a->tq || !a->ygrid || !a->gw || !a->gdw || !a->wdot || !a->yrow || !a->wsum ||
-        !a->wavg || !a->wmodel ||
-        !a->bmeas || !a->bmodel || !a->psum || !a->pavg) {
+    if (!a->rc || !a->fwd || !a->deriv || !a->ws || !a->ys || !a->id || !a->gJ || !a->gK ||
+        !a->tmid || !a->tq || !a->ygrid || !a->gw || !a->gdw || !a->wdot || !a->yrow || !a->wsum ||
+        !a->wavg || !a->wmodel || !a->bmeas || !a->bmodel || !a->psum || !a->pavg) {
         cm_analysis_free(a);
         return NULL;
     }
@@ -303,7 +301,6 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     }
     res->baseline_done = cm_baseline_feed(&a->base, rr.dp, res->rpm);
     res->fault = a->base.learn_left > 0 ? -1 : cm_fdi_decide(&a->base, a->s.k, rr.dp, res->z);
-
 }
 
 cm_baseline *cm_analysis_baseline(cm_analysis *a)
@@ -329,8 +326,8 @@ cm_recon *cm_analysis_recon(cm_analysis *a)
     return a->rc;
 }
 
-int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p,
-                      double rpm, cm_result *res)
+int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p, double rpm,
+                      cm_result *res)
 {
     size_t nt = (size_t)a->nteeth, pn = (size_t)a->np * (size_t)a->e->ncyl;
     if (a->nwin == 0) {

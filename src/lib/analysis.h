@@ -14,13 +14,13 @@
 /* What a technician can change while it runs (the command language sets these). */
 typedef struct cm_settings {
     cm_ident_settings ident;
-    double deriv_orders; /* cut-off of the speed derivative [engine orders] */
-    int average;         /* cycles per window */
-    double ident_tol;    /* ident_flag: relative change of mean J_E that flags */
-    double ident_kstd;   /* ident_flag: factor on the baseline's within-cycle std */
+    double deriv_orders;       /* cut-off of the speed derivative [engine orders] */
+    int average;               /* cycles per window */
+    double ident_tol;          /* ident_flag: relative change of mean J_E that flags */
+    double ident_kstd;         /* ident_flag: factor on the baseline's within-cycle std */
     double je_ref, je_std_ref; /* identification baseline (NAN std: not known) */
-    cm_tpl tpl;          /* pressure template (engine file, or a calibration) */
-    double k;            /* fault threshold: mu - k sd */
+    cm_tpl tpl;                /* pressure template (engine file, or a calibration) */
+    double k;                  /* fault threshold: mu - k sd */
 } cm_settings;
 
 void cm_settings_defaults(const cm_engine *e, cm_settings *s);
@@ -29,27 +29,27 @@ int cm_settings_check(const cm_engine *e, const cm_settings *s, const char **why
 
 /* One row of results (FORMATS.md §3). NAN marks a value not computed for this window. */
 typedef struct cm_result {
-    long cycle;     /* last cycle of the window */
-    double rpm;     /* mean speed [rpm] */
-    int estimator;  /* CM_EST_*, or -1 without pressures */
-    double je;      /* identified J_E [kg m^2] */
-    double th, gamma_deg; /* identified harmonic torque T_h sin(theta + gamma) [N m, deg] */
-    double je_mean, je_std; /* within the window's last cycle [kg m^2] */
+    long cycle;              /* last cycle of the window */
+    double rpm;              /* mean speed [rpm] */
+    int estimator;           /* CM_EST_*, or -1 without pressures */
+    double je;               /* identified J_E [kg m^2] */
+    double th, gamma_deg;    /* identified harmonic torque T_h sin(theta + gamma) [N m, deg] */
+    double je_mean, je_std;  /* within the window's last cycle [kg m^2] */
     double dw_rms, dw_rsr;   /* forward model with the identified parameters [rad/s, %] */
     double dw0_rms, dw0_rsr; /* forward model with the engine file's J_E [rad/s, %] */
-    double load_Nm; /* brake torque that closes the identified model's cycle [N m] */
-    int ident_flag; /* 1 when J_E departs from the baseline, 0 when not, -1 unknown */
-    const char *why; /* why identification gave nothing, or NULL */
+    double load_Nm;          /* brake torque that closes the identified model's cycle [N m] */
+    int ident_flag;          /* 1 when J_E departs from the baseline, 0 when not, -1 unknown */
+    const char *why;         /* why identification gave nothing, or NULL */
     /* reconstruction from speed alone */
     int recon_ok;
     const char *recon_why;
     double tp_rms, tp_rsr; /* torque (5.8) against the measured pressures' [N m, %] */
     double p_rms, p_rsr;   /* pressure, mean over cylinders [Pa, %] */
     double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL]; /* Pa, rad */
-    double peak;           /* theta_pk [rad] */
-    int fault;             /* 0 healthy, else firing index; -1 no decision */
-    double z[CM_MAX_CYL];  /* decision statistic per cylinder */
-    int baseline_done;     /* the baseline learning ended with this window */
+    double peak;          /* theta_pk [rad] */
+    int fault;            /* 0 healthy, else firing index; -1 no decision */
+    double z[CM_MAX_CYL]; /* decision statistic per cylinder */
+    int baseline_done;    /* the baseline learning ended with this window */
     int ncyl;
 } cm_result;
 
@@ -66,8 +66,8 @@ void cm_analysis_reset(cm_analysis *a);
 /* Add one cycle: omega [nteeth] tooth-averaged speeds [rad/s] (interval k starts at tooth
  * edge k); p [ncyl * np] gauge pressures [Pa] or NULL; rpm its mean speed. Returns 1 and
  * fills res when the cycle completes a window, else 0. */
-int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p,
-                      double rpm, cm_result *res);
+int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p, double rpm,
+                      cm_result *res);
 
 /* The baseline of the fault decision, and the drive-line calibration (m = 0: none). */
 cm_baseline *cm_analysis_baseline(cm_analysis *a);

@@ -18,10 +18,10 @@
 
 typedef struct cm_baseline {
     int n;
-    long windows;               /* learned from this many windows; 0: engine-file defaults */
+    long windows; /* learned from this many windows; 0: engine-file defaults */
     double mu[CM_MAX_CYL], sd[CM_MAX_CYL];
-    double rpm;                 /* mean speed where it was learned */
-    double floor;               /* added to the spread (relative) */
+    double rpm;   /* mean speed where it was learned */
+    double floor; /* added to the spread (relative) */
     /* learning in progress */
     long learn_left, nl;
     double s1[CM_MAX_CYL], s2[CM_MAX_CYL], srpm;

@@ -26,7 +26,8 @@ double cm_c2(double theta, double lambda)
 {
     double u = cos_alpha(theta, lambda);
     double s = sin(theta), c = cos(theta);
-    return c + lambda * cos(2.0 * theta) / u + lambda * lambda * lambda * s * s * c * c / (u * u * u);
+    return c + lambda * cos(2.0 * theta) / u +
+           lambda * lambda * lambda * s * s * c * c / (u * u * u);
 }
 
 double cm_c3(double theta, double lambda)

@@ -14,7 +14,7 @@ struct cm_ident {
     const cm_engine *e;
     cm_ident_settings s;
     int nsamp;
-    double scale;     /* omega' column divided by this (max |omega'| of the first cycle) */
+    double scale; /* omega' column divided by this (max |omega'| of the first cycle) */
     int started;
     double p[CM_NPAR];           /* scaled parameters */
     double P[CM_NPAR * CM_NPAR]; /* lsef covariance (discrete) or information (bounded) */
@@ -30,7 +30,7 @@ void cm_ident_defaults(cm_ident_settings *s)
 {
     s->estimator = CM_EST_LSEF;
     s->lambda = 0.995; /* memory of about 200 tooth samples: under two revolutions */
-    s->gain = 0.1; /* normalised: a memory of some 40 tooth samples; 0.5 follows the noise */
+    s->gain = 0.1;     /* normalised: a memory of some 40 tooth samples; 0.5 follows the noise */
     s->ge_plain = 0;
     s->lsef_bounded = 0;
     s->window = 1;
@@ -220,8 +220,8 @@ static void sls(cm_ident *id, const double *theta, const double *wdot, const dou
     double c[CM_NPAR], cov[CM_NPAR * CM_NPAR], chisq;
     gsl_vector_view cv = gsl_vector_view_array(c, CM_NPAR);
     gsl_matrix_view covv = gsl_matrix_view_array(cov, CM_NPAR, CM_NPAR);
-    if (!id->mw || gsl_multifit_linear(&Xv.matrix, &Yv.vector, &cv.vector, &covv.matrix, &chisq,
-                                       id->mw)) {
+    if (!id->mw ||
+        gsl_multifit_linear(&Xv.matrix, &Yv.vector, &cv.vector, &covv.matrix, &chisq, id->mw)) {
         r->why = "least squares failed";
         return;
     }
@@ -304,9 +304,8 @@ static void lsef_bounded(cm_ident *id, const double *phi, double e)
     gsl_matrix_view Lv = gsl_matrix_view_array(L, CM_NPAR, CM_NPAR);
     gsl_vector_view xv = gsl_vector_view_array(x, CM_NPAR);
     gsl_vector_const_view bv = gsl_vector_const_view_array(phi, CM_NPAR);
-    if (gsl_linalg_cholesky_decomp1(&Lv.matrix) || gsl_linalg_cholesky_solve(&Lv.matrix,
-                                                                              &bv.vector,
-                                                                              &xv.vector))
+    if (gsl_linalg_cholesky_decomp1(&Lv.matrix) ||
+        gsl_linalg_cholesky_solve(&Lv.matrix, &bv.vector, &xv.vector))
         return;
     for (int i = 0; i < CM_NPAR; i++)
         id->p[i] += h * x[i] * e;

@@ -53,7 +53,7 @@ typedef struct cm_ident_result {
     double ts, tc, c0; /* [N m] */
     double th, gamma_deg;
     double je_mean, je_std; /* over the samples of the cycle (sls: estimate, standard error) */
-    double rcond;      /* sls: reciprocal condition number of the scaled regression */
+    double rcond;           /* sls: reciprocal condition number of the scaled regression */
 } cm_ident_result;
 
 typedef struct cm_ident cm_ident;

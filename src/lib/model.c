@@ -64,8 +64,8 @@ static void slopes(const gsl_interp *in, const double *xa, const double *ya, siz
 static inline double hermite(const double *y, const double *d, size_t j, double u, double h)
 {
     double u2 = u * u, u3 = u2 * u;
-    return (2 * u3 - 3 * u2 + 1) * y[j] + (u3 - 2 * u2 + u) * h * d[j] + (-2 * u3 + 3 * u2) * y[j + 1] +
-           (u3 - u2) * h * d[j + 1];
+    return (2 * u3 - 3 * u2 + 1) * y[j] + (u3 - 2 * u2 + u) * h * d[j] +
+           (-2 * u3 + 3 * u2) * y[j + 1] + (u3 - u2) * h * d[j + 1];
 }
 
 static double ext_torque(cm_fwd *f, double theta)
@@ -128,8 +128,8 @@ cm_fwd *cm_fwd_alloc(const cm_engine *e)
     f->acc = gsl_interp_accel_alloc();
     f->sys = (gsl_odeiv2_system){rhs, NULL, NSTATE, f};
     f->step = gsl_odeiv2_step_alloc(gsl_odeiv2_step_rk8pd, NSTATE);
-    if (!f->step || !f->ta || !f->ty || !f->tq0 || !f->gj || !f->gk || !f->dty || !f->dgj || !f->dgk ||
-        !f->qe || !f->interp || !f->ij || !f->ik || !f->acc) {
+    if (!f->step || !f->ta || !f->ty || !f->tq0 || !f->gj || !f->gk || !f->dty || !f->dgj ||
+        !f->dgk || !f->qe || !f->interp || !f->ij || !f->ik || !f->acc) {
         cm_fwd_free(f);
         return NULL;
     }

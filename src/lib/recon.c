@@ -11,20 +11,20 @@
 #include "recon.h"
 #include "stats.h"
 
-#define NCAND 41       /* theta_pk candidates, one degree apart */
+#define NCAND 41        /* theta_pk candidates, one degree apart */
 #define CAND_LO (-10.0) /* degrees from the template's starting value */
 
 struct cm_recon {
     const cm_engine *e;
-    int nt, np, m, n;     /* teeth, grid points, harmonics, cylinders */
+    int nt, np, m, n; /* teeth, grid points, harmonics, cylinders */
     double cyc;
     double *tmid, *gJ, *gK;
-    cm_series *s;         /* torque from speed */
+    cm_series *s; /* torque from speed */
     cm_series *tmp;
     /* template bases: for each candidate theta_pk, the harmonics of g_i, and its SVD */
     cm_tpl cached;
     int cached_m, have_cache;
-    double *basis;        /* NCAND * rows * n */
+    double *basis;          /* NCAND * rows * n */
     double work_tpl[NCAND]; /* template work per cylinder [J] */
     gsl_multifit_linear_workspace *svd[NCAND];
     gsl_matrix *X[NCAND];
@@ -32,9 +32,9 @@ struct cm_recon {
     gsl_vector *y, *c;
     gsl_matrix *cov;
     double *grid, *ptpl, *prec, *tq, *tqm;
-    double *wv, *wd;       /* speed and its derivative at the teeth */
-    double *tgrid;         /* NCAND * n * np: each candidate's template pressures [Pa] */
-    int last_best;         /* the candidate chosen last window (-1: none) */
+    double *wv, *wd; /* speed and its derivative at the teeth */
+    double *tgrid;   /* NCAND * n * np: each candidate's template pressures [Pa] */
+    int last_best;   /* the candidate chosen last window (-1: none) */
     /* the last fit, for the pressures on demand */
     int have_fit, fit_c0, fit_c1;
     double fit_f, fit_dp[CM_MAX_CYL];
@@ -324,8 +324,8 @@ static void refine(cm_recon *r, const cm_tpl *t, double peak, double chisq, cm_r
         double wt = 0;
         for (int j = 0; j < r->np; j++) {
             double th = j * r->e->pstep;
-            wt += apr * cm_tpl_pressure(r->e, &u, i, pk, th) *
-                  cm_c1(th - r->e->phase[i], lambda) * r->e->pstep;
+            wt += apr * cm_tpl_pressure(r->e, &u, i, pk, th) * cm_c1(th - r->e->phase[i], lambda) *
+                  r->e->pstep;
         }
         r->ref_w[i] = wi;
         r->ref_pk[i] = pk;
@@ -416,8 +416,7 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     for (int pass = 0; pass < 2; pass++) {
         for (int c = lo; c <= hi; c++) {
             double snorm;
-            if (gsl_multifit_linear_solve(0.0, r->X[c], r->y, r->c, &rn[c], &snorm,
-                                          r->svd[c])) {
+            if (gsl_multifit_linear_solve(0.0, r->X[c], r->y, r->c, &rn[c], &snorm, r->svd[c])) {
                 res->why = "template least squares failed";
                 return -1;
             }
@@ -532,8 +531,7 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     return 0;
 }
 
-int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_re,
-                       double *p_im)
+int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_re, double *p_im)
 {
     if (!r->have_h)
         return 0;
@@ -602,8 +600,7 @@ double cm_tpl_fit(const cm_engine *e, const double *p, cm_tpl *t)
                 continue;
             double a = (cnt * sfp - sf * sp) / det; /* Pmax */
             double b = (sp - a * sf) / cnt;         /* -P0 */
-            double ss = spp - 2 * a * sfp - 2 * b * sp + a * a * sff + 2 * a * b * sf +
-                        b * b * cnt;
+            double ss = spp - 2 * a * sfp - 2 * b * sp + a * a * sff + 2 * a * b * sf + b * b * cnt;
             if (ss < best && a > 0 && -b >= 0 && -b < a) {
                 best = ss;
                 bt.w = w;

@@ -42,16 +42,16 @@ typedef struct cm_recon_result {
     int ok;
     const char *why;
     double dp[CM_MAX_CYL], dp_se[CM_MAX_CYL];
-    double pmax[CM_MAX_CYL];  /* peak of the reconstructed pressure [Pa] */
-    double thpk[CM_MAX_CYL];  /* its angle after that cylinder's TDC [rad] */
-    double imep[CM_MAX_CYL];  /* [Pa] */
-    double peak;              /* theta_pk used [rad] */
-    double fit_rsr;           /* template fit residual over the speed torque, in band [%] */
-    double tp_rms, tp_rsr;    /* against the measured pressures' torque [N m, %] */
-    double p_rms, p_rsr;      /* pressure, mean over the cylinders [Pa, %] */
-    double p_rsr_max;         /* the worst cylinder [%] */
-    int refined;              /* the per-cylinder refinement was kept */
-    double w[CM_MAX_CYL];     /* the width each cylinder was fitted with */
+    double pmax[CM_MAX_CYL]; /* peak of the reconstructed pressure [Pa] */
+    double thpk[CM_MAX_CYL]; /* its angle after that cylinder's TDC [rad] */
+    double imep[CM_MAX_CYL]; /* [Pa] */
+    double peak;             /* theta_pk used [rad] */
+    double fit_rsr;          /* template fit residual over the speed torque, in band [%] */
+    double tp_rms, tp_rsr;   /* against the measured pressures' torque [N m, %] */
+    double p_rms, p_rsr;     /* pressure, mean over the cylinders [Pa, %] */
+    double p_rsr_max;        /* the worst cylinder [%] */
+    int refined;             /* the per-cylinder refinement was kept */
+    double w[CM_MAX_CYL];    /* the width each cylinder was fitted with */
 } cm_recon_result;
 
 typedef struct cm_recon cm_recon;
@@ -67,8 +67,7 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *tpl, const dou
 
 /* The speed torque's and the pressures' torque's complex harmonics of the last window with
  * pressures (for learning a calibration): h = 1..m; returns m, 0 if none. */
-int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_re,
-                       double *p_im);
+int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_re, double *p_im);
 
 /* The template of cylinder i at crank angle theta [Pa]: its peak at phi_i + peak. */
 double cm_tpl_pressure(const cm_engine *e, const cm_tpl *t, int i, double peak, double theta);

@@ -204,33 +204,47 @@ static double damping(double zeta, double k, double ja, double jb)
 int main(int argc, char **argv)
 {
     enum {
-        O_RPM = 256, O_LOAD, O_FUEL, O_MISFIRE, O_WARMUP, O_PITCH, O_CLOCK, O_PNOISE, O_COV,
-        O_SOC, O_SHAFT, O_CRANK, O_JD, O_STIFF, O_NOCTL, O_NOP, O_WHEEL
+        O_RPM = 256,
+        O_LOAD,
+        O_FUEL,
+        O_MISFIRE,
+        O_WARMUP,
+        O_PITCH,
+        O_CLOCK,
+        O_PNOISE,
+        O_COV,
+        O_SOC,
+        O_SHAFT,
+        O_CRANK,
+        O_JD,
+        O_STIFF,
+        O_NOCTL,
+        O_NOP,
+        O_WHEEL
     };
-    static const struct option opts[] = {
-        {"engine", required_argument, NULL, 'e'},
-        {"rpm", required_argument, NULL, O_RPM},
-        {"load", required_argument, NULL, O_LOAD},
-        {"fuel", required_argument, NULL, O_FUEL},
-        {"misfire", required_argument, NULL, O_MISFIRE},
-        {"cycles", required_argument, NULL, 'n'},
-        {"warmup", required_argument, NULL, O_WARMUP},
-        {"seed", required_argument, NULL, 's'},
-        {"pitch-error", required_argument, NULL, O_PITCH},
-        {"wheel-seed", required_argument, NULL, O_WHEEL},
-        {"clock", required_argument, NULL, O_CLOCK},
-        {"pressure-noise", required_argument, NULL, O_PNOISE},
-        {"fuel-cov", required_argument, NULL, O_COV},
-        {"soc-jitter", required_argument, NULL, O_SOC},
-        {"shaft-hz", required_argument, NULL, O_SHAFT},
-        {"crank-hz", required_argument, NULL, O_CRANK},
-        {"dyno-inertia", required_argument, NULL, O_JD},
-        {"stiff", no_argument, NULL, O_STIFF},
-        {"no-controller", no_argument, NULL, O_NOCTL},
-        {"no-pressure", no_argument, NULL, O_NOP},
-        {"help", no_argument, NULL, 'h'},
-        {"version", no_argument, NULL, 'V'},
-        {NULL, 0, NULL, 0}};
+    static const struct option opts[] = {{"engine", required_argument, NULL, 'e'},
+                                         {"rpm", required_argument, NULL, O_RPM},
+                                         {"load", required_argument, NULL, O_LOAD},
+                                         {"fuel", required_argument, NULL, O_FUEL},
+                                         {"misfire", required_argument, NULL, O_MISFIRE},
+                                         {"cycles", required_argument, NULL, 'n'},
+                                         {"warmup", required_argument, NULL, O_WARMUP},
+                                         {"seed", required_argument, NULL, 's'},
+                                         {"pitch-error", required_argument, NULL, O_PITCH},
+                                         {"wheel-seed", required_argument, NULL, O_WHEEL},
+                                         {"clock", required_argument, NULL, O_CLOCK},
+                                         {"pressure-noise", required_argument, NULL, O_PNOISE},
+                                         {"fuel-cov", required_argument, NULL, O_COV},
+                                         {"soc-jitter", required_argument, NULL, O_SOC},
+                                         {"shaft-hz", required_argument, NULL, O_SHAFT},
+                                         {"crank-hz", required_argument, NULL, O_CRANK},
+                                         {"dyno-inertia", required_argument, NULL, O_JD},
+                                         {"stiff", no_argument, NULL, O_STIFF},
+                                         {"no-controller", no_argument, NULL, O_NOCTL},
+                                         {"no-pressure", no_argument, NULL, O_NOP},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {"version", no_argument, NULL, 'V'},
+                                         {NULL, 0, NULL, 0}};
     const char *engine_arg = "ddc-6v92ta", *fuel_arg = NULL;
     const char *misfire[CM_MAX_CYL];
     int nmisfire = 0, stiff = 0, noctl = 0, nop = 0, c;
@@ -243,31 +257,73 @@ int main(int argc, char **argv)
     while ((c = getopt_long(argc, argv, ":e:n:s:hV", opts, NULL)) != -1) {
         double *dst = NULL, lo = 0, hi = 0;
         switch (c) {
-        case 'e': engine_arg = optarg; break;
-        case O_FUEL: fuel_arg = optarg; break;
+        case 'e':
+            engine_arg = optarg;
+            break;
+        case O_FUEL:
+            fuel_arg = optarg;
+            break;
         case O_MISFIRE:
             if (nmisfire < CM_MAX_CYL)
                 misfire[nmisfire++] = optarg;
             break;
-        case O_STIFF: stiff = 1; break;
-        case O_NOCTL: noctl = 1; break;
-        case O_NOP: nop = 1; break;
-        case O_RPM: dst = &rpm, lo = 100, hi = 10000; break;
-        case O_LOAD: dst = &load, lo = 0, hi = 1e6; break;
-        case 'n': dst = &cycles, lo = 1, hi = 1e7; break;
-        case O_WARMUP: dst = &warmup, lo = 0, hi = 1e5; break;
-        case 's': dst = &seed, lo = 0, hi = 4294967295.0; break;
-        case O_PITCH: dst = &pitch, lo = 0, hi = 1; break;
-        case O_WHEEL: dst = &wseed, lo = 0, hi = 4294967295.0; break;
-        case O_CLOCK: dst = &clock, lo = 1e4, hi = 1e12; break;
-        case O_PNOISE: dst = &pnoise, lo = 0, hi = 10; break;
-        case O_COV: dst = &cov, lo = 0, hi = 0.5; break;
-        case O_SOC: dst = &socj, lo = 0, hi = 20; break;
-        case O_SHAFT: dst = &shaft_hz, lo = 0.1, hi = 1e4; break;
-        case O_CRANK: dst = &crank_hz, lo = 1, hi = 1e4; break;
-        case O_JD: dst = &jd, lo = 1e-3, hi = 1e4; break;
-        case 'h': usage(stdout); return 0;
-        case 'V': printf("crankmon-sim %s\n", PACKAGE_VERSION); return 0;
+        case O_STIFF:
+            stiff = 1;
+            break;
+        case O_NOCTL:
+            noctl = 1;
+            break;
+        case O_NOP:
+            nop = 1;
+            break;
+        case O_RPM:
+            dst = &rpm, lo = 100, hi = 10000;
+            break;
+        case O_LOAD:
+            dst = &load, lo = 0, hi = 1e6;
+            break;
+        case 'n':
+            dst = &cycles, lo = 1, hi = 1e7;
+            break;
+        case O_WARMUP:
+            dst = &warmup, lo = 0, hi = 1e5;
+            break;
+        case 's':
+            dst = &seed, lo = 0, hi = 4294967295.0;
+            break;
+        case O_PITCH:
+            dst = &pitch, lo = 0, hi = 1;
+            break;
+        case O_WHEEL:
+            dst = &wseed, lo = 0, hi = 4294967295.0;
+            break;
+        case O_CLOCK:
+            dst = &clock, lo = 1e4, hi = 1e12;
+            break;
+        case O_PNOISE:
+            dst = &pnoise, lo = 0, hi = 10;
+            break;
+        case O_COV:
+            dst = &cov, lo = 0, hi = 0.5;
+            break;
+        case O_SOC:
+            dst = &socj, lo = 0, hi = 20;
+            break;
+        case O_SHAFT:
+            dst = &shaft_hz, lo = 0.1, hi = 1e4;
+            break;
+        case O_CRANK:
+            dst = &crank_hz, lo = 1, hi = 1e4;
+            break;
+        case O_JD:
+            dst = &jd, lo = 1e-3, hi = 1e4;
+            break;
+        case 'h':
+            usage(stdout);
+            return 0;
+        case 'V':
+            printf("crankmon-sim %s\n", PACKAGE_VERSION);
+            return 0;
         case ':':
             fprintf(stderr, "crankmon-sim: option '%s' needs an argument\n", argv[optind - 1]);
             return EX_USAGE;
@@ -393,8 +449,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "crankmon-sim: cannot write in %s: %s\n", dir, strerror(errno));
         return EX_CANTCREAT;
     }
-    fprintf(fs, "# engine: %s\n# clock_hz: %.0f\n# rpm: %g\n# load_Nm: %g\n", ename, clock,
-            rpm, load);
+    fprintf(fs, "# engine: %s\n# clock_hz: %.0f\n# rpm: %g\n# load_Nm: %g\n", ename, clock, rpm,
+            load);
     fprintf(fs, "# source: crankmon-sim %s, seed %.0f, wheel seed %.0f\ncycle,tooth,ticks\n",
             PACKAGE_VERSION, seed, wseed);
     if (fp) {
@@ -403,8 +459,7 @@ int main(int argc, char **argv)
             fprintf(fp, ",p%d_MPa", i + 1);
         fputc('\n', fp);
     }
-    fprintf(ft, "# engine: %s\n# seed: %.0f\n# rpm: %g\n# load_Nm: %g\n", ename, seed, rpm,
-            load);
+    fprintf(ft, "# engine: %s\n# seed: %.0f\n# rpm: %g\n# load_Nm: %g\n", ename, seed, rpm, load);
     fprintf(ft, "# JE_kgm2: %.6g\n# dyno_inertia_kgm2: %.6g\n# rigid_inertia_kgm2: %.6g\n",
             dp.jc + dp.jf, dp.jd, dp.jc + dp.jf + dp.jd);
     /* the inertia a rigid model sees at the flywheel at the firing frequency: the crank-
@@ -412,14 +467,15 @@ int main(int argc, char **argv)
      * takes k2 / w^2 off (MODEL.md: a rigid identification cannot tell these apart) */
     double wfire = wset * e->ncyl * 2.0 / e->strokes;
     double r1 = wfire / (2 * M_PI * crank_hz);
-    fprintf(ft, "# JE_firing_kgm2: %.6g\n", (dp.jc + dp.jf) * (1 - r1 * r1) - dp.k2 / (wfire * wfire));
+    fprintf(ft, "# JE_firing_kgm2: %.6g\n",
+            (dp.jc + dp.jf) * (1 - r1 * r1) - dp.k2 / (wfire * wfire));
     fprintf(ft, "# heat_J: %.2f\n", s->cp.q_nom);
     fprintf(ft, "cycle,cylinder,label,fuel,soc_deg,pmax_MPa,thpk_deg,imep_MPa\n");
 
     int nt = cm_engine_cycle_teeth(e);
     double pitch_rad = 2 * M_PI / e->teeth;
     long total = (long)warmup + (long)cycles;
-    long g = 0;     /* next edge to find */
+    long g = 0; /* next edge to find */
     long count_prev = 0;
     double *tick = malloc((size_t)nt * sizeof *tick);
     double y0[DL_N];
@@ -476,7 +532,8 @@ int main(int argc, char **argv)
                 double theta = (double)sc * s->cyc + j * s->step;
                 fprintf(fp, "%ld,%.1f", rc, j * s->step * 180 / M_PI);
                 for (int i = 0; i < e->ncyl; i++) {
-                    double pv = pressure_at(s, i, theta) + pnoise * 1e6 * gsl_ran_gaussian(s->rng, 1.0);
+                    double pv =
+                        pressure_at(s, i, theta) + pnoise * 1e6 * gsl_ran_gaussian(s->rng, 1.0);
                     fprintf(fp, ",%.4f", pv / 1e6);
                 }
                 fputc('\n', fp);
@@ -484,8 +541,8 @@ int main(int argc, char **argv)
         ensure(s, sc);
         own_cycle *o = own(s, sc);
         for (int i = 0; i < e->ncyl; i++)
-            fprintf(ft, "%ld,%d,%s,%.5f,%.3f,%.4f,%.2f,%.5f\n", rc, i + 1, e->label[i],
-                    o->fuel[i], o->soc[i], o->pmax[i], o->thpk[i], o->imep[i]);
+            fprintf(ft, "%ld,%d,%s,%.5f,%.3f,%.4f,%.2f,%.5f\n", rc, i + 1, e->label[i], o->fuel[i],
+                    o->soc[i], o->pmax[i], o->thpk[i], o->imep[i]);
     }
     if (fclose(fs) == EOF || (fp && fclose(fp) == EOF) || fclose(ft) == EOF) {
         fprintf(stderr, "crankmon-sim: write error in %s: %s\n", dir, strerror(errno));

@@ -58,8 +58,8 @@ static double wiebe_rate(const cm_cyl_params *c, double q, double soc, double ps
     return q * r;
 }
 
-static double dpdpsi(const cm_engine *e, const cm_cyl_params *c, double q, double soc,
-                     double psi, double p)
+static double dpdpsi(const cm_engine *e, const cm_cyl_params *c, double q, double soc, double psi,
+                     double p)
 {
     double V = volume(e, psi);
     return ((c->n - 1.0) * wiebe_rate(c, q, soc, psi) - c->n * p * dvolume(e, psi)) / V;

@@ -33,8 +33,7 @@ static int rhs(double t, const double y[], double dy[], void *params)
     return isfinite(dy[DL_WC]) ? GSL_SUCCESS : GSL_EBADFUNC;
 }
 
-int cm_dl_init(cm_dl *d, const cm_engine *e, const cm_dl_params *p, cm_dl_torque gas,
-               void *ctx)
+int cm_dl_init(cm_dl *d, const cm_engine *e, const cm_dl_params *p, cm_dl_torque gas, void *ctx)
 {
     d->e = e;
     d->p = *p;
@@ -73,8 +72,8 @@ int cm_dl_step(cm_dl *d)
 {
     if (d->h > d->hmax)
         d->h = d->hmax;
-    return gsl_odeiv2_evolve_apply(d->ev, d->ctl, d->step, &d->sys, &d->t, d->t + d->hmax,
-                                   &d->h, d->y) == GSL_SUCCESS
+    return gsl_odeiv2_evolve_apply(d->ev, d->ctl, d->step, &d->sys, &d->t, d->t + d->hmax, &d->h,
+                                   d->y) == GSL_SUCCESS
                ? 0
                : -1;
 }

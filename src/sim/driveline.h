@@ -10,12 +10,12 @@
 #include "lib/engine.h"
 
 typedef struct cm_dl_params {
-    double jc, jf, jd;  /* crank (without the reciprocating parts), flywheel, dyno [kg m^2] */
-    double k1, c1;      /* crank-flywheel stiffness [N m/rad] and damping [N m s/rad] */
-    double k2, c2;      /* flywheel-dynamometer shaft */
-    double kp, ki;      /* PI on dyno speed error: [N m s/rad], [N m/rad] */
-    double omega_set;   /* speed set point [rad/s] */
-    double t0;          /* brake torque the controller starts from [N m] */
+    double jc, jf, jd; /* crank (without the reciprocating parts), flywheel, dyno [kg m^2] */
+    double k1, c1;     /* crank-flywheel stiffness [N m/rad] and damping [N m s/rad] */
+    double k2, c2;     /* flywheel-dynamometer shaft */
+    double kp, ki;     /* PI on dyno speed error: [N m s/rad], [N m/rad] */
+    double omega_set;  /* speed set point [rad/s] */
+    double t0;         /* brake torque the controller starts from [N m] */
 } cm_dl_params;
 
 /* State indexes. */
@@ -28,7 +28,7 @@ typedef struct cm_dl {
     cm_dl_params p;
     cm_dl_torque gas;
     void *ctx;
-    int frozen;        /* controller held: constant brake torque */
+    int frozen; /* controller held: constant brake torque */
     double t, y[DL_N];
     gsl_odeiv2_system sys;
     gsl_odeiv2_step *step;
@@ -37,8 +37,7 @@ typedef struct cm_dl {
     double h, hmax;
 } cm_dl;
 
-int cm_dl_init(cm_dl *d, const cm_engine *e, const cm_dl_params *p, cm_dl_torque gas,
-               void *ctx);
+int cm_dl_init(cm_dl *d, const cm_engine *e, const cm_dl_params *p, cm_dl_torque gas, void *ctx);
 void cm_dl_free(cm_dl *d);
 /* One adaptive step (at most hmax); 0 on success. */
 int cm_dl_step(cm_dl *d);
