@@ -133,6 +133,17 @@ static int open_recording(struct tui *t)
     return 0;
 }
 
+/* The zero-mean gas torque of pressures p on the grid, for a trace [N m]. */
+static void torque_trace(const cm_engine *e, const double *p, int np, double *out)
+{
+    cm_gas_torque_table(e, p, (size_t)np, out);
+    double a = 0;
+    for (int j = 0; j < np; j++)
+        a += out[j] / np;
+    for (int j = 0; j < np; j++)
+        out[j] -= a;
+}
+
 /* Fill the view from a window's result. */
 static void take_result(struct tui *t, const cm_result *r)
 {
@@ -152,22 +163,11 @@ static void take_result(struct tui *t, const cm_result *r)
     }
     v->has_tq_est = r->recon_ok;
     if (r->recon_ok) {
-        cm_gas_torque_table(e, cm_recon_pressure(cm_analysis_recon(t->an)), (size_t)v->np,
-                            v->tq_est);
-        double a = 0;
-        for (int j = 0; j < v->np; j++)
-            a += v->tq_est[j] / v->np;
-        for (int j = 0; j < v->np; j++)
-            v->tq_est[j] -= a;
+        torque_trace(e, cm_recon_pressure(cm_analysis_recon(t->an)), v->np, v->tq_est);
     }
     v->has_tq_meas = r->estimator >= 0;
     if (v->has_tq_meas) {
-        cm_gas_torque_table(e, cm_analysis_window_pressure(t->an), (size_t)v->np, v->tq_meas);
-        double a = 0;
-        for (int j = 0; j < v->np; j++)
-            a += v->tq_meas[j] / v->np;
-        for (int j = 0; j < v->np; j++)
-            v->tq_meas[j] -= a;
+        torque_trace(e, cm_analysis_window_pressure(t->an), v->np, v->tq_meas);
     }
     v->cycle = r->cycle;
     v->rpm = r->rpm;

@@ -663,11 +663,6 @@ const cm_rec_counts *cm_rec_counts_get(const cm_rec *r)
     return &r->counts;
 }
 
-int cm_rec_has_pressure_file(const cm_rec *r)
-{
-    return r->has_pr;
-}
-
 const char *cm_rec_speed_path(const cm_rec *r)
 {
     return r->sp.path;

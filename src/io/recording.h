@@ -54,7 +54,6 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
 int cm_rec_next(cm_rec *r, const cm_cycle **cyc);
 const cm_meta *cm_rec_meta(const cm_rec *r);
 const cm_rec_counts *cm_rec_counts_get(const cm_rec *r);
-int cm_rec_has_pressure_file(const cm_rec *r);
 const char *cm_rec_speed_path(const cm_rec *r);
 void cm_rec_close(cm_rec *r);
 /* Follow mode: notice a file truncated or replaced under us and read it again from its

@@ -258,8 +258,7 @@ static void fwd_compare(cm_analysis *a, const cm_fwd_params *prm, double omega0,
         return;
     }
     *hint = fr;
-    band(a, a->wavg, a->bmeas);
-    band(a, a->wmodel, a->bmodel);
+    band(a, a->wmodel, a->bmodel); /* a->bmeas: the window's, made once before */
     *rms = cm_rms_residual(a->bmeas, a->bmodel, (size_t)a->nteeth);
     *rsr = cm_rsr(a->bmeas, a->bmodel, (size_t)a->nteeth);
     if (load)
@@ -388,6 +387,7 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
     if (cm_fwd_set_torque_table(a->fwd, a->tq, (size_t)a->np) != CM_FWD_OK)
         return 1;
     cm_fwd_params nom = cm_fwd_params_nominal(a->e);
+    band(a, a->wavg, a->bmeas); /* the measured side of both comparisons */
     fwd_compare(a, &nom, omega0, &res->dw0_rms, &res->dw0_rsr, NULL, &a->hint[0]);
     if (have_ident && ir.ok) {
         res->je = ir.je;

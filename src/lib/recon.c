@@ -31,7 +31,7 @@ struct cm_recon {
     gsl_multifit_linear_workspace *full;
     gsl_vector *y, *c;
     gsl_matrix *cov;
-    double *grid, *ptpl, *prec, *tq, *tqm;
+    double *grid, *prec, *tq, *tqm;
     double *wv, *wd; /* speed and its derivative at the teeth */
     double *tgrid;   /* NCAND * n * np: each candidate's template pressures [Pa] */
     int last_best;   /* the candidate chosen last window (-1: none) */
@@ -70,15 +70,14 @@ cm_recon *cm_recon_alloc(const cm_engine *e)
     r->gJ = malloc(nt * sizeof(double));
     r->gK = malloc(nt * sizeof(double));
     r->grid = malloc((np > nt ? np : nt) * sizeof(double));
-    r->ptpl = malloc(np * (size_t)r->n * sizeof(double));
     r->prec = malloc(np * (size_t)r->n * sizeof(double));
     r->tq = malloc(np * sizeof(double));
     r->tqm = malloc(np * sizeof(double));
     r->wv = malloc(nt * sizeof(double));
     r->wd = malloc(nt * sizeof(double));
     r->last_best = -1;
-    if (!r->tmid || !r->gJ || !r->gK || !r->grid || !r->ptpl || !r->prec || !r->tq || !r->tqm ||
-        !r->wv || !r->wd) {
+    if (!r->tmid || !r->gJ || !r->gK || !r->grid || !r->prec || !r->tq || !r->tqm || !r->wv ||
+        !r->wd) {
         cm_recon_free(r);
         return NULL;
     }
@@ -131,7 +130,6 @@ void cm_recon_free(cm_recon *r)
     free(r->gJ);
     free(r->gK);
     free(r->grid);
-    free(r->ptpl);
     free(r->prec);
     free(r->tq);
     free(r->tqm);
