@@ -10,26 +10,38 @@ ln -s "$srcdir/data" "$T/dd/data"
 TM="tmux -L crankmon-test-$$ -f /dev/null"
 trap '$TM kill-server 2>/dev/null; rm -rf "$T"' EXIT
 screen() { $TM capture-pane -p -t cm; }
-# wait_for TEXT: up to 10 s for TEXT to appear on the screen
+# No check depends on how far the replay has got by the time it runs: a loaded machine
+# (make -j2 check beside the valgrind test) may be seconds late.  Waits are long, but each
+# returns as soon as its text is there.
+# wait_for TEXT: up to 30 s for TEXT to appear on the screen
 wait_for() {
     i=0
-    while [ $i -lt 100 ]; do
+    while [ $i -lt 300 ]; do
         screen | grep -qF -- "$1" && return 0
         sleep 0.1
         i=$((i + 1))
     done
     return 1
 }
-# retry CMD...: up to 10 s for CMD to succeed (a loaded machine redraws late)
+# retry CMD...: up to 30 s for CMD to succeed (a loaded machine redraws late)
 retry() {
     i=0
-    while [ $i -lt 100 ]; do
+    while [ $i -lt 300 ]; do
         "$@" && return 0
         sleep 0.1
         i=$((i + 1))
     done
     return 1
 }
+# a failed check leaves the screen it saw in the log
+check() {
+    local d=$1
+    shift
+    if "$@"; then ok; else bad "$d"; echo "--- screen:" >&2; screen >&2; echo "---" >&2; fi
+}
+status_line() { screen | head -1; }
+# cycle_now: the cycle number in the status line
+cycle_now() { status_line | sed -n 's/.* cycle \([0-9][0-9]*\) .*/\1/p'; }
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
      '$CRANKMON' --rate 0.5; echo crankmon-exited-\$?; sleep 60"
@@ -43,7 +55,8 @@ check "J_E and harmonic-torque history" wait_for "J_E kg m2"
 check "the prompt" wait_for "crankmon>"
 check "the status line: estimator, lambda, gain, w, rate" \
     retry sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lsef lambda=0.995 gain=0.1 w=5.5 rate 0.5'"
-check "the first cycle shows" wait_for "cycle 1"
+check "the cycle and its speed show" \
+    retry sh -c "$TM capture-pane -p -t cm | head -1 | grep -qE ' cycle [0-9]+ 1[12][0-9][0-9] rpm '"
 
 $TM send-keys -t cm "estimator ge" Enter
 check "estimator ge in the status line" wait_for "| ge lambda="
@@ -56,9 +69,7 @@ check "a bad command says why" wait_for "lambda: lambda must be above 0 and at m
 check "and changes nothing" retry sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lambda=0.95 '"
 $TM send-keys -t cm "frobnicate" Enter
 check "an unknown command says so" wait_for "unknown command 'frobnicate'"
-$TM send-keys -t cm "pause" Enter
-check "pause" wait_for " PAUSED cycle"
-$TM send-keys -t cm "rate 4" Enter "resume" Enter
+$TM send-keys -t cm "rate 4" Enter
 check "rate in the status line" wait_for "rate 4"
 $TM send-keys -t cm "show params" Enter
 check "command output shows" wait_for "estimator  ge normalised"
@@ -90,6 +101,27 @@ $TM new-session -d -s cm -x 80 -y 24 \
 check "follow: LIVE in the status line" wait_for " LIVE cycle 1 "
 tail -n +$((6 + 118 * 2)) "$T/src/speed.csv" >>"$T/live/speed.csv"
 check "follow: the appended cycles show" wait_for " LIVE cycle 5 "
+$TM send-keys -t cm "quit" Enter
+
+# pause, step and resume, on a recording long enough (400 cycles, 20 s at real time) that
+# it cannot end while they are checked
+"$MKREC" "$T/long" "$ENGINE" 400 ticks 1e7 >/dev/null || exit 99
+$TM kill-session -t cm
+$TM new-session -d -s cm -x 80 -y 24 \
+    "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
+     '$CRANKMON' '$T/long'; sleep 60"
+check "replay: PLAYING" wait_for " PLAYING cycle "
+$TM send-keys -t cm "pause" Enter
+check "pause: PAUSED in the status line" wait_for " PAUSED cycle "
+n=$(cycle_now)
+sleep 0.5
+check "pause: the cycle stays ($n)" test "$(cycle_now)" = "$n"
+$TM send-keys -t cm "step 3" Enter
+check "step 3: three cycles on, paused again" wait_for " PAUSED cycle $((n + 3)) "
+$TM send-keys -t cm "resume" Enter
+check "resume: PLAYING again" wait_for " PLAYING cycle "
+check "resume: the cycles go on" retry sh -c "[ \"\$($TM capture-pane -p -t cm | head -1 |
+    sed -n 's/.* cycle \([0-9][0-9]*\) .*/\1/p')\" -gt $((n + 3)) ]"
 $TM send-keys -t cm "quit" Enter
 
 # NO_COLOR: the state still reads from the characters
