@@ -94,10 +94,13 @@ check "history is kept in XDG_STATE_HOME" grep -q "^estimator ge" "$T/state/cran
 "$MKREC" "$T/src" "$ENGINE" 6 ticks 1e7 >/dev/null || exit 99
 mkdir -p "$T/live"
 head -n $((5 + 118 * 2)) "$T/src/speed.csv" >"$T/live/speed.csv"
-$TM kill-session -t cm
+# the next session starts before the old one goes: a tmux server without sessions
+# exits, and a client that reaches it while it does finds no server
+$TM rename-session -t cm cm-old
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
      '$CRANKMON' --follow '$T/live'; sleep 60"
+$TM kill-session -t cm-old
 check "follow: LIVE in the status line" wait_for " LIVE cycle 1 "
 tail -n +$((6 + 118 * 2)) "$T/src/speed.csv" >>"$T/live/speed.csv"
 check "follow: the appended cycles show" wait_for " LIVE cycle 5 "
@@ -106,10 +109,11 @@ $TM send-keys -t cm "quit" Enter
 # pause, step and resume, on a recording long enough (400 cycles, 20 s at real time) that
 # it cannot end while they are checked
 "$MKREC" "$T/long" "$ENGINE" 400 ticks 1e7 >/dev/null || exit 99
-$TM kill-session -t cm
+$TM rename-session -t cm cm-old
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
      '$CRANKMON' '$T/long'; sleep 60"
+$TM kill-session -t cm-old
 check "replay: PLAYING" wait_for " PLAYING cycle "
 $TM send-keys -t cm "pause" Enter
 check "pause: PAUSED in the status line" wait_for " PAUSED cycle "
@@ -125,10 +129,11 @@ check "resume: the cycles go on" retry sh -c "[ \"\$($TM capture-pane -p -t cm |
 $TM send-keys -t cm "quit" Enter
 
 # NO_COLOR: the state still reads from the characters
-$TM kill-session -t cm
+$TM rename-session -t cm cm-old
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm NO_COLOR=1 CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
      '$CRANKMON' --rate 0 '$srcdir/data/underfuel-2R'; sleep 60"
+$TM kill-session -t cm-old
 check "NO_COLOR: runs" wait_for "ENDED"
 check "the verdict line reads without colour" wait_for "healthy ('|' is each cylinder's"
 $TM send-keys -t cm "quit" Enter
