@@ -50,23 +50,57 @@ for t in "Table 4.1" "Table 4.2" "Table 4.3" "SLS        GE      LSEF"; do
 done
 cp "$T/out" "$T/report"
 je=$(sed -n 's/^# JE_kgm2: //p' "$T/h/truth.csv")
-jf=$(sed -n 's/^# JE_firing_kgm2: //p' "$T/h/truth.csv")
 for i in 1 2 3; do
     v=$(awk -v i=$i '/mean over windows/ { print $(3 + i) }' "$T/report")
     name=$(echo "sls ge lsef" | cut -d' ' -f$i)
-    # the rigid-body J_E the flywheel shows at the firing order is the identifiable one;
-    # against crank + flywheel the flexible coupling (800 Hz) costs 2.5 %
-    check "$name: J_E $v within 3 % of the firing-order inertia $jf" \
-        within "$v" "$(awk -v j="$jf" 'BEGIN { print 0.97 * j }')" "$(awk -v j="$jf" 'BEGIN { print 1.03 * j }')"
-    check "$name: J_E $v within 5 % of crank + flywheel $je" \
-        within "$v" "$(awk -v j="$je" 'BEGIN { print 0.95 * j }')" "$(awk -v j="$je" 'BEGIN { print 1.05 * j }')"
+    # the simulated drive line has its crank mode at 800 Hz, the engine file says 670 (from
+    # the thesis); a rigid model would see J_E 2.3 % low at the firing order
+    check "$name: J_E $v within 3 % of crank + flywheel $je" \
+        within "$v" "$(awk -v j="$je" 'BEGIN { print 0.97 * j }')" "$(awk -v j="$je" 'BEGIN { print 1.03 * j }')"
 done
-for i in 1 3; do
+for i in 1 2 3; do
     rsr=$(awk -v i=$i '/^  RSR/ { print $(2 + i) }' "$T/report")
     rsr0=$(awk -v i=$i '/nominal model RSR/ { print $(4 + i) }' "$T/report")
     check "estimator $i: identified RSR $rsr % below the nominal model's $rsr0 %" \
         awk -v a="$rsr" -v b="$rsr0" 'BEGIN { exit !(a < b) }'
 done
+# the bundled healthy recording: every estimator within 3 % of the truth's J_E
+run_cm -b -c report "$srcdir/data/healthy"
+je=$(sed -n 's/^# JE_kgm2: //p' "$srcdir/data/healthy/truth.csv")
+for i in 1 2 3; do
+    v=$(awk -v i=$i '/mean over windows/ { print $(3 + i) }' "$T/out")
+    check "data/healthy, estimator $i: J_E $v within 3 % of $je" \
+        within "$v" "$(awk -v j="$je" 'BEGIN { print 0.97 * j }')" "$(awk -v j="$je" 'BEGIN { print 1.03 * j }')"
+    rsr=$(awk -v i=$i '/^  RSR/ { print $(2 + i) }' "$T/out")
+    rsr0=$(awk -v i=$i '/nominal model RSR/ { print $(4 + i) }' "$T/out")
+    check "data/healthy, estimator $i: identified RSR $rsr % below the nominal's $rsr0 %" \
+        awk -v a="$rsr" -v b="$rsr0" 'BEGIN { exit !(a < b) }'
+done
+# the flexible crank told right: no tooth-pitch error, the engine file's mode the simulated
+# one (800 Hz): J_E within 0.5 %; told it is rigid, 1.5 to 4 % low
+"$SIM" -n 10 -s 4243 --pitch-error 0 "$T/f" >/dev/null || exit 99
+sed 's/^crank_mode_Hz = .*/crank_mode_Hz = 800/' "$ENGINE" >"$T/f800.ini"
+sed '/^crank_mode_Hz/d' "$ENGINE" >"$T/frigid.ini"
+run_cm -b -e "$T/f800.ini" -c report "$T/f"
+for i in 1 2 3; do
+    v=$(awk -v i=$i '/mean over windows/ { print $(3 + i) }' "$T/out")
+    check "crank mode 800 Hz, estimator $i: J_E $v within 0.5 % of $je" \
+        within "$v" "$(awk -v j="$je" 'BEGIN { print 0.995 * j }')" "$(awk -v j="$je" 'BEGIN { print 1.005 * j }')"
+done
+run_cm -b -e "$T/frigid.ini" -c report "$T/f"
+v=$(awk '/mean over windows/ { print $4 }' "$T/out")
+check "a rigid crank assumed: J_E $v 1.5 to 4 % low" \
+    within "$v" "$(awk -v j="$je" 'BEGIN { print 0.96 * j }')" "$(awk -v j="$je" 'BEGIN { print 0.985 * j }')"
+# a crank mode the analysis band reaches (150 Hz; order 12 is 240 Hz at 1200 rpm): the
+# one-spring model does not hold there, so nothing is estimated, and each window says why
+sed 's/^crank_mode_Hz = .*/crank_mode_Hz = 150/' "$ENGINE" >"$T/f150.ini"
+run_cm -b -e "$T/f150.ini" -o "$T/f150.csv" "$T/f"
+expect_status 0 "crank mode in the band: the run goes on"
+expect_err "cycle 0: no identification: the analysis band reaches the crank's first mode" \
+    "crank mode in the band: identification says why"
+expect_err "cycle 0: no reconstruction: the analysis band reaches the crank's first mode" \
+    "crank mode in the band: reconstruction says why"
+check "crank mode in the band: no J_E printed" test -z "$(col "$T/f150.csv" JE_kgm2 1)"
 # a healthy engine raises no identification flag
 run_cm -b -o "$T/h.csv" "$T/h"
 check "healthy: no ident_flag" test "$(awk -F, 'NR > 1 && $NF == 1' "$T/h.csv" | wc -l)" -eq 0

@@ -1,6 +1,6 @@
-/* mkrec.c — a test tool: writes a recording whose speed is exactly the rigid forward model
- * of the given pressures (known truth for the batch tests). Pressures are smooth peaked
- * pulses, the same every cycle; speed in ticks (at --clock), period_s or omega_rad_s.
+/* mkrec.c — a test tool: writes a recording whose speed is exactly the forward model
+ * of the given pressures, as the flywheel reads it (known truth for the batch tests). Pressures are
+ * smooth peaked pulses, the same every cycle; speed in ticks (at --clock), period_s or omega_rad_s.
  *   mkrec DIR ENGINE.ini CYCLES FORM CLOCK_HZ [RPM] */
 #include <math.h>
 #include <stdio.h>
@@ -11,6 +11,7 @@
 #include <gsl/gsl_errno.h>
 
 #include "io/engine_ini.h"
+#include "lib/deriv.h"
 #include "lib/model.h"
 
 int main(int argc, char **argv)
@@ -43,6 +44,17 @@ int main(int argc, char **argv)
         cm_fwd_periodic(f, &prm, rpm * M_PI / 30, w, &r)) {
         fprintf(stderr, "mkrec: forward model failed\n");
         return 1;
+    }
+    /* a flexible crank in the engine file: the speed as its flywheel reads it, to the
+     * highest order the one-spring model holds for (below 0.85 of the mode) */
+    if (e.crank_mode_hz > 0) {
+        double orders = fmin(e.teeth / 2 - 1, floor(0.85 * e.crank_mode_hz / (rpm / 60)));
+        cm_deriv *d = cm_deriv_alloc(&e, orders);
+        if (!d || cm_deriv_flywheel_teeth(d, w, e.crank_mode_hz)) {
+            fprintf(stderr, "mkrec: no drive line for %g Hz at %g rpm\n", e.crank_mode_hz, rpm);
+            return 1;
+        }
+        cm_deriv_free(d);
     }
     mkdir(argv[1], 0755);
     char path[4096];

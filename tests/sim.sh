@@ -59,7 +59,8 @@ check "misfire: 2R peak 6 to 8.5 MPa (compression only)" test "$(awk -F, '/^[0-9
 "$SIM" -n 4 --stiff --no-controller --pitch-error 0 --pressure-noise 0 --fuel-cov 0 \
     --soc-jitter 0 --clock 1e9 "$T/r" || exit 99
 jr=$(sed -n 's/^# rigid_inertia_kgm2: //p' "$T/r/truth.csv")
-sed "s/^inertia_kgm2 = .*/inertia_kgm2 = $jr/" "$ENGINE" >"$T/rigid.ini"
+# (and a rigid crank: the engine file's crank mode describes the real drive line, not --stiff)
+sed -e "s/^inertia_kgm2 = .*/inertia_kgm2 = $jr/" -e '/^crank_mode_Hz/d' "$ENGINE" >"$T/rigid.ini"
 sed -i 's/^# engine: .*/# engine: rigid/' "$T/r/speed.csv"
 run_cm -b -e "$T/rigid.ini" -o "$T/r.csv" "$T/r"
 for row in 2 3 4; do

@@ -104,8 +104,10 @@ int main(void)
     CHECK(strcmp(e.label[5], "1R") == 0, "label of the sixth cylinder is 1R");
     CHECK(cm_engine_cycle_points(&e) == 720, "720 pressure points a cycle");
     CHECK_NEAR(cm_engine_min_inertia(&e), 4.004 + 0.0, 0.2, "J(theta) near J_E");
+    CHECK_NEAR(e.crank_mode_hz, 670, 0, "crank's first mode [Hz]");
     cm_engine e4;
     check_load_engine("inline6-4s", &e4);
+    CHECK(e4.crank_mode_hz == 0, "no crank_mode_Hz: a rigid crank (0)");
     CHECK(cm_engine_cycle_teeth(&e4) == 120 && cm_engine_cycle_points(&e4) == 1440,
           "four-stroke: 120 teeth and 1440 pressure points a cycle");
 
@@ -135,6 +137,8 @@ int main(void)
     expect_bad("pressure_step_deg", "pressure_step_deg = 0.7", "pressure_step_deg", 0,
                "must divide the 360-degree cycle");
     expect_bad("w", "w = -1", "w", 0, "-1 is out of range");
+    expect_bad("crank_mode_Hz", "crank_mode_Hz = -5", "crank_mode_Hz", 0, "-5 is out of range");
+    expect_bad("crank_mode_Hz", "crank_mode_Hz = fast", "crank_mode_Hz", 0, "not a number");
     expect_bad("rod_inertia_kgm2", "rod_inertia_kgm2 = 50", "inertia_kgm2",
                line_of("inertia_kgm2") - line_of("rod_inertia_kgm2"), "too small");
     expect_bad("mu", "mu = 1.04 1.05", "mu", 0, "not a number");

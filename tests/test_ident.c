@@ -5,6 +5,7 @@
 
 #include "check.h"
 #include "lib/analysis.h"
+#include "lib/deriv.h"
 #include "lib/geometry.h"
 #include "lib/ident.h"
 #include "lib/model.h"
@@ -21,9 +22,24 @@ static void pressures(const cm_engine *e, double *p, int np)
         }
 }
 
-/* noise-free recording of a known engine: J_E = 4.5, Delta T = 300 sin(theta + 40 deg) */
-static void recovery(const cm_engine *e, int est, int form, int bounded, const char *name)
+/* The rigid model's tooth speeds w as a flywheel on a crank of first mode f1 [Hz] reads
+ * them, to order 25 (nothing to speak of above it for these pulses). */
+static void to_flywheel(const cm_engine *e, double f1, double *w)
 {
+    cm_deriv *d = cm_deriv_alloc(e, 25);
+    CHECK(d && cm_deriv_flywheel_teeth(d, w, f1) == 0, "drive line for %g Hz", f1);
+    cm_deriv_free(d);
+}
+
+/* noise-free recording of a known engine: J_E = 4.5, Delta T = 300 sin(theta + 40 deg);
+ * f1 > 0: read on the flywheel of a crank of that first mode [Hz]; analysed with the
+ * engine file's crank_mode_Hz = fa */
+static void recovery2(const cm_engine *e0, double f1, double fa, int est, int form, int bounded,
+                      const char *name)
+{
+    cm_engine eng = *e0;
+    eng.crank_mode_hz = fa;
+    const cm_engine *e = &eng;
     g_e = e;
     int nt = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e);
     double *p = malloc((size_t)np * e->ncyl * sizeof *p), *tq = malloc((size_t)np * sizeof *tq);
@@ -37,6 +53,8 @@ static void recovery(const cm_engine *e, int est, int form, int bounded, const c
     CHECK(cm_fwd_set_torque_table(f, tq, (size_t)np) == 0 &&
               cm_fwd_periodic(f, &truth, 125.66, w, &fr) == 0,
           "%s: forward model", name);
+    if (f1 > 0)
+        to_flywheel(e, f1, w);
     cm_analysis *a = cm_analysis_alloc(e);
     cm_settings s = *cm_analysis_settings(a);
     s.ident.estimator = est;
@@ -48,6 +66,10 @@ static void recovery(const cm_engine *e, int est, int form, int bounded, const c
     for (int c = 0; c < 40; c++)
         cm_analysis_cycle(a, c, w, p, 1200, &r);
     char what[160];
+    if (f1 != fa) { /* the rigid model on a flexible crank: J_E (f / f1)^2 low */
+        CHECK(r.je > 0.95 * je && r.je < 0.985 * je, "%s: J_E %.4f is 1.5-5 %% low", name, r.je);
+        goto out;
+    }
     snprintf(what, sizeof what, "%s: J_E [kg m^2] within 0.5 %%", name);
     CHECK_NEAR(r.je, je, 0.005 * je, what);
     snprintf(what, sizeof what, "%s: T_h [N m] within 2 %%", name);
@@ -60,11 +82,18 @@ static void recovery(const cm_engine *e, int est, int form, int bounded, const c
           "%s: the nominal model (J_E 4.004, no Delta T) is worse: "
           "%.3g vs %.3g rad/s",
           name, r.dw0_rms, r.dw_rms);
+out:
     cm_analysis_free(a);
     cm_fwd_free(f);
     free(p);
     free(tq);
     free(w);
+}
+
+static void recovery(const cm_engine *e, double f1, int est, int form, int bounded,
+                     const char *name)
+{
+    recovery2(e, f1, f1, est, form, bounded, name);
 }
 
 /* exact synthetic rows y = J x - ts sin - tc cos - c0 (torque form) */
@@ -170,18 +199,23 @@ int main(void)
     check_load_engine("ddc-6v92ta", &e);
     check_load_engine("inline6-4s", &e4);
     const char *en[] = {"sls", "ge", "lsef"};
-    for (int est = 0; est < 3; est++) {
-        char name[64];
-        snprintf(name, sizeof name, "%s, speed form", en[est]);
-        recovery(&e, est, CM_FORM_SPEED, 0, name);
-        snprintf(name, sizeof name, "%s, energy form", en[est]);
-        recovery(&e, est, CM_FORM_ENERGY, 0, name);
-        snprintf(name, sizeof name, "%s, torque form", en[est]);
-        recovery(&e, est, CM_FORM_TORQUE, 0, name);
-    }
-    recovery(&e, CM_EST_LSEF, CM_FORM_SPEED, 1, "lsef bounded-gain form");
-    recovery(&e4, CM_EST_LSEF, CM_FORM_SPEED, 0, "lsef, four-stroke");
-    recovery(&e4, CM_EST_SLS, CM_FORM_TORQUE, 0, "sls, four-stroke, torque form");
+    const char *fn[] = {"speed", "energy", "torque"};
+    for (int est = 0; est < 3; est++)
+        for (int form = 0; form < 3; form++) {
+            char name[64];
+            snprintf(name, sizeof name, "%s, %s form", en[est], fn[form]);
+            recovery(&e, 0, est, form, 0, name);
+            /* a flexible crank: its first mode at 800 Hz puts the rigid J_E 2.3 % low at
+             * the firing frequency and 9 % at twice that */
+            snprintf(name, sizeof name, "%s, %s form, crank mode 800 Hz", en[est], fn[form]);
+            recovery(&e, 800, est, form, 0, name);
+        }
+    recovery(&e, 0, CM_EST_LSEF, CM_FORM_SPEED, 1, "lsef bounded-gain form");
+    recovery(&e4, 0, CM_EST_LSEF, CM_FORM_SPEED, 0, "lsef, four-stroke");
+    recovery(&e4, 0, CM_EST_SLS, CM_FORM_TORQUE, 0, "sls, four-stroke, torque form");
+    recovery(&e4, 800, CM_EST_SLS, CM_FORM_SPEED, 0, "sls, four-stroke, crank mode 800 Hz");
+    /* and the mode ignored: the rigid model's J_E on a flexible crank is too low */
+    recovery2(&e, 800, 0, CM_EST_SLS, CM_FORM_SPEED, 0, "sls, crank mode 800 Hz ignored");
     lsef_memory(&e);
     ge_convergence(&e);
     ill_posed(&e);

@@ -1,16 +1,19 @@
 /* test_recon.c — pressure from speed on noise-free data made by the forward model from
  * template pressures: the template fit recovers each cylinder's scale exactly, the peak
  * angle search finds the peak, and the per-cylinder refinement recovers widths and angles
- * that differ between cylinders (and is kept only then). */
+ * that differ between cylinders (and is kept only then). The speed is read on the flywheel
+ * of the engine file's flexible crank (crank_mode_Hz), to the orders analysed; once more on
+ * a rigid crank. */
 #include <gsl/gsl_errno.h>
 
 #include "check.h"
 #include "lib/analysis.h"
+#include "lib/deriv.h"
 #include "lib/model.h"
 #include "lib/recon.h"
 
-static void make(const cm_engine *e, const double *scale, const double *w, const double *pk,
-                 double *p, double *omega)
+static void make(const cm_engine *e, const cm_deriv *d, const double *scale, const double *w,
+                 const double *pk, double *p, double *omega)
 {
     int np = cm_engine_cycle_points(e), nt = cm_engine_cycle_teeth(e);
     cm_tpl t = {0, e->tpl.pmax, e->tpl.p0, 0, 0, 0};
@@ -27,6 +30,8 @@ static void make(const cm_engine *e, const double *scale, const double *w, const
     if (cm_fwd_set_torque_table(f, tq, (size_t)np) || cm_fwd_periodic(f, &prm, 125.66, omega, &r))
         exit(99);
     (void)nt;
+    if (cm_deriv_flywheel_teeth(d, omega, e->crank_mode_hz))
+        exit(99);
     cm_fwd_free(f);
     free(tq);
 }
@@ -48,7 +53,7 @@ int main(void)
     double sc[6] = {1, 1, 0.9, 1, 1, 1}, w[6], pk[6];
     for (int i = 0; i < 6; i++)
         w[i] = 5.5, pk[i] = 9.0 * deg;
-    make(&e, sc, w, pk, p, omega);
+    make(&e, d, sc, w, pk, p, omega);
     cm_tpl t = {5.5, e.tpl.pmax, e.tpl.p0, 6.5 * deg, 1, 0};
     CHECK(cm_recon_window(rc, d, &t, omega, NAN, NULL, p, &res) == 0, "reconstruction");
     CHECK_NEAR(res.peak / deg, 9.0, 0.1, "peak angle found [deg]");
@@ -64,7 +69,7 @@ int main(void)
     double w2[6] = {4.8, 6.2, 5.0, 6.0, 5.3, 5.8}, pk2[6] = {7, 10, 8, 11, 9, 7.5};
     for (int i = 0; i < 6; i++)
         pk2[i] *= deg;
-    make(&e, sc, w2, pk2, p, omega);
+    make(&e, d, sc, w2, pk2, p, omega);
     t.refine = 0;
     cm_recon_window(rc, d, &t, omega, NAN, NULL, p, &res);
     double rsr_lin = res.p_rsr;
@@ -85,7 +90,7 @@ int main(void)
 
     /* one template for all again: whether or not the refinement is kept (on exact data both
      * residuals are rounding), it must not move the cylinders apart */
-    make(&e, sc, w, pk, p, omega);
+    make(&e, d, sc, w, pk, p, omega);
     cm_recon_window(rc, d, &t, omega, NAN, NULL, p, &res);
     worst_w = worst_pk = 0;
     for (int i = 0; i < 6; i++) {
@@ -94,6 +99,23 @@ int main(void)
     }
     CHECK(worst_w < 0.05 && worst_pk < 0.1, "one template: refinement stays put (w %.3f, %.3f deg)",
           worst_w, worst_pk);
+    cm_recon_free(rc);
+
+    /* a rigid crank, as the thesis's model */
+    cm_engine er = e;
+    er.crank_mode_hz = 0;
+    rc = cm_recon_alloc(&er);
+    make(&er, d, sc, w, pk, p, omega);
+    t.refine = 0;
+    CHECK(cm_recon_window(rc, d, &t, omega, NAN, NULL, p, &res) == 0, "rigid: reconstruction");
+    for (int i = 0; i < 6; i++)
+        CHECK(fabs(res.dp[i] - sc[i]) < 0.01, "rigid: dP of cylinder %d %.4f, want %.2f", i + 1,
+              res.dp[i], sc[i]);
+    /* and the flexible crank's speed read as if rigid: the gain at the firing orders (2-9 %)
+     * moves every dP; relative to each other they stay */
+    make(&e, d, sc, w, pk, p, omega);
+    CHECK(cm_recon_window(rc, d, &t, omega, NAN, NULL, p, &res) == 0, "rigid on flexible");
+    CHECK(res.dp[0] > 1.02, "rigid on flexible: dP of cylinder 1 %.3f is too high", res.dp[0]);
     cm_recon_free(rc);
     cm_deriv_free(d);
     free(p);

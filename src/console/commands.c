@@ -177,6 +177,10 @@ static void show_engine(cm_session *s)
     cm_say(s, "engine     %s (%s)", e->name, s->engine_path);
     cm_say(s, "cylinders  %d, %d-stroke, cycle %g deg", e->ncyl, e->strokes, 180.0 * e->strokes);
     cm_say(s, "J_E        %.4f kg m^2   b %.3f N m s", e->je, e->b);
+    if (e->crank_mode_hz > 0)
+        cm_say(s, "crank      first mode against the flywheel %.0f Hz", e->crank_mode_hz);
+    else
+        cm_say(s, "crank      rigid (no crank_mode_Hz)");
     cm_say(s, "teeth      %d, tooth 0 at %.2f deg", e->teeth, e->tooth0 * 180 / M_PI);
     for (int i = 0; i < e->ncyl; i++)
         cm_say(s, "  %d %-4s   phase %6.1f deg", i + 1, e->label[i], e->phase[i] * 180 / M_PI);

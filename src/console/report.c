@@ -96,6 +96,11 @@ int cm_report(cm_session *s, const char *where, long line)
            cm_form_name(st->ident.form));
     cm_say(s, "mean speed %.1f rpm; lambda %g; gain %g", acc[2].rpm / fmax(1, (double)acc[2].n),
            st->ident.lambda, st->ident.gain);
+    if (s->engine.crank_mode_hz > 0)
+        cm_say(s, "crank: first mode against the flywheel %.0f Hz (engine file)",
+               s->engine.crank_mode_hz);
+    else
+        cm_say(s, "crank: rigid");
     if (acc[0].n + acc[1].n + acc[2].n == 0) {
         cm_say(s, "%s", "");
         cm_say(s, "(no pressures: no identification, tables 4.1-4.3 left out)");

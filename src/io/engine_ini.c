@@ -28,35 +28,38 @@ struct key {
     double lo, hi; /* range in file units (inclusive unless noted) */
     int lo_open;   /* lo excluded */
     double scale;  /* file unit -> SI */
+    int optional;  /* may be absent: the field stays 0 */
 };
 
 #define OFF(m) offsetof(cm_engine, m)
 #define DEG (M_PI / 180.0)
 
 static const struct key keys[] = {
-    {"engine", "name", K_STR, OFF(name), 0, 0, 0, 1},
-    {"engine", "cylinders", K_INT, OFF(ncyl), 1, CM_MAX_CYL, 0, 1},
-    {"engine", "strokes", K_INT, OFF(strokes), 2, 4, 0, 1},
-    {"engine", "crank_radius_m", K_DBL, OFF(r), 0, 2, 1, 1},
-    {"engine", "rod_length_m", K_DBL, OFF(l), 0, 10, 1, 1},
-    {"engine", "piston_area_m2", K_DBL, OFF(ap), 0, 10, 1, 1},
-    {"engine", "reciprocating_mass_kg", K_DBL, OFF(mp), 0, 1e4, 0, 1},
-    {"engine", "rod_inertia_kgm2", K_DBL, OFF(jcr), 0, 1e4, 0, 1},
-    {"engine", "inertia_kgm2", K_DBL, OFF(je), 0, 1e6, 1, 1},
-    {"engine", "compression_ratio", K_DBL, OFF(cr), 1, 100, 1, 1},
-    {"engine", "friction_Nms", K_DBL, OFF(b), 0, 1e4, 0, 1},
-    {"firing", "phase_deg", K_LIST, OFF(phase), 0, 720, 0, DEG},
-    {"firing", "labels", K_LABELS, OFF(label), 0, 0, 0, 1},
-    {"sensors", "teeth", K_INT, OFF(teeth), 1, 10000, 0, 1},
-    {"sensors", "tooth0_deg", K_DBL, OFF(tooth0), 0, 360, 0, DEG}, /* 360 excluded below */
-    {"sensors", "pressure_step_deg", K_DBL, OFF(pstep), 0, 10, 1, DEG},
-    {"template", "w", K_DBL, OFF(tpl.w), 0, 100, 1, 1},
-    {"template", "pmax_MPa", K_DBL, OFF(tpl.pmax), 0, 100, 1, 1e6},
-    {"template", "p0_MPa", K_DBL, OFF(tpl.p0), 0, 100, 0, 1e6},
-    {"template", "peak_deg", K_DBL, OFF(tpl.peak), -90, 90, 0, DEG},
-    {"baseline", "mu", K_DBL, OFF(base.mu), 0, 100, 1, 1},
-    {"baseline", "sigma", K_DBL, OFF(base.sigma), 0, 100, 1, 1},
-    {"baseline", "k", K_DBL, OFF(base.k), 0, 100, 1, 1},
+    {"engine", "name", K_STR, OFF(name), 0, 0, 0, 1, 0},
+    {"engine", "cylinders", K_INT, OFF(ncyl), 1, CM_MAX_CYL, 0, 1, 0},
+    {"engine", "strokes", K_INT, OFF(strokes), 2, 4, 0, 1, 0},
+    {"engine", "crank_radius_m", K_DBL, OFF(r), 0, 2, 1, 1, 0},
+    {"engine", "rod_length_m", K_DBL, OFF(l), 0, 10, 1, 1, 0},
+    {"engine", "piston_area_m2", K_DBL, OFF(ap), 0, 10, 1, 1, 0},
+    {"engine", "reciprocating_mass_kg", K_DBL, OFF(mp), 0, 1e4, 0, 1, 0},
+    {"engine", "rod_inertia_kgm2", K_DBL, OFF(jcr), 0, 1e4, 0, 1, 0},
+    {"engine", "inertia_kgm2", K_DBL, OFF(je), 0, 1e6, 1, 1, 0},
+    {"engine", "compression_ratio", K_DBL, OFF(cr), 1, 100, 1, 1, 0},
+    {"engine", "friction_Nms", K_DBL, OFF(b), 0, 1e4, 0, 1, 0},
+    /* the crank's first torsional mode against the flywheel; 0 or absent: a rigid shaft */
+    {"engine", "crank_mode_Hz", K_DBL, OFF(crank_mode_hz), 0, 1e5, 0, 1, 1},
+    {"firing", "phase_deg", K_LIST, OFF(phase), 0, 720, 0, DEG, 0},
+    {"firing", "labels", K_LABELS, OFF(label), 0, 0, 0, 1, 0},
+    {"sensors", "teeth", K_INT, OFF(teeth), 1, 10000, 0, 1, 0},
+    {"sensors", "tooth0_deg", K_DBL, OFF(tooth0), 0, 360, 0, DEG, 0}, /* 360 excluded below */
+    {"sensors", "pressure_step_deg", K_DBL, OFF(pstep), 0, 10, 1, DEG, 0},
+    {"template", "w", K_DBL, OFF(tpl.w), 0, 100, 1, 1, 0},
+    {"template", "pmax_MPa", K_DBL, OFF(tpl.pmax), 0, 100, 1, 1e6, 0},
+    {"template", "p0_MPa", K_DBL, OFF(tpl.p0), 0, 100, 0, 1e6, 0},
+    {"template", "peak_deg", K_DBL, OFF(tpl.peak), -90, 90, 0, DEG, 0},
+    {"baseline", "mu", K_DBL, OFF(base.mu), 0, 100, 1, 1, 0},
+    {"baseline", "sigma", K_DBL, OFF(base.sigma), 0, 100, 1, 1, 0},
+    {"baseline", "k", K_DBL, OFF(base.k), 0, 100, 1, 1, 0},
 };
 #define NKEYS (sizeof keys / sizeof keys[0])
 
@@ -314,7 +317,7 @@ int cm_engine_load(const char *path, cm_engine *e)
         return -1;
     }
     for (size_t i = 0; i < NKEYS; i++) {
-        if (c.seen[i])
+        if (c.seen[i] || keys[i].optional)
             continue;
         int si = section_index(keys[i].section);
         long at = c.sect_line[si] ? c.sect_line[si] : c.line;

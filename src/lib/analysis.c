@@ -15,7 +15,7 @@ struct cm_analysis {
     int nteeth, np;
     cm_fwd *fwd;
     cm_deriv *deriv;
-    cm_series *ws, *ys;
+    cm_series *ws, *ys, *wd; /* wd: derivatives of ws, for the flexible crank */
     cm_ident *id;
     /* engine-only tables on the pressure grid and at the tooth midpoints */
     double *gJ, *gK; /* J(theta) - J_E and K(theta) on the grid */
@@ -23,6 +23,7 @@ struct cm_analysis {
     /* per cycle work */
     double *tq, *ygrid, *wdot, *yrow;
     double *gw, *gdw; /* speed and its derivative on the pressure grid */
+    double *w2, *w3;  /* second and third derivative in theta at the tooth midpoints */
     /* window */
     int nwin, npwin;
     long windows; /* windows since the estimator started */
@@ -88,6 +89,7 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->deriv = cm_deriv_alloc(e, a->s.deriv_orders);
     a->ws = a->deriv ? cm_series_alloc(a->deriv) : NULL;
     a->ys = a->deriv ? cm_series_alloc(a->deriv) : NULL;
+    a->wd = a->deriv ? cm_series_alloc(a->deriv) : NULL;
     a->id = cm_ident_alloc(e, a->nteeth);
     a->rc = cm_recon_alloc(e);
     cm_baseline_defaults(e, &a->base);
@@ -98,6 +100,8 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->ygrid = malloc(np * sizeof(double));
     a->gw = malloc(np * sizeof(double));
     a->gdw = malloc(np * sizeof(double));
+    a->w2 = malloc(nt * sizeof(double));
+    a->w3 = malloc(nt * sizeof(double));
     a->wdot = malloc(nt * sizeof(double));
     a->yrow = malloc(nt * sizeof(double));
     a->wsum = malloc(nt * sizeof(double));
@@ -107,9 +111,10 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->bmodel = malloc(nt * sizeof(double));
     a->psum = malloc(pn * sizeof(double));
     a->pavg = malloc(pn * sizeof(double));
-    if (!a->rc || !a->fwd || !a->deriv || !a->ws || !a->ys || !a->id || !a->gJ || !a->gK ||
-        !a->tmid || !a->tq || !a->ygrid || !a->gw || !a->gdw || !a->wdot || !a->yrow || !a->wsum ||
-        !a->wavg || !a->wmodel || !a->bmeas || !a->bmodel || !a->psum || !a->pavg) {
+    if (!a->rc || !a->fwd || !a->deriv || !a->ws || !a->ys || !a->wd || !a->w2 || !a->w3 ||
+        !a->id || !a->gJ || !a->gK || !a->tmid || !a->tq || !a->ygrid || !a->gw || !a->gdw ||
+        !a->wdot || !a->yrow || !a->wsum || !a->wavg || !a->wmodel || !a->bmeas || !a->bmodel ||
+        !a->psum || !a->pavg) {
         cm_analysis_free(a);
         return NULL;
     }
@@ -129,6 +134,7 @@ void cm_analysis_free(cm_analysis *a)
     cm_fwd_free(a->fwd);
     cm_series_free(a->ws);
     cm_series_free(a->ys);
+    cm_series_free(a->wd);
     cm_deriv_free(a->deriv);
     cm_ident_free(a->id);
     cm_recon_free(a->rc);
@@ -139,6 +145,8 @@ void cm_analysis_free(cm_analysis *a)
     free(a->ygrid);
     free(a->gw);
     free(a->gdw);
+    free(a->w2);
+    free(a->w3);
     free(a->wdot);
     free(a->yrow);
     free(a->wsum);
@@ -160,17 +168,19 @@ int cm_analysis_set(cm_analysis *a, const cm_settings *s)
         cm_deriv *d = cm_deriv_alloc(a->e, s->deriv_orders);
         if (!d)
             return -1;
-        cm_series *ws = cm_series_alloc(d), *ys = cm_series_alloc(d);
-        if (!ws || !ys) {
+        cm_series *ws = cm_series_alloc(d), *ys = cm_series_alloc(d), *wd = cm_series_alloc(d);
+        if (!ws || !ys || !wd) {
             cm_series_free(ws);
             cm_series_free(ys);
+            cm_series_free(wd);
             cm_deriv_free(d);
             return -1;
         }
         cm_deriv_free(a->deriv);
         cm_series_free(a->ws);
         cm_series_free(a->ys);
-        a->deriv = d, a->ws = ws, a->ys = ys;
+        cm_series_free(a->wd);
+        a->deriv = d, a->ws = ws, a->ys = ys, a->wd = wd;
     }
     cm_ident_settings is = s->ident;
     is.window = s->average;
@@ -206,10 +216,12 @@ static int flat(const double *w, int n)
 /* The regression rows of one cycle (MODEL.md §5): omega and omega' from the smooth
  * derivative, the known torques on the pressure grid, both sides to the same orders,
  * sampled at the tooth midpoints. */
-static void ident_rows(cm_analysis *a, const double *omega, const double *p)
+static int ident_rows(cm_analysis *a, const double *omega, const double *p)
 {
     const cm_engine *e = a->e;
     cm_deriv_fit_speed(a->deriv, omega, a->ws);
+    if (!cm_series_below_mode(a->ws, a->ws->a0, e->crank_mode_hz))
+        return -1;
     cm_gas_torque_table(e, p, (size_t)a->np, a->tq);
     cm_deriv_eval_grid(a->deriv, a->ws, a->np, e->pstep, a->gw, a->gdw);
     for (int j = 0; j < a->np; j++) {
@@ -224,14 +236,37 @@ static void ident_rows(cm_analysis *a, const double *omega, const double *p)
         cm_series_integrate(a->ys); /* I = integral of (Y - mean Y) */
     double w0 = a->ws->a0;
     cm_deriv_eval_teeth(a->deriv, a->ws, a->bmeas, a->bmodel); /* scratch: w, dw */
+    /* The flexible crank (MODEL.md §5): crank J_c and flywheel J_f on a spring k, speed
+     * measured on the flywheel. The torque balance of both is
+     *     J_E d omega_f/dt + (J_c J_f / k) d^3 omega_f/dt^3 = Y,  J_c J_f / k = J_E / w1^2,
+     * w1 = 2 pi f1 the free-free mode; once integrated over theta (omega_c = omega_f +
+     * (J_f / k) d^2 omega_f / dt^2 in the crank's kinetic energy), the energy side gains
+     * omega d^2 omega/dt^2 / w1^2. Time derivatives from theta ones: d/dt = omega d/dtheta. */
+    double f1 = e->crank_mode_hz, iw1 = f1 > 0 ? 1 / (4 * M_PI * M_PI * f1 * f1) : 0;
+    if (f1 > 0) {
+        cm_series_diff(a->ws, a->wd);
+        cm_deriv_eval_teeth(a->deriv, a->wd, a->w3, a->w2); /* w3: scratch for w' */
+        if (form == CM_FORM_TORQUE) {
+            cm_series_diff(a->wd, a->wd);
+            cm_deriv_eval_teeth(a->deriv, a->wd, a->w2, a->w3);
+        }
+    }
     for (int k = 0; k < a->nteeth; k++) {
         double w = a->bmeas[k], dw = a->bmodel[k], yk;
         cm_series_eval(a->ys, a->tmid[k], &yk, NULL);
-        double ek = 0.5 * (w * w - w0 * w0);
+        double ek = 0.5 * (w * w - w0 * w0), wd = w * dw;
+        if (f1 > 0) {
+            double d2 = a->w2[k];
+            if (form == CM_FORM_TORQUE) /* + d^3 omega/dt^3 / w1^2 */
+                wd += iw1 * w * (dw * dw * dw + 4 * w * dw * d2 + w * w * a->w3[k]);
+            else /* + omega d^2 omega/dt^2 / w1^2 */
+                ek += iw1 * w * w * (dw * dw + w * d2);
+        }
         /* regressor in wdot, left-hand side in yrow, as cm_ident_cycle wants them */
-        a->wdot[k] = form == CM_FORM_TORQUE ? w * dw : form == CM_FORM_ENERGY ? ek : yk;
+        a->wdot[k] = form == CM_FORM_TORQUE ? wd : form == CM_FORM_ENERGY ? ek : yk;
         a->yrow[k] = form == CM_FORM_SPEED ? ek : yk;
     }
+    return 0;
 }
 
 /* The tooth speeds w restricted to the analysis band (orders up to the derivative's
@@ -258,6 +293,9 @@ static void fwd_compare(cm_analysis *a, const cm_fwd_params *prm, double omega0,
         return;
     }
     *hint = fr;
+    /* the rigid model as the flywheel reads it (a flexible crank; nothing when rigid) */
+    if (cm_deriv_flywheel_teeth(a->deriv, a->wmodel, a->e->crank_mode_hz))
+        return;
     band(a, a->wmodel, a->bmodel); /* a->bmeas: the window's, made once before */
     *rms = cm_rms_residual(a->bmeas, a->bmodel, (size_t)a->nteeth);
     *rsr = cm_rsr(a->bmeas, a->bmodel, (size_t)a->nteeth);
@@ -347,8 +385,13 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
             a->psum[j] += p[j];
         a->npwin++;
         have_ident = 1;
-        if (!flat(omega, a->nteeth)) {
-            ident_rows(a, omega, p);
+        if (flat(omega, a->nteeth)) {
+            memset(&ir, 0, sizeof ir);
+            ir.why = "no excitation: the speed does not fluctuate";
+        } else if (ident_rows(a, omega, p)) {
+            memset(&ir, 0, sizeof ir);
+            ir.why = "the analysis band reaches the crank's first mode (crank_mode_Hz)";
+        } else {
             cm_ident_cycle(a->id, a->tmid, a->wdot, a->yrow, &ir);
             /* a J_E ten times off the engine file's is no engine: the speed does not follow
              * the torque (a broken sensor, a slipping coupling), not a number to print */
@@ -356,9 +399,6 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
                 ir.ok = 0;
                 ir.why = "implausible J_E: the speed does not follow the torque";
             }
-        } else {
-            memset(&ir, 0, sizeof ir);
-            ir.why = "no excitation: the speed does not fluctuate";
         }
     }
     if (a->nwin < a->s.average)

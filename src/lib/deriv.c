@@ -228,6 +228,65 @@ void cm_deriv_fit_grid(const cm_deriv *d, const double *y, int n, double theta0,
     }
 }
 
+void cm_series_diff(const cm_series *s, cm_series *d)
+{
+    double k = 2 * M_PI / s->period;
+    d->m = s->m, d->period = s->period, d->t0 = s->t0;
+    d->a0 = 0;
+    for (int h = 1; h <= s->m; h++) {
+        double a = s->a[h], b = s->b[h];
+        d->a[h] = b * h * k;
+        d->b[h] = -a * h * k;
+    }
+}
+
+int cm_series_below_mode(const cm_series *s, double w0, double f1)
+{
+    /* harmonic h of a cycle of s->period radians passes at h w0 2 pi / period rad/s: its
+     * ratio to the mode's 2 pi f1 is h r1 */
+    double r1 = fabs(w0) / s->period / f1;
+    return !(f1 > 0) || s->m * r1 < 0.9;
+}
+
+int cm_series_flywheel(cm_series *s, double w0, double f1, int dir)
+{
+    if (!(f1 > 0))
+        return 0;
+    if (!cm_series_below_mode(s, w0, f1))
+        return -1;
+    double r1 = fabs(w0) / s->period / f1;
+    for (int h = 1; h <= s->m; h++) {
+        double r = h * r1, g = dir > 0 ? 1 / (1 - r * r) : 1 - r * r;
+        s->a[h] *= g;
+        s->b[h] *= g;
+    }
+    return 0;
+}
+
+int cm_deriv_flywheel_teeth(const cm_deriv *d, double *w, double f1)
+{
+    if (!(f1 > 0))
+        return 0;
+    cm_series *s = cm_series_alloc(d), *sf = cm_series_alloc(d);
+    double *v = malloc(2 * (size_t)d->nt * sizeof *v), *vf = v ? v + d->nt : NULL;
+    int rc = -1;
+    if (s && sf && v) {
+        cm_deriv_fit_teeth(d, w, s);
+        cm_deriv_fit_teeth(d, w, sf);
+        if (cm_series_flywheel(sf, s->a0, f1, +1) == 0) {
+            cm_deriv_eval_teeth(d, s, v, NULL);
+            cm_deriv_eval_teeth(d, sf, vf, NULL);
+            for (int k = 0; k < d->nt; k++)
+                w[k] += vf[k] - v[k];
+            rc = 0;
+        }
+    }
+    free(v);
+    cm_series_free(s);
+    cm_series_free(sf);
+    return rc;
+}
+
 void cm_series_integrate(cm_series *s)
 {
     double k = 2 * M_PI / s->period;

@@ -46,6 +46,25 @@ void cm_deriv_fit_teeth(const cm_deriv *d, const double *y, cm_series *s);
 
 /* Replace s by its zero-mean antiderivative in theta. */
 void cm_series_integrate(cm_series *s);
+/* d = ds / dtheta (d of the same size; d may be s). */
+void cm_series_diff(const cm_series *s, cm_series *d);
+
+/* The flexible crank (engine key crank_mode_Hz). Crank and flywheel are two inertias on a
+ * spring of free-free natural frequency f1; gas torque acts on the crank, the speed is
+ * measured on the flywheel. Below f1 the flywheel's speed fluctuation at angular frequency
+ * W is the rigid model's times 1 / (1 - (W / (2 pi f1))^2). dir = +1 turns a rigid-model
+ * speed series s at mean speed w0 [rad/s] into the flywheel's, in place; dir = -1 turns a
+ * measured flywheel series into the speed a rigid engine of the same torque would have.
+ * 0 on success; -1, s unchanged, when a harmonic lies at or above 0.9 f1, where a single
+ * spring is no model. f1 <= 0: rigid, nothing to do. */
+int cm_series_flywheel(cm_series *s, double w0, double f1, int dir);
+/* 1 when every harmonic of s at mean speed w0 [rad/s] lies below 0.9 f1 (or f1 <= 0). */
+int cm_series_below_mode(const cm_series *s, double w0, double f1);
+/* A rigid model's tooth speeds w[n_teeth] as the flywheel reads them, in place: the
+ * harmonics up to d's cut-off take the gain above (tooth averaging and the drive line are
+ * both linear in theta, so they commute), those above stay. 0, or -1 with w unchanged when
+ * the cut-off reaches 0.9 f1 (or out of memory). */
+int cm_deriv_flywheel_teeth(const cm_deriv *d, double *w, double f1);
 
 /* From one cycle's tooth speeds omega[nteeth] [rad/s] (interval k from edge k). */
 void cm_deriv_fit_speed(const cm_deriv *d, const double *omega, cm_series *s);

@@ -10,17 +10,18 @@
 
 typedef struct cm_engine {
     char name[128];
-    int ncyl;                             /* N */
-    int strokes;                          /* 2 or 4 */
-    double r;                             /* crank radius [m] */
-    double l;                             /* connecting-rod length [m] */
-    double ap;                            /* piston crown area [m^2] */
-    double mp;                            /* reciprocating mass per cylinder [kg] */
-    double jcr;                           /* connecting-rod inertia correction [kg m^2] */
-    double je;                            /* nominal engine + flywheel inertia [kg m^2] */
-    double cr;                            /* compression ratio [-] */
-    double b;                             /* viscous friction coefficient [N m s] */
-    double phase[CM_MAX_CYL];             /* phi_i [rad], firing order */
+    int ncyl;                 /* N */
+    int strokes;              /* 2 or 4 */
+    double r;                 /* crank radius [m] */
+    double l;                 /* connecting-rod length [m] */
+    double ap;                /* piston crown area [m^2] */
+    double mp;                /* reciprocating mass per cylinder [kg] */
+    double jcr;               /* connecting-rod inertia correction [kg m^2] */
+    double je;                /* nominal engine + flywheel inertia [kg m^2] */
+    double cr;                /* compression ratio [-] */
+    double b;                 /* viscous friction coefficient [N m s] */
+    double crank_mode_hz;     /* first torsional mode, crank against flywheel [Hz]; 0: rigid */
+    double phase[CM_MAX_CYL]; /* phi_i [rad], firing order */
     char label[CM_MAX_CYL][CM_LABEL_MAX]; /* 1L, 3R, ... */
     int teeth;                            /* Z, teeth per revolution */
     double tooth0; /* crank angle of tooth edge 0 after cylinder 1 TDC [rad] */

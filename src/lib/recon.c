@@ -360,6 +360,11 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     /* inverse dynamics at the tooth midpoints, then its harmonics */
     cm_series *ws = r->tmp;
     cm_deriv_fit_speed(d, omega, ws);
+    /* a flexible crank: the torque that moves a rigid engine as the flywheel moves */
+    if (cm_series_flywheel(ws, ws->a0, e->crank_mode_hz, -1)) {
+        res->why = "the analysis band reaches the crank's first mode (crank_mode_Hz)";
+        return -1;
+    }
     cm_deriv_eval_teeth(d, ws, r->wv, r->wd);
     for (int k = 0; k < r->nt; k++) {
         double w = r->wv[k], dw = r->wd[k];
