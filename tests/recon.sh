@@ -23,6 +23,7 @@ check "commissioning: the baseline was saved" grep -q "^crankmon: baseline saved
 check "calibration written" grep -q '^h6 = ' "$T/cal.ini"
 check "baseline written" grep -q '^mu = ' "$T/base.ini"
 check "calibration says what it changed" grep -q 'torque RSR .* -> .*pressure RSR' "$T/out"
+check "calibration measures the template's IMEP" grep -q '^imep_gain = 1\.[0-9]' "$T/cal.ini"
 analyse() { "$CRANKMON" -b -c "average 10" --calibration "$T/cal.ini" --baseline "$T/base.ini" "$@"; }
 
 # each cylinder 10 % under-fuelled: isolated in every window; the reconstruction against
@@ -48,12 +49,27 @@ for i in 1 2 3 4 5 6; do
     check "$(label $i) -10 %: pressure RSR <= 10 %, peaks within 5 %, angles within 2 deg" test $? -eq 0
 done
 
-# the healthy engine is healthy, at the commissioning speed and away from it
+# imep_within FILE TRUTH TOL: every cylinder's IMEP in every window within TOL (relative)
+# of the truth's mean over the window's cycles
+imep_within() {
+    awk -F, -v tf="$2" -v tol="$3" '
+        BEGIN { while ((getline l < tf) > 0) if (l ~ /^[0-9]/) { split(l, f, ",");
+                  w = int(f[1] / 10); ti[w, f[2]] += f[8] / 10 } }
+        NR == 1 { for (k = 1; k <= NF; k++) col[$k] = k; next }
+        { w = int($1 / 10); for (c = 1; c <= 6; c++) { v = $col["imep" c "_MPa"]; n++
+              e = (v - ti[w, c]) / ti[w, c]; if (e < 0) e = -e
+              if (e > tol) { bad++; print "cyl " c ": IMEP " v " vs " ti[w, c] > "/dev/stderr" } } }
+        END { exit !(n == 18 && bad == 0) }' "$1"
+}
+# the healthy engine is healthy, at the commissioning speed and away from it; its IMEP,
+# through the calibration's IMEP gain, within 5 %
 for rpm in 1200 1000 1500 1800; do
     "$SIM" -n 30 -s $((5120 + rpm)) --rpm $rpm "$T/h$rpm" >/dev/null || exit 99
     analyse -o "$T/h$rpm.csv" "$T/h$rpm" 2>"$T/err"
     check "healthy at $rpm rpm: no false alarm ($(faults "$T/h$rpm.csv"))" \
         test "$(faults "$T/h$rpm.csv")" = "0 0 0 "
+    check "healthy at $rpm rpm: every IMEP within 5 % of the truth" \
+        imep_within "$T/h$rpm.csv" "$T/h$rpm/truth.csv" 0.05
 done
 
 # a misfire in any cylinder: isolated in every window
@@ -127,6 +143,17 @@ sed 's/^h3 = .*/h3 = 1/' "$T/cal.ini" >"$T/badcal.ini"
 run_cm -b --calibration "$T/badcal.ini" "$T/sp"
 expect_status 65 "bad calibration file"
 expect_err "h3: needs two numbers" "bad calibration file"
+sed 's/^imep_gain = .*/imep_gain = 12/' "$T/cal.ini" >"$T/badcal.ini"
+run_cm -b --calibration "$T/badcal.ini" "$T/sp"
+expect_status 65 "calibration with a bad IMEP gain"
+expect_err "imep_gain: out of range (0.2 to 5)" "calibration with a bad IMEP gain"
+# a calibration without an IMEP gain (an older file) still loads: the template's IMEP
+sed '/^imep_gain/d' "$T/cal.ini" >"$T/oldcal.ini"
+run_cm -b --calibration "$T/oldcal.ini" -o "$T/old.csv" "$T/h1200"
+expect_status 0 "calibration without an IMEP gain"
+check "without the IMEP gain the template's IMEP is lower" \
+    awk -v a="$(col "$T/old.csv" imep1_MPa 1)" -v b="$(col "$T/h1200.csv" imep1_MPa 1)" \
+    'BEGIN { exit !(a > 0 && a < 0.9 * b) }'
 run_cm -b -c "template w -1" "$T/sp"
 expect_status 65 "template w -1"
 expect_err "template: template: w in (0, 100]" "template w -1"

@@ -65,5 +65,27 @@ int main(void)
         w += cm_gas_torque_at(&e, t, p) * M_PI / n;
     }
     CHECK_NEAR(w, 5e6 * e.ap * 2 * e.r, 1e-4 * 5e6 * e.ap * 2 * e.r, "work TDC to BDC [J]");
+    /* the work integral: a constant pressure does no work over a cycle; one held only from
+     * TDC to BDC does p V_d (the edges fall where the piston stands still) */
+    {
+        int np = cm_engine_cycle_points(&e);
+        double *pr = malloc((size_t)np * sizeof *pr), vd = cm_engine_swept_volume(&e);
+        for (int i = 0; i < e.ncyl; i++) {
+            for (int j = 0; j < np; j++)
+                pr[j] = 5e6;
+            CHECK(fabs(cm_cylinder_work(&e, i, pr, np)) < 1e-9 * 5e6 * vd,
+                  "cylinder %d: constant pressure, no work (%.3g J)", i + 1,
+                  cm_cylinder_work(&e, i, pr, np));
+            for (int j = 0; j < np; j++) {
+                double u = fmod(j * e.pstep - e.phase[i] + 4 * M_PI, 2 * M_PI);
+                pr[j] = u < M_PI ? 5e6 : 0;
+            }
+            double wk = cm_cylinder_work(&e, i, pr, np);
+            CHECK(fabs(wk - 5e6 * vd) < 1e-4 * 5e6 * vd,
+                  "cylinder %d: 5 MPa over the down stroke: %.4f J, want p V_d %.4f J", i + 1, wk,
+                  5e6 * vd);
+        }
+        free(pr);
+    }
     return check_summary("test_geometry");
 }

@@ -2,13 +2,16 @@
  * for each harmonic of the cycle, the complex gain from the pressures' torque to the torque
  * from speed (least squares over the windows), and the pressure template fitted to the
  * measured pressures. A speed-only run then divides each harmonic of its torque by the
- * gain before the template fit. */
+ * gain before the template fit. And the IMEP gain: the symmetric template (5.5) holds less
+ * work than a diesel's pressure trace, whose expansion side is fuller than its compression
+ * side; the run measures the ratio of the measured IMEP to the calibrated template's. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "console/commands.h"
 #include "io/diag.h"
+#include "lib/geometry.h"
 
 struct learn {
     const cm_engine *e;
@@ -18,6 +21,7 @@ struct learn {
     double *psum;
     long nw, nrec;
     double rpm, load, tp, pr;
+    double imep_meas, imep_tpl; /* sums over windows and cylinders [Pa] */
 };
 
 static int learn_window(void *ctx, int which, const cm_result *r, const cm_cycle *last)
@@ -42,6 +46,12 @@ static int learn_window(void *ctx, int which, const cm_result *r, const cm_cycle
     const double *p = cm_analysis_window_pressure(L->an);
     for (size_t j = 0; j < pn; j++)
         L->psum[j] += p[j];
+    int np = cm_engine_cycle_points(L->e);
+    double vd = cm_engine_swept_volume(L->e);
+    for (int i = 0; i < L->e->ncyl; i++) {
+        L->imep_meas += cm_cylinder_work(L->e, i, p + (size_t)i * np, np) / vd;
+        L->imep_tpl += r->imep[i];
+    }
     L->nw++;
     L->rpm += r->rpm;
     if (isfinite(r->load_Nm)) {
@@ -148,6 +158,8 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
     after.calib = cal;
     if (cm_session_prepare(&after, an) || cm_session_run(&after, &an, 1, learn_window, &A, &k))
         A.nw = 0;
+    if (A.nw && A.imep_tpl > 0 && A.imep_meas > 0)
+        cal.imep_gain = A.imep_meas / A.imep_tpl;
     if (cm_calib_save(path, s->engine_name, &cal, &ns.tpl))
         goto out;
     s->calib = cal;
@@ -172,6 +184,10 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
                "  on this recording: torque RSR %.1f %% -> %.1f %%, pressure RSR %.1f %% -> "
                "%.1f %%",
                L.tp / L.nw, A.tp / A.nw, L.pr / L.nw, A.pr / A.nw);
+    if (cal.imep_gain > 0)
+        cm_say(s, "  IMEP: measured %.3f MPa, template %.3f MPa: IMEP gain %.3f",
+               A.imep_meas / 1e6 / A.nw / e->ncyl, A.imep_tpl / 1e6 / A.nw / e->ncyl,
+               cal.imep_gain);
     status = 0;
 out:
     cm_analysis_free(an);

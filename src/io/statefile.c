@@ -191,6 +191,12 @@ static int rd_handler(void *user, const char *section, const char *name, const c
             r->c->load_Nm = v;
         else if (strcmp(name, "windows") == 0 && num(r, name, value, &v) == 0)
             r->c->windows = (long)v;
+        else if (strcmp(name, "imep_gain") == 0 && num(r, name, value, &v) == 0) {
+            if (v >= 0.2 && v <= 5)
+                r->c->imep_gain = v;
+            else
+                rd_err(r, name, "out of range (0.2 to 5)");
+        }
         return 1;
     }
     if (r->c && strcmp(section, "gain") == 0) {
@@ -279,6 +285,8 @@ int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c, 
                   "# measured pressures of the run it was learned from\n");
     fprintf(a.fp, "[calibration]\nengine = %s\nrpm = %.2f\nload_Nm = %.1f\nwindows = %ld\n",
             engine_name, c->rpm, c->load_Nm, c->windows);
+    if (c->imep_gain > 0)
+        fprintf(a.fp, "imep_gain = %.4f\n", c->imep_gain);
     fprintf(a.fp, "[template]\nw = %.4f\npmax_MPa = %.4f\np0_MPa = %.4f\npeak_deg = %.3f\n", t->w,
             t->pmax / 1e6, t->p0 / 1e6, t->peak * 180 / M_PI);
     fprintf(a.fp, "[gain]\n");

@@ -74,3 +74,12 @@ double cm_gas_torque_at(const cm_engine *e, double theta, const double *p)
         t += p[i] * cm_c1(theta - e->phase[i], lambda);
     return e->ap * e->r * t;
 }
+
+double cm_cylinder_work(const cm_engine *e, int i, const double *p, int n)
+{
+    /* dV = A_p r c1 dtheta (c1 the piston velocity over r omega) */
+    double lambda = e->r / e->l, w = 0;
+    for (int j = 0; j < n; j++)
+        w += p[j] * cm_c1(j * e->pstep - e->phase[i], lambda);
+    return w * e->ap * e->r * e->pstep;
+}

@@ -27,5 +27,9 @@ void cm_inertia_at(const cm_engine *e, double je, double theta, double *J, doubl
 
 /* Gas-pressure torque [N m] at theta from the N gauge pressures p[i] [Pa] at that angle. */
 double cm_gas_torque_at(const cm_engine *e, double theta, const double *p);
+/* Indicated work of cylinder i over a cycle [J]: the integral of p dV, from its pressure
+ * p[j] [Pa] on the pressure grid (theta = j pstep, one cycle of n points). IMEP is this
+ * over cm_engine_swept_volume(). */
+double cm_cylinder_work(const cm_engine *e, int i, const double *p, int n);
 
 #endif

@@ -183,17 +183,15 @@ static int build_cache(cm_recon *r, const cm_deriv *d, const cm_tpl *t)
         double peak = cand_peak(t, c);
         double *B = r->basis + (size_t)c * rows * n;
         for (int i = 0; i < n; i++) {
-            double w = 0;
             double *tg = r->tgrid + ((size_t)c * n + i) * r->np;
             for (int j = 0; j < r->np; j++) {
                 double th = j * e->pstep;
                 double p = cm_tpl_pressure(e, t, i, peak, th);
                 tg[j] = p;
                 r->grid[j] = apr * p * cm_c1(th - e->phase[i], lambda);
-                w += r->grid[j] * e->pstep;
             }
             if (i == 0)
-                r->work_tpl[c] = w;
+                r->work_tpl[c] = cm_cylinder_work(e, i, tg, r->np);
             cm_deriv_fit_grid(d, r->grid, r->np, 0.0, r->tmp);
             put_rows(r->tmp, r->m, B + i, (size_t)n);
         }
@@ -313,18 +311,15 @@ static void refine(cm_recon *r, const cm_tpl *t, double peak, double chisq, cm_r
         if (!(dp > 0) || !(wi > 0.5 * t->w && wi < 2 * t->w) || fabs(pk - peak) > 5 * M_PI / 180)
             goto out; /* outside what a pressure pulse looks like: keep the linear fit */
     }
-    double vd = cm_engine_swept_volume(r->e), lambda = r->e->r / r->e->l, apr = r->e->ap * r->e->r;
+    double vd = cm_engine_swept_volume(r->e);
     for (int i = 0; i < n; i++) {
         double dp = gsl_vector_get(xs, (size_t)i), wi = gsl_vector_get(xs, (size_t)(n + i));
         double pk = gsl_vector_get(xs, (size_t)(2 * n + i));
         cm_tpl u = *t;
         u.w = wi;
-        double wt = 0;
-        for (int j = 0; j < r->np; j++) {
-            double th = j * r->e->pstep;
-            wt += apr * cm_tpl_pressure(r->e, &u, i, pk, th) * cm_c1(th - r->e->phase[i], lambda) *
-                  r->e->pstep;
-        }
+        for (int j = 0; j < r->np; j++)
+            r->grid[j] = cm_tpl_pressure(r->e, &u, i, pk, j * r->e->pstep);
+        double wt = cm_cylinder_work(r->e, i, r->grid, r->np);
         r->ref_w[i] = wi;
         r->ref_pk[i] = pk;
         r->fit_dp[i] = dp;
@@ -504,6 +499,11 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
         r->t = t;
         refine(r, t, peak, chisq, res);
     }
+    /* the symmetric template's work falls short of a real pressure trace's; a calibration
+     * measured by how much on its commissioning run */
+    if (cal && cal->imep_gain > 0)
+        for (int i = 0; i < n; i++)
+            res->imep[i] *= cal->imep_gain;
     res->ok = 1;
 
     r->have_h = 0;

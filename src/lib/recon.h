@@ -36,6 +36,7 @@ typedef struct cm_calib {
     double re[CM_CAL_MAXH + 1], im[CM_CAL_MAXH + 1];
     double rpm, load_Nm; /* where it was learned */
     long windows;
+    double imep_gain; /* measured IMEP over the template's on that run (0: none) */
 } cm_calib;
 
 typedef struct cm_recon_result {
