@@ -16,6 +16,7 @@ src_libcrankmon_a_SOURCES = \
 	src/lib/ident.c src/lib/ident.h \
 	src/lib/recon.c src/lib/recon.h \
 	src/lib/fdi.c src/lib/fdi.h \
+	src/lib/wheel.c src/lib/wheel.h \
 	src/io/diag.c src/io/diag.h \
 	src/io/lines.c src/io/lines.h \
 	src/io/csv.c src/io/csv.h \
@@ -89,7 +90,7 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
 
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
-	tests/test_ident tests/test_csv tests/test_recon
+	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel
 FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands
 check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest $(FUZZ_DRIVERS)
 tests_fuzz_fuzz_recording_SOURCES = tests/fuzz/fuzz_recording.c tests/fuzz/fuzz.h
@@ -110,6 +111,8 @@ tests_test_ident_SOURCES = tests/test_ident.c tests/check.h
 tests_test_ident_LDADD = $(LIBCM)
 tests_test_recon_SOURCES = tests/test_recon.c tests/check.h
 tests_test_recon_LDADD = $(LIBCM)
+tests_test_wheel_SOURCES = tests/test_wheel.c tests/check.h
+tests_test_wheel_LDADD = $(LIBCM)
 tests_test_csv_SOURCES = tests/test_csv.c tests/check.h
 tests_test_csv_LDADD = $(LIBCM)
 tests_bench_ingest_SOURCES = tests/bench_ingest.c
@@ -118,7 +121,7 @@ tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
 SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/console.sh tests/follow.sh \
-	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh
+	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

@@ -41,13 +41,14 @@ static void usage(FILE *fp)
             "      --format csv|json     results as CSV (default) or JSON lines\n"
             "      --baseline FILE       healthy baseline written by 'baseline save'\n"
             "      --calibration FILE    drive-line calibration written by 'calibrate save'\n"
+            "      --wheel FILE          tooth-wheel errors written by 'wheel learn'\n"
             "  -c, --command CMD         run one command first (repeatable)\n"
             "  -x, --command-file FILE   run the commands in FILE first (repeatable)\n"
             "  -h, --help                show this help and exit\n"
             "  -V, --version             show the version and exit\n"
             "\n"
             "Commands (crankmon -b -c help): estimator, lambda, gain, average, orders, form,\n"
-            "template, baseline, calibrate, threshold, export, show, report, source, help,\n"
+            "template, baseline, calibrate, wheel, threshold, export, show, report, source, help,\n"
             "quit.\n"
             "\n"
             "Exit status: 0 success, 64 usage error, 65 bad data or a failing command that\n"
@@ -94,12 +95,14 @@ int main(int argc, char **argv)
                                          {"format", required_argument, NULL, 'F'},
                                          {"baseline", required_argument, NULL, 'B'},
                                          {"calibration", required_argument, NULL, 'C'},
+                                         {"wheel", required_argument, NULL, 'W'},
                                          {"command", required_argument, NULL, 'c'},
                                          {"command-file", required_argument, NULL, 'x'},
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
-    const char *engine_arg = DEFAULT_ENGINE, *output = NULL, *basefile = NULL, *calfile = NULL;
+    const char *engine_arg = DEFAULT_ENGINE, *output = NULL, *basefile = NULL, *calfile = NULL,
+               *wheelfile = NULL;
     struct {
         int file;
         const char *text;
@@ -148,6 +151,9 @@ int main(int argc, char **argv)
             break;
         case 'C':
             calfile = optarg;
+            break;
+        case 'W':
+            wheelfile = optarg;
             break;
         case 'c':
         case 'x':
@@ -202,6 +208,11 @@ int main(int argc, char **argv)
             return EX_DATAERR;
         }
         s.settings = ns;
+    }
+    if (wheelfile) {
+        s.wheel = malloc((size_t)cm_engine_cycle_teeth(&s.engine) * sizeof *s.wheel);
+        if (!s.wheel || cm_wheel_load(wheelfile, &s.engine, s.engine_name, s.wheel))
+            return access(wheelfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
     }
     for (int i = 0; i < ncmds && !s.quit; i++) {
         int rc = cmds[i].file ? cm_cmd_file(&s, cmds[i].text)

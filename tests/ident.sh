@@ -51,30 +51,24 @@ done
 cp "$T/out" "$T/report"
 je=$(sed -n 's/^# JE_kgm2: //p' "$T/h/truth.csv")
 for i in 1 2 3; do
-    v=$(awk -v i=$i '/mean over windows/ { print $(3 + i) }' "$T/report")
+    v=$(je_of "$T/report" $i)
     name=$(echo "sls ge lsef" | cut -d' ' -f$i)
     # the simulated drive line has its crank mode at 800 Hz, the engine file says 670 (from
     # the thesis); a rigid model would see J_E 2.3 % low at the firing order
-    check "$name: J_E $v within 3 % of crank + flywheel $je" \
-        within "$v" "$(awk -v j="$je" 'BEGIN { print 0.97 * j }')" "$(awk -v j="$je" 'BEGIN { print 1.03 * j }')"
+    check "$name: J_E $v within 3 % of crank + flywheel $je" near "$v" "$je" 0.03
 done
 for i in 1 2 3; do
-    rsr=$(awk -v i=$i '/^  RSR/ { print $(2 + i) }' "$T/report")
-    rsr0=$(awk -v i=$i '/nominal model RSR/ { print $(4 + i) }' "$T/report")
-    check "estimator $i: identified RSR $rsr % below the nominal model's $rsr0 %" \
-        awk -v a="$rsr" -v b="$rsr0" 'BEGIN { exit !(a < b) }'
+    rsr=$(rsr_of "$T/report" $i) rsr0=$(rsr0_of "$T/report" $i)
+    check "estimator $i: identified RSR $rsr % below the nominal model's $rsr0 %" below "$rsr" "$rsr0"
 done
 # the bundled healthy recording: every estimator within 3 % of the truth's J_E
 run_cm -b -c report "$srcdir/data/healthy"
 je=$(sed -n 's/^# JE_kgm2: //p' "$srcdir/data/healthy/truth.csv")
 for i in 1 2 3; do
-    v=$(awk -v i=$i '/mean over windows/ { print $(3 + i) }' "$T/out")
-    check "data/healthy, estimator $i: J_E $v within 3 % of $je" \
-        within "$v" "$(awk -v j="$je" 'BEGIN { print 0.97 * j }')" "$(awk -v j="$je" 'BEGIN { print 1.03 * j }')"
-    rsr=$(awk -v i=$i '/^  RSR/ { print $(2 + i) }' "$T/out")
-    rsr0=$(awk -v i=$i '/nominal model RSR/ { print $(4 + i) }' "$T/out")
+    v=$(je_of "$T/out" $i) rsr=$(rsr_of "$T/out" $i) rsr0=$(rsr0_of "$T/out" $i)
+    check "data/healthy, estimator $i: J_E $v within 3 % of $je" near "$v" "$je" 0.03
     check "data/healthy, estimator $i: identified RSR $rsr % below the nominal's $rsr0 %" \
-        awk -v a="$rsr" -v b="$rsr0" 'BEGIN { exit !(a < b) }'
+        below "$rsr" "$rsr0"
 done
 # the flexible crank told right: no tooth-pitch error, the engine file's mode the simulated
 # one (800 Hz): J_E within 0.5 %; told it is rigid, 1.5 to 4 % low
@@ -83,12 +77,11 @@ sed 's/^crank_mode_Hz = .*/crank_mode_Hz = 800/' "$ENGINE" >"$T/f800.ini"
 sed '/^crank_mode_Hz/d' "$ENGINE" >"$T/frigid.ini"
 run_cm -b -e "$T/f800.ini" -c report "$T/f"
 for i in 1 2 3; do
-    v=$(awk -v i=$i '/mean over windows/ { print $(3 + i) }' "$T/out")
-    check "crank mode 800 Hz, estimator $i: J_E $v within 0.5 % of $je" \
-        within "$v" "$(awk -v j="$je" 'BEGIN { print 0.995 * j }')" "$(awk -v j="$je" 'BEGIN { print 1.005 * j }')"
+    v=$(je_of "$T/out" $i)
+    check "crank mode 800 Hz, estimator $i: J_E $v within 0.5 % of $je" near "$v" "$je" 0.005
 done
 run_cm -b -e "$T/frigid.ini" -c report "$T/f"
-v=$(awk '/mean over windows/ { print $4 }' "$T/out")
+v=$(je_of "$T/out" 1)
 check "a rigid crank assumed: J_E $v 1.5 to 4 % low" \
     within "$v" "$(awk -v j="$je" 'BEGIN { print 0.96 * j }')" "$(awk -v j="$je" 'BEGIN { print 0.985 * j }')"
 # a crank mode the analysis band reaches (150 Hz; order 12 is 240 Hz at 1200 rpm): the

@@ -28,4 +28,14 @@ within() { awk -v v="$1" -v lo="$2" -v hi="$3" 'BEGIN { exit !(v != "" && v + 0 
 col() { awk -F, -v name="$2" -v row="$3" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i }
         NR == row + 1 { print $c }' "$1"; }
 
+# From a report (crankmon -c report): je_of FILE I, the mean J_E of estimator I (1 sls,
+# 2 ge, 3 lsef); rsr_of FILE I, its identified velocity RSR; rsr0_of FILE I, the nominal's
+je_of() { awk -v i="$2" '/mean over windows/ { print $(3 + i) }' "$1"; }
+rsr_of() { awk -v i="$2" '/^  RSR/ { print $(2 + i) }' "$1"; }
+rsr0_of() { awk -v i="$2" '/nominal model RSR/ { print $(4 + i) }' "$1"; }
+# near VALUE REF TOL: VALUE within TOL (relative) of REF
+near() { awk -v v="$1" -v r="$2" -v t="$3" 'BEGIN { exit !(v != "" && v + 0 >= r * (1 - t) && v + 0 <= r * (1 + t)) }'; }
+# below A B: A < B
+below() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && b != "" && a + 0 < b + 0) }'; }
+
 summary() { echo "$(basename "$0"): $passed passed, $failed failed"; [ "$failed" -eq 0 ]; }

@@ -47,14 +47,9 @@ int main(int argc, char **argv)
     }
     /* a flexible crank in the engine file: the speed as its flywheel reads it, to the
      * highest order the one-spring model holds for (below 0.85 of the mode) */
-    if (e.crank_mode_hz > 0) {
-        double orders = fmin(e.teeth / 2 - 1, floor(0.85 * e.crank_mode_hz / (rpm / 60)));
-        cm_deriv *d = cm_deriv_alloc(&e, orders);
-        if (!d || cm_deriv_flywheel_teeth(d, w, e.crank_mode_hz)) {
-            fprintf(stderr, "mkrec: no drive line for %g Hz at %g rpm\n", e.crank_mode_hz, rpm);
-            return 1;
-        }
-        cm_deriv_free(d);
+    if (cm_flywheel_teeth(&e, e.crank_mode_hz, rpm * M_PI / 30, w)) {
+        fprintf(stderr, "mkrec: no drive line for %g Hz at %g rpm\n", e.crank_mode_hz, rpm);
+        return 1;
     }
     mkdir(argv[1], 0755);
     char path[4096];

@@ -194,3 +194,100 @@ out:
     free(L.psum);
     return status;
 }
+
+/* One operating point for the wheel: the mean tooth speeds and pressures of every cycle of
+ * the recording at path that has pressures. 0, or -1 after reporting. */
+static int wheel_point(cm_session *s, const char *path, double *w, double *p, long *n,
+                       const char *where, long line)
+{
+    const cm_engine *e = &s->engine;
+    int st, nt = cm_engine_cycle_teeth(e);
+    size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
+    cm_rec *rec = cm_rec_open(path, e, 0, &st);
+    if (!rec) {
+        cm_diag(where, line, "wheel learn: %s: cannot be read", path);
+        return -1;
+    }
+    const cm_cycle *cy;
+    int rc;
+    *n = 0;
+    while ((rc = cm_rec_next(rec, &cy)) == CM_REC_CYCLE) {
+        if (!cy->has_p)
+            continue;
+        for (int k = 0; k < nt; k++)
+            w[k] += cy->omega[k];
+        for (size_t j = 0; j < pn; j++)
+            p[j] += cy->p[j];
+        ++*n;
+    }
+    cm_rec_close(rec);
+    if (rc < 0) {
+        cm_diag(where, line, "wheel learn: %s: stopped by bad data", path);
+        return -1;
+    }
+    if (*n == 0) {
+        cm_diag(where, line,
+                "wheel learn: %s: no cycle with pressures (the wheel is learned "
+                "against the model of the measured pressures)",
+                path);
+        return -1;
+    }
+    for (int k = 0; k < nt; k++)
+        w[k] /= *n;
+    for (size_t j = 0; j < pn; j++)
+        p[j] /= *n;
+    return 0;
+}
+
+int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, const char *where,
+                       long line)
+{
+    const cm_engine *e = &s->engine;
+    int nt = cm_engine_cycle_teeth(e), status = -1;
+    size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
+    double **w = calloc((size_t)npts, sizeof *w), **p = calloc((size_t)npts, sizeof *p);
+    double *err = malloc((size_t)nt * sizeof *err);
+    long total = 0;
+    if (!w || !p || !err) {
+        cm_diag(where, line, "wheel learn: out of memory");
+        goto out;
+    }
+    for (int i = 0; i < npts; i++) {
+        w[i] = calloc((size_t)nt, sizeof *w[i]);
+        p[i] = calloc(pn, sizeof *p[i]);
+        long n;
+        if (!w[i] || !p[i] || wheel_point(s, recs[i], w[i], p[i], &n, where, line))
+            goto out;
+        total += n;
+    }
+    cm_wheel_fit fit;
+    if (cm_wheel_learn(e, npts, (const double *const *)w, (const double *const *)p, err, &fit)) {
+        cm_diag(where, line, "wheel learn: %s", fit.why);
+        goto out;
+    }
+    if (cm_wheel_save(path, s->engine_name, e, err, &fit, npts))
+        goto out;
+    free(s->wheel);
+    s->wheel = err;
+    err = NULL;
+    cm_say(s, "wheel learned from %d operating points (%ld cycles), saved to %s", npts, total,
+           path);
+    cm_say(s, "  interval errors %.4f deg rms (first order left out); fit residual %.1f %%",
+           fit.rms_deg, fit.rsr);
+    if (fit.mode_hz > 0)
+        cm_say(s, "  the points show J_E %+.1f %% of the engine file's, the crank mode at %.0f Hz",
+               100 * fit.je_rel, fit.mode_hz);
+    else
+        cm_say(s, "  the points show J_E %+.1f %% of the engine file's, a rigid crank",
+               100 * fit.je_rel);
+    status = 0;
+out:
+    for (int i = 0; w && p && i < npts; i++) {
+        free(w[i]);
+        free(p[i]);
+    }
+    free(w);
+    free(p);
+    free(err);
+    return status;
+}

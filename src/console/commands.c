@@ -329,6 +329,34 @@ static int c_calibrate(struct ctx *c, int argc, char **argv)
     return fail(c, "usage: %s", usage);
 }
 
+static int c_wheel(struct ctx *c, int argc, char **argv)
+{
+    cm_session *s = c->s;
+    const char *usage = "wheel learn FILE RECORDING... | load FILE | off";
+    if (argc >= 2 && strcmp(argv[1], "learn") == 0) {
+        if (argc < 5)
+            return fail(c, "wheel learn: FILE and two recordings at least (operating points "
+                           "of different load or speed)");
+        return cm_wheel_learn_cmd(s, argv[2], argc - 3, argv + 3, c->where, c->line);
+    }
+    if (argc == 3 && strcmp(argv[1], "load") == 0) {
+        double *err = malloc((size_t)cm_engine_cycle_teeth(&s->engine) * sizeof *err);
+        if (!err || cm_wheel_load(argv[2], &s->engine, s->engine_name, err)) {
+            free(err);
+            return fail(c, "wheel load: not loaded");
+        }
+        free(s->wheel);
+        s->wheel = err;
+        return 0;
+    }
+    if (argc == 2 && strcmp(argv[1], "off") == 0) {
+        free(s->wheel);
+        s->wheel = NULL;
+        return 0;
+    }
+    return fail(c, "usage: %s", usage);
+}
+
 static int c_threshold(struct ctx *c, int argc, char **argv)
 {
     cm_settings ns = c->s->settings;
@@ -454,6 +482,7 @@ static const char *const show_args[] = {"params", "engine", "faults", NULL};
 static const char *const form_args[] = {"speed", "energy", "torque", NULL};
 static const char *const baseline_args[] = {"learn", "set", "floor", "save", "load", NULL};
 static const char *const calibrate_args[] = {"save", "load", NULL};
+static const char *const wheel_args[] = {"learn", "load", "off", NULL};
 static const char *const template_args[] = {"w", "pmax", "p0", "peak", "refine", NULL};
 static const char *const export_args[] = {"results", "pressure", NULL};
 
@@ -472,6 +501,9 @@ static const struct cmd cmds[] = {
      "the healthy baseline of the fault decision", c_baseline, baseline_args},
     {"calibrate", "calibrate save FILE | load FILE",
      "drive-line calibration, learned from a run with pressures", c_calibrate, calibrate_args},
+    {"wheel", "wheel learn FILE REC... | load FILE | off",
+     "the tooth wheel's pitch errors, learned from runs with pressures at two or more loads",
+     c_wheel, wheel_args},
     {"threshold", "threshold K", "a cylinder is faulty below its baseline mean - K sd", c_threshold,
      NULL},
     {"export", "export results|pressure FILE",

@@ -21,5 +21,9 @@ int cm_report(cm_session *s, const char *where, long line);
 /* Learn the drive-line calibration and template from the session's recording (which must
  * have pressures), apply it to the session and write it to path (calibrate.c). */
 int cm_calibrate(cm_session *s, const char *path, const char *where, long line);
+/* wheel learn FILE REC...: the tooth wheel's errors from recordings with pressures at two or
+ * more operating points; saved to FILE and applied. 0, or -1 after reporting. */
+int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, const char *where,
+                       long line);
 
 #endif

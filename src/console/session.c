@@ -63,6 +63,8 @@ int cm_session_prepare(cm_session *s, cm_analysis *an)
         return -1;
     *cm_analysis_baseline(an) = s->baseline;
     cm_analysis_set_calibration(an, s->calib.m ? &s->calib : NULL);
+    if (cm_analysis_set_wheel(an, s->wheel))
+        return -1;
     if (s->learn_pending > 0) {
         cm_baseline_learn(cm_analysis_baseline(an), s->learn_pending);
         s->learn_pending = 0;

@@ -20,6 +20,7 @@ typedef struct cm_session {
     long learn_pending;       /* baseline learn N: windows still to start learning from */
     char baseline_save[4096]; /* baseline save FILE, waiting for the learning to end */
     cm_calib calib;           /* drive-line calibration (m = 0: none) */
+    double *wheel;            /* tooth-wheel errors (a cycle's intervals), or NULL */
     char export_results[4096], export_pressure[4096];
     int quit;       /* a quit command was given */
     int reported;   /* a report was printed */

@@ -88,6 +88,10 @@ struct rd {
     const char *engine_name;
     long engine_line;
     char engine[256];
+    /* wheel */
+    double *wheel; /* [teeth] relative interval errors */
+    char *wseen;   /* [teeth] given */
+    double wteeth; /* teeth = */
 };
 
 static char *rd_reader(char *str, int num, void *stream)
@@ -196,6 +200,29 @@ static int rd_handler(void *user, const char *section, const char *name, const c
                 r->c->imep_gain = v;
             else
                 rd_err(r, name, "out of range (0.2 to 5)");
+        }
+        return 1;
+    }
+    if (r->wheel && strcmp(section, "wheel") == 0) {
+        if (strcmp(name, "teeth") == 0 && num(r, name, value, &v) == 0) {
+            r->wteeth = v;
+            if (v != r->e->teeth)
+                rd_err(r, name, "not the engine's number of teeth");
+        }
+        return 1;
+    }
+    if (r->wheel && strcmp(section, "error_ppm") == 0) {
+        int k;
+        char tail;
+        if (sscanf(name, "t%d%c", &k, &tail) != 1 || k < 0 || k >= r->e->teeth) {
+            rd_err(r, name, "not an interval t0 to t(teeth - 1)");
+            return 1;
+        }
+        if (num(r, name, value, &v) == 0) {
+            if (fabs(v) > 1e5)
+                rd_err(r, name, "out of range (-100000 to 100000 ppm)");
+            r->wheel[k] = v * 1e-6;
+            r->wseen[k] = 1;
         }
         return 1;
     }
@@ -326,4 +353,60 @@ int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name,
     *c = nc;
     *t = nt;
     return 0;
+}
+
+int cm_wheel_save(const char *path, const char *engine_name, const cm_engine *e, const double *err,
+                  const cm_wheel_fit *fit, int points)
+{
+    cm_atomic a;
+    if (cm_atomic_open(&a, path))
+        return -1;
+    fprintf(a.fp,
+            "# crankmon tooth-wheel calibration: each interval's relative pitch error (the\n"
+            "# speed read over interval k is the true one / (1 + error)), learned from %d\n"
+            "# operating points with pressures; interval k starts at tooth edge k\n",
+            points);
+    fprintf(a.fp,
+            "[wheel]\nengine = %s\nteeth = %d\npoints = %d\nrms_deg = %.6f\nJE_rel = %.5f\n"
+            "mode_Hz = %.1f\n",
+            engine_name, e->teeth, points, fit->rms_deg, fit->je_rel, fit->mode_hz);
+    fprintf(a.fp, "[error_ppm]\n");
+    for (int k = 0; k < e->teeth; k++)
+        fprintf(a.fp, "t%d = %.3f\n", k, err[k] * 1e6);
+    return cm_atomic_commit(&a);
+}
+
+int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name, double *err)
+{
+    struct rd r = {0};
+    r.path = path;
+    r.e = e;
+    r.engine_name = engine_name;
+    r.wheel = calloc((size_t)e->teeth, sizeof *r.wheel);
+    r.wseen = calloc((size_t)e->teeth, 1);
+    int rc = -1;
+    if (!r.wheel || !r.wseen) {
+        cm_diag(path, 0, "out of memory");
+        goto out;
+    }
+    if (rd_run(&r))
+        goto out;
+    if (r.wteeth != e->teeth) {
+        cm_diag(path, r.line, "[wheel] teeth: missing");
+        goto out;
+    }
+    for (int k = 0; k < e->teeth; k++)
+        if (!r.wseen[k]) {
+            cm_diag(path, r.line, "t%d: missing (errors t0 to t%d needed)", k, e->teeth - 1);
+            goto out;
+        }
+    /* a four-stroke's cycle holds the wheel twice */
+    int nt = cm_engine_cycle_teeth(e);
+    for (int k = 0; k < nt; k++)
+        err[k] = r.wheel[k % e->teeth];
+    rc = 0;
+out:
+    free(r.wheel);
+    free(r.wseen);
+    return rc;
 }

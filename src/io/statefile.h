@@ -1,12 +1,14 @@
 /* statefile.h — what a technician learns and carries to other runs: the healthy baseline of
  * the fault decision (baseline save/load, --baseline) and the drive-line calibration with
- * its template (calibrate save/load, --calibration). INI files, read with libinih; errors
+ * its template (calibrate save/load, --calibration), the tooth wheel's errors (wheel
+ * learn/load, --wheel). INI files, read with libinih; errors
  * are "FILE:LINE: key: what is wrong". Written to a temporary file and renamed. */
 #ifndef CM_STATEFILE_H
 #define CM_STATEFILE_H
 
 #include "lib/fdi.h"
 #include "lib/recon.h"
+#include "lib/wheel.h"
 
 /* 0, or -1 after reporting. engine_name is written and checked against. */
 int cm_baseline_save(const char *path, const cm_engine *e, const char *engine_name,
@@ -15,6 +17,12 @@ int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_na
 int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c, const cm_tpl *t);
 int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name, cm_calib *c,
                   cm_tpl *t);
+
+/* The tooth wheel's interval errors (wheel learn/load, --wheel): err has a cycle's tooth
+ * intervals (cm_engine_cycle_teeth), the file one wheel's. */
+int cm_wheel_save(const char *path, const char *engine_name, const cm_engine *e, const double *err,
+                  const cm_wheel_fit *fit, int points);
+int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name, double *err);
 
 /* Open PATH.tmp for writing, and on commit rename it to PATH (0, or -1 after reporting). */
 typedef struct cm_atomic {

@@ -8,6 +8,7 @@
 #include "deriv.h"
 #include "geometry.h"
 #include "stats.h"
+#include "wheel.h"
 
 struct cm_analysis {
     const cm_engine *e;
@@ -24,6 +25,8 @@ struct cm_analysis {
     double *tq, *ygrid, *wdot, *yrow;
     double *gw, *gdw; /* speed and its derivative on the pressure grid */
     double *w2, *w3;  /* second and third derivative in theta at the tooth midpoints */
+    double *wheel;    /* the tooth wheel's interval errors, or NULL */
+    double *wcorr;    /* a cycle's speed with them taken out */
     /* window */
     int nwin, npwin;
     long windows; /* windows since the estimator started */
@@ -147,6 +150,8 @@ void cm_analysis_free(cm_analysis *a)
     free(a->gdw);
     free(a->w2);
     free(a->w3);
+    free(a->wheel);
+    free(a->wcorr);
     free(a->wdot);
     free(a->yrow);
     free(a->wsum);
@@ -363,10 +368,31 @@ cm_recon *cm_analysis_recon(cm_analysis *a)
     return a->rc;
 }
 
+int cm_analysis_set_wheel(cm_analysis *a, const double *err)
+{
+    size_t nt = (size_t)a->nteeth;
+    if (!err) {
+        free(a->wheel);
+        a->wheel = NULL;
+        return 0;
+    }
+    if (!a->wheel && !(a->wheel = malloc(nt * sizeof *a->wheel)))
+        return -1;
+    if (!a->wcorr && !(a->wcorr = malloc(nt * sizeof *a->wcorr)))
+        return -1;
+    memcpy(a->wheel, err, nt * sizeof *err);
+    return 0;
+}
+
 int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p, double rpm,
                       cm_result *res)
 {
     size_t nt = (size_t)a->nteeth, pn = (size_t)a->np * (size_t)a->e->ncyl;
+    if (a->wheel) {
+        memcpy(a->wcorr, omega, nt * sizeof *omega);
+        cm_wheel_apply(a->e, a->wheel, a->wcorr);
+        omega = a->wcorr;
+    }
     if (a->nwin == 0) {
         memset(a->wsum, 0, nt * sizeof *a->wsum);
         a->rpmsum = 0;

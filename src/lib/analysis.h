@@ -69,6 +69,10 @@ void cm_analysis_reset(cm_analysis *a);
 int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p, double rpm,
                       cm_result *res);
 
+/* The tooth wheel's interval errors (wheel.h; n_teeth of a cycle, copied), taken out of
+ * every cycle's speed before anything else; NULL: none. 0, or -1 out of memory. */
+int cm_analysis_set_wheel(cm_analysis *a, const double *err);
+
 /* The baseline of the fault decision, and the drive-line calibration (m = 0: none). */
 cm_baseline *cm_analysis_baseline(cm_analysis *a);
 void cm_analysis_set_calibration(cm_analysis *a, const cm_calib *cal);

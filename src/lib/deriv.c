@@ -287,6 +287,17 @@ int cm_deriv_flywheel_teeth(const cm_deriv *d, double *w, double f1)
     return rc;
 }
 
+int cm_flywheel_teeth(const cm_engine *e, double f1, double omega0, double *w)
+{
+    if (!(f1 > 0))
+        return 0;
+    double orders = fmin(e->teeth / 2 - 1, floor(0.85 * f1 / (omega0 / (2 * M_PI))));
+    cm_deriv *d = orders >= 1 ? cm_deriv_alloc(e, orders) : NULL;
+    int rc = d ? cm_deriv_flywheel_teeth(d, w, f1) : -1;
+    cm_deriv_free(d);
+    return rc;
+}
+
 void cm_series_integrate(cm_series *s)
 {
     double k = 2 * M_PI / s->period;

@@ -65,6 +65,10 @@ int cm_series_below_mode(const cm_series *s, double w0, double f1);
  * both linear in theta, so they commute), those above stay. 0, or -1 with w unchanged when
  * the cut-off reaches 0.9 f1 (or out of memory). */
 int cm_deriv_flywheel_teeth(const cm_deriv *d, double *w, double f1);
+/* The same to the highest order the one-spring model holds for at mean speed omega0
+ * [rad/s] (harmonics below 0.85 f1, at most half the teeth): for data and for learning
+ * from them. 0, or -1 with w unchanged. */
+int cm_flywheel_teeth(const cm_engine *e, double f1, double omega0, double *w);
 
 /* From one cycle's tooth speeds omega[nteeth] [rad/s] (interval k from edge k). */
 void cm_deriv_fit_speed(const cm_deriv *d, const double *omega, cm_series *s);

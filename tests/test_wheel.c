@@ -1,0 +1,122 @@
+/* test_wheel.c — the tooth wheel's errors learned from operating points made by the forward
+ * model (exact data, read on the flexible crank's flywheel), with a known pattern of pitch
+ * errors, a J_E off the engine file's and a harmonic torque of its own at each point; on a
+ * two-stroke with a flexible crank and on a rigid four-stroke. */
+#include <gsl/gsl_errno.h>
+
+#include "check.h"
+#include "lib/deriv.h"
+#include "lib/geometry.h"
+#include "lib/model.h"
+#include "lib/wheel.h"
+
+/* one point: pressures scaled by sc at omega0 [rad/s], J_E je, harmonic torque th at gam;
+ * tooth speeds as a wheel with relative interval errors ew reads them */
+static void point(const cm_engine *e, double sc, double omega0, double je, double th, double gam,
+                  const double *ew, double *p, double *w)
+{
+    int np = cm_engine_cycle_points(e), nt = cm_engine_cycle_teeth(e);
+    for (int i = 0; i < e->ncyl; i++)
+        for (int j = 0; j < np; j++) {
+            double s = sin((j * e->pstep - e->phase[i] - 0.12) / (e->strokes == 4 ? 4 : 2));
+            p[(size_t)i * np + j] = sc * (11e6 / (30.25 * s * s + 1) - 0.45e6);
+        }
+    double *tq = malloc((size_t)np * sizeof *tq);
+    cm_gas_torque_table(e, p, (size_t)np, tq);
+    cm_fwd *f = cm_fwd_alloc(e);
+    cm_fwd_params prm = {je, e->b, th * cos(gam), th * sin(gam)};
+    cm_fwd_result r;
+    CHECK(cm_fwd_set_torque_table(f, tq, (size_t)np) == 0 &&
+              cm_fwd_periodic(f, &prm, omega0, w, &r) == 0 &&
+              cm_flywheel_teeth(e, e->crank_mode_hz, omega0, w) == 0,
+          "forward model at %.1f rad/s", omega0);
+    for (int k = 0; k < nt; k++)
+        w[k] /= 1 + ew[k];
+    cm_fwd_free(f);
+    free(tq);
+}
+
+/* the wheel's pattern (period: one turn, teeth intervals) learned on engine e */
+static void run(const cm_engine *ep, const char *name)
+{
+    cm_engine e = *ep;
+    int z = e.teeth;
+    int np = cm_engine_cycle_points(&e), nt = cm_engine_cycle_teeth(&e);
+    double *ew = malloc((size_t)nt * sizeof *ew), *got = malloc((size_t)nt * sizeof *got);
+    double *p[3], *w[3];
+    /* a pattern of 1e-3 (0.003 deg a tooth), zero mean; and an eccentricity, which the
+     * points cannot tell from their harmonic torques: it is to be left out */
+    double mean = 0, *ecc = malloc((size_t)nt * sizeof *ecc);
+    for (int k = 0; k < nt; k++) {
+        ew[k] = 1e-3 * sin(2.7 * (k % z) * (k % z) + 0.3 * (k % z));
+        mean += ew[k] / nt;
+    }
+    double a1 = 0, b1 = 0;
+    for (int k = 0; k < nt; k++) {
+        double u = 2 * M_PI * (k + 0.5) / z;
+        ew[k] -= mean;
+        a1 += 2.0 / nt * ew[k] * cos(u);
+        b1 += 2.0 / nt * ew[k] * sin(u);
+    }
+    for (int k = 0; k < nt; k++) {
+        double u = 2 * M_PI * (k + 0.5) / z;
+        ew[k] -= a1 * cos(u) + b1 * sin(u); /* the pattern to learn */
+        ecc[k] = ew[k] + 0.5e-3 * cos(u);   /* the wheel: with its eccentricity */
+    }
+    const double sc[3] = {1.0, 0.6, 0.8}, om[3] = {125.66, 157.08, 104.72};
+    const double th[3] = {150, 80, 120}, gam[3] = {0.5, 2.0, 4.0};
+    for (int s = 0; s < 3; s++) {
+        p[s] = malloc((size_t)np * e.ncyl * sizeof *p[s]);
+        w[s] = malloc((size_t)nt * sizeof *w[s]);
+        point(&e, sc[s], om[s], 1.05 * e.je, th[s], gam[s], ecc, p[s], w[s]);
+    }
+    cm_wheel_fit fit;
+    CHECK(cm_wheel_learn(&e, 3, (const double *const *)w, (const double *const *)p, got, &fit) == 0,
+          "%s, three points: learned (%s)", name, fit.why ? fit.why : "");
+    double worst = 0;
+    for (int k = 0; k < nt; k++)
+        worst = fmax(worst, fabs(got[k] - ew[k]));
+    CHECK(worst < 2e-5, "%s: every interval's error within 2e-5 of 1e-3 (worst %.2g)", name, worst);
+    CHECK_NEAR(fit.je_rel, 0.05, 1e-3, "J_E the points show, over the file's, - 1");
+    if (e.crank_mode_hz > 0)
+        CHECK_NEAR(fit.mode_hz, e.crank_mode_hz, 10, "the crank mode the points show [Hz]");
+    CHECK_NEAR(fit.rms_deg, 1e-3 * 0.7 * 360 / z, 1e-3 * 0.2 * 360 / z, "rms [deg]");
+    /* the speed it gives back is the engine's, but for the eccentricity */
+    cm_wheel_apply(&e, got, w[0]);
+    double *w0 = malloc((size_t)nt * sizeof *w0), *zero = calloc((size_t)nt, sizeof *zero);
+    for (int k = 0; k < nt; k++)
+        zero[k] = 0.5e-3 * cos(2 * M_PI * (k + 0.5) / z);
+    point(&e, sc[0], om[0], 1.05 * e.je, th[0], gam[0], zero, p[0], w0);
+    worst = 0;
+    for (int k = 0; k < nt; k++)
+        worst = fmax(worst, fabs(w[0][k] - w0[k]) / w0[k]);
+    CHECK(worst < 2e-5, "%s: corrected speed within 2e-5 of the engine's (worst %.2g)", name,
+          worst);
+    /* one point cannot tell the wheel from the engine on a two-stroke */
+    if (e.strokes == 2)
+        CHECK(cm_wheel_learn(&e, 1, (const double *const *)w, (const double *const *)p, got,
+                             &fit) == -1 &&
+                  fit.why && strstr(fit.why, "must differ in load or speed"),
+              "one point is refused: %s", fit.why ? fit.why : "(accepted)");
+    for (int s = 0; s < 3; s++) {
+        free(p[s]);
+        free(w[s]);
+    }
+    free(ew);
+    free(ecc);
+    free(got);
+    free(w0);
+    free(zero);
+}
+
+int main(void)
+{
+    gsl_set_error_handler_off();
+    cm_engine e, e4;
+    check_load_engine("ddc-6v92ta", &e);
+    check_load_engine("inline6-4s", &e4);
+    run(&e, "two-stroke V6, crank mode 670 Hz");
+    /* a four-stroke's cycle holds the wheel twice; a rigid crank */
+    run(&e4, "four-stroke inline six, rigid");
+    return check_summary("test_wheel");
+}

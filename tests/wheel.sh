@@ -1,0 +1,70 @@
+#!/bin/sh
+# wheel.sh — the tooth wheel's pitch errors learned from commissioning runs at several
+# operating points (crankmon-sim: one test bed, one wheel, seeds used nowhere else), then
+# taken out of a recording none of them was: J_E and the residuals on data/healthy.
+. "$srcdir/tests/lib.sh"
+SIM=${CRANKMON_SIM:?}
+"$SIM" -n 30 -s 6101 "$T/a" >/dev/null || exit 99
+"$SIM" -n 30 -s 6102 --load 600 "$T/b" >/dev/null || exit 99
+"$SIM" -n 30 -s 6103 --rpm 1500 "$T/c" >/dev/null || exit 99
+run_cm -b -c "wheel learn $T/w.ini $T/a $T/b $T/c" -c quit "$T/a"
+expect_status 0 "wheel learn from three points"
+check "wheel learn says what it learned" grep -q "^wheel learned from 3 operating points (90 cycles), saved to $T/w.ini" "$T/out"
+check "the file holds every interval" test "$(grep -c '^t[0-9]* = ' "$T/w.ini")" -eq 118
+# crankmon-sim's edges scatter by 0.005 deg: an interval by 0.005 sqrt(2) = 0.0071 deg
+rms=$(sed -n 's/^rms_deg = //p' "$T/w.ini")
+check "interval errors $rms deg rms, the simulated wheel's 0.0071 +- 25 %" within "$rms" 0.0053 0.0089
+# the engine file says 670 Hz (from the thesis); the simulated drive line has 800
+mode=$(sed -n 's/^mode_Hz = //p' "$T/w.ini")
+check "the points show the crank mode $mode Hz, the simulated 800 +- 10 %" within "$mode" 720 880
+
+je=$(sed -n 's/^# JE_kgm2: //p' "$srcdir/data/healthy/truth.csv")
+run_cm -b -c report "$srcdir/data/healthy"
+cp "$T/out" "$T/before"
+run_cm -b --wheel "$T/w.ini" -c report "$srcdir/data/healthy"
+expect_status 0 "--wheel"
+for i in 1 2 3; do
+    v0=$(je_of "$T/before" $i) v=$(je_of "$T/out" $i)
+    # (over other seeds of the three points: -0.5 to +0.6 %)
+    check "data/healthy with the wheel, estimator $i: J_E $v (was $v0) within 1 % of $je" \
+        near "$v" "$je" 0.01
+    r0=$(rsr_of "$T/before" $i) r=$(rsr_of "$T/out" $i)
+    check "data/healthy with the wheel, estimator $i: velocity RSR $r % below half of $r0 %" \
+        below "$r" "$(awk -v b="$r0" 'BEGIN { print 0.5 * b }')"
+done
+# the three estimators agree once the wheel is out (without: 3.97 to 4.02)
+check "with the wheel the three J_E agree within 0.2 %" awk '/mean over windows/ {
+    lo = $4; hi = $4; for (i = 5; i <= 6; i++) { if ($i < lo) lo = $i; if ($i > hi) hi = $i }
+    exit !(hi - lo < 0.002 * lo) }' "$T/out"
+t0=$(sed -n 's/.*torque RMS .* (RSR \([0-9.]*\) %).*/\1/p' "$T/before")
+t1=$(sed -n 's/.*torque RMS .* (RSR \([0-9.]*\) %).*/\1/p' "$T/out")
+check "speed alone, with the wheel: torque RSR $t1 % below $t0 %" below "$t1" "$t0"
+# the same at the console's prompt: load, and off again
+run_cm -b -c "wheel load $T/w.ini" -c "wheel off" -c report "$srcdir/data/healthy"
+check "wheel off: as without" test "$(grep 'mean over windows' "$T/out")" = "$(grep 'mean over windows' "$T/before")"
+
+# what it refuses
+run_cm -b -c "wheel learn $T/w1.ini $T/a" "$T/a"
+expect_status 65 "one point"
+expect_err "wheel learn: FILE and two recordings at least" "one point"
+run_cm -b -c "wheel learn $T/w2.ini $T/a $T/a" "$T/a"
+expect_status 65 "the same point twice"
+expect_err "they must differ in load or speed" "the same point twice"
+mkdir -p "$T/sp" && cp "$T/b/speed.csv" "$T/sp/"
+run_cm -b -c "wheel learn $T/w3.ini $T/a $T/sp" "$T/a"
+expect_status 65 "a point without pressures"
+expect_err "wheel learn: $T/sp: no cycle with pressures" "a point without pressures"
+check "nothing written when refused" test ! -e "$T/w1.ini" -a ! -e "$T/w2.ini" -a ! -e "$T/w3.ini"
+sed 's/^t5 = .*/t5 = abc/' "$T/w.ini" >"$T/bad.ini"
+run_cm -b --wheel "$T/bad.ini" "$T/a"
+expect_status 65 "a bad wheel file"
+expect_err "$T/bad.ini:$(grep -n '^t5 = ' "$T/bad.ini" | cut -d: -f1): t5: not a number" "bad value: FILE:LINE"
+sed 's/^teeth = .*/teeth = 60/' "$T/w.ini" >"$T/bad.ini"
+run_cm -b --wheel "$T/bad.ini" "$T/a"
+expect_err "teeth: not the engine's number of teeth" "another wheel"
+sed '/^t17 = /d' "$T/w.ini" >"$T/bad.ini"
+run_cm -b --wheel "$T/bad.ini" "$T/a"
+expect_err "t17: missing (errors t0 to t117 needed)" "a missing interval"
+run_cm -b --wheel "$T/nonesuch.ini" "$T/a"
+expect_status 66 "no wheel file"
+summary
