@@ -43,6 +43,9 @@ check "speed alone, with the wheel: torque RSR $t1 % below $t0 %" below "$t1" "$
 run_cm -b -c "wheel load $T/w.ini" -c "wheel off" -c report "$srcdir/data/healthy"
 check "wheel off: as without" test "$(grep 'mean over windows' "$T/out")" = "$(grep 'mean over windows' "$T/before")"
 
+run_cm -b --wheel "$T/w.ini" -c "show params" -c quit "$T/a"
+check "show params: the wheel applied" grep -q "^wheel      applied: 118 intervals, $(printf %.4f "$rms") deg rms" "$T/out"
+
 # what it refuses
 run_cm -b -c "wheel learn $T/w1.ini $T/a" "$T/a"
 expect_status 65 "one point"

@@ -169,6 +169,15 @@ static void show_params(cm_session *s)
     cm_say(s, "refine     %s (w and peak per cylinder)", st->tpl.refine ? "on" : "off");
     cm_say(s, "threshold  %g", st->k);
     cm_say(s, "calibration %s", s->calib.m ? "loaded" : "none");
+    if (s->wheel) {
+        int z = s->engine.teeth;
+        double ss = 0;
+        for (int k = 0; k < z; k++)
+            ss += s->wheel[k] * s->wheel[k];
+        cm_say(s, "wheel      applied: %d intervals, %.4f deg rms", z, sqrt(ss / z) * 360 / z);
+    } else {
+        cm_say(s, "wheel      none");
+    }
 }
 
 static void show_engine(cm_session *s)
