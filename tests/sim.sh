@@ -36,6 +36,10 @@ imep=$(awk -F, '/^[0-9]/ { s += $8; n++ } END { print s / n }' "$T/t/truth.csv")
 check "mean peak pressure $pk MPa in 10.5 to 11.5" within "$pk" 10.5 11.5
 check "mean IMEP $imep MPa in 0.75 to 0.85" within "$imep" 0.75 0.85
 check "true J_E in the truth" grep -q '^# JE_kgm2: 4.004$' "$T/t/truth.csv"
+# the default drive line at the firing frequency (120 Hz): the 800 Hz crank mode takes
+# (120/800)^2 = 2.25 % off (3.914), the 12 Hz shaft to the dynamometer k2 / w^2 = 0.009 more
+jf=$(sed -n 's/^# JE_firing_kgm2: //p' "$T/t/truth.csv")
+check "the firing-frequency J_E $jf is 3.905 (0.2 %)" near "$jf" 3.905 0.002
 
 # a 10 % fuel cut in 3L lowers its IMEP by 8 to 12 %, and leaves the others within 2 %
 "$SIM" -n 10 -s 5 "$T/h" && "$SIM" -n 10 -s 5 --fuel 1,1,0.9,1,1,1 "$T/f" || exit 99
@@ -59,6 +63,10 @@ check "misfire: 2R peak 6 to 8.5 MPa (compression only)" test "$(awk -F, '/^[0-9
 "$SIM" -n 4 --stiff --no-controller --pitch-error 0 --pressure-noise 0 --fuel-cov 0 \
     --soc-jitter 0 --clock 1e9 "$T/r" || exit 99
 jr=$(sed -n 's/^# rigid_inertia_kgm2: //p' "$T/r/truth.csv")
+# what a rigid model sees at the firing frequency: with 3 kHz couplings, the whole chain
+jf=$(sed -n 's/^# JE_firing_kgm2: //p' "$T/r/truth.csv")
+check "stiff: the firing-frequency J_E $jf is crank + flywheel + dynamometer $jr (0.5 %)" \
+    near "$jf" "$jr" 0.005
 # (and a rigid crank: the engine file's crank mode describes the real drive line, not --stiff)
 sed -e "s/^inertia_kgm2 = .*/inertia_kgm2 = $jr/" -e '/^crank_mode_Hz/d' "$ENGINE" >"$T/rigid.ini"
 sed -i 's/^# engine: .*/# engine: rigid/' "$T/r/speed.csv"

@@ -462,13 +462,15 @@ int main(int argc, char **argv)
     fprintf(ft, "# engine: %s\n# seed: %.0f\n# rpm: %g\n# load_Nm: %g\n", ename, seed, rpm, load);
     fprintf(ft, "# JE_kgm2: %.6g\n# dyno_inertia_kgm2: %.6g\n# rigid_inertia_kgm2: %.6g\n",
             dp.jc + dp.jf, dp.jd, dp.jc + dp.jf + dp.jd);
-    /* the inertia a rigid model sees at the flywheel at the firing frequency: the crank-
-     * flywheel coupling amplifies by 1 / (1 - (f / f1)^2), the shaft to the dynamometer
-     * takes k2 / w^2 off (MODEL.md: a rigid identification cannot tell these apart) */
-    double wfire = wset * e->ncyl * 2.0 / e->strokes;
-    double r1 = wfire / (2 * M_PI * crank_hz);
-    fprintf(ft, "# JE_firing_kgm2: %.6g\n",
-            (dp.jc + dp.jf) * (1 - r1 * r1) - dp.k2 / (wfire * wfire));
+    /* the J_E a rigid model sees at the flywheel at the firing frequency w: the chain crank
+     * (with the mean reciprocating share) - k1 - flywheel - k2 - dynamometer, undamped,
+     * torque T on the crank, flywheel angle A: J = -T / (w^2 A), less the reciprocating share
+     * that the model's J(theta) holds (a rigid identification cannot tell these apart) */
+    double wfire = wset * e->ncyl * 2.0 / e->strokes, w2 = wfire * wfire;
+    double jcr = dp.jc + jrec, dk1 = dp.k1 - w2 * jcr;
+    double dyn =
+        -w2 * dp.jf - dp.k1 * dp.k1 / dk1 + dp.k1 + dp.k2 - dp.k2 * dp.k2 / (dp.k2 - w2 * dp.jd);
+    fprintf(ft, "# JE_firing_kgm2: %.6g\n", -dyn * dk1 / (dp.k1 * w2) - jrec);
     fprintf(ft, "# heat_J: %.2f\n", s->cp.q_nom);
     fprintf(ft, "cycle,cylinder,label,fuel,soc_deg,pmax_MPa,thpk_deg,imep_MPa\n");
 
