@@ -72,7 +72,10 @@ check "an unknown command says so" wait_for "unknown command 'frobnicate'"
 $TM send-keys -t cm "rate 4" Enter
 check "rate in the status line" wait_for "rate 4"
 $TM send-keys -t cm "show params" Enter
-check "command output shows" wait_for "estimator  ge normalised"
+check "command output shows, from its first line" wait_for "estimator  ge normalised"
+check "a long answer says which lines show" wait_for "|output 1-"
+$TM send-keys -t cm " "
+check "space pages to its end" wait_for "wheel      none"
 # tab completion of a command and of its argument
 $TM send-keys -t cm "esti" Tab " sl" Tab Enter
 check "tab completion" wait_for "| sls lambda="

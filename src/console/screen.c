@@ -178,16 +178,28 @@ static void history(const cm_view *v, int y0, int x0, int h, int w)
     }
 }
 
-static void output(const cm_view *v, int y0, int x0, int h, int w)
+/* A command's answer from its first line; longer than the panel, it pages on space. */
+static void output(cm_view *v, int y0, int x0, int h, int w)
 {
-    title(v, y0, x0, w, "output (any key: back to the history)");
     int rows = h - 1;
-    int first = v->nout > rows ? v->nout - rows : 0;
-    for (int k = first; k < v->nout; k++)
+    if (v->out_top > v->nout - rows)
+        v->out_top = v->nout - rows;
+    if (v->out_top < 0)
+        v->out_top = 0;
+    v->out_rows = rows;
+    int first = v->out_top, last = first + rows < v->nout ? first + rows : v->nout;
+    char t[128];
+    if (v->nout > rows)
+        snprintf(t, sizeof t, "output %d-%d of %d (space: %s; any key: back)", first + 1, last,
+                 v->nout, last < v->nout ? "more" : "from the top");
+    else
+        snprintf(t, sizeof t, "output (any key: back to the history)");
+    title(v, y0, x0, w, t);
+    for (int k = first; k < last; k++)
         clip_print(y0 + 1 + (k - first), x0, w, v->out[k]);
 }
 
-void cm_screen_draw(const cm_view *v, const cm_settings *st, int rows, int cols)
+void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
 {
     erase();
     /* status line */

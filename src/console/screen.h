@@ -42,11 +42,13 @@ typedef struct cm_view {
     int msg_error;
     char *out[CM_OUT_LINES];
     int nout, show_out;
+    int out_top;  /* first line of the output shown (a command's answer from its start) */
+    int out_rows; /* lines the output panel showed last (set by cm_screen_draw) */
     int color;
 } cm_view;
 
 /* Draw everything but the prompt's line; rows, cols the terminal's size. */
-void cm_screen_draw(const cm_view *v, const cm_settings *st, int rows, int cols);
+void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols);
 /* The prompt line: prompt, the line being edited and the cursor at point. */
 void cm_screen_prompt(const char *prompt, const char *line, int point, int rows, int cols);
 /* Colour pairs (after start_color). */

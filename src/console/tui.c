@@ -92,6 +92,8 @@ static void say_sink(void *ctx, const char *line)
         free(t->v.out[0]);
         memmove(t->v.out, t->v.out + 1, (CM_OUT_LINES - 1) * sizeof *t->v.out);
         t->v.nout--;
+        if (t->v.out_top > 0)
+            t->v.out_top--;
     }
     t->v.out[t->v.nout++] = strdup(line);
     t->v.show_out = 1;
@@ -103,6 +105,7 @@ static void clear_out(struct tui *t)
     for (int i = 0; i < t->v.nout; i++)
         free(t->v.out[i]);
     t->v.nout = 0;
+    t->v.out_top = 0;
 }
 
 /* --- the recording --------------------------------------------------------------------- */
@@ -541,6 +544,14 @@ int cm_tui_run(cm_session *s)
         if (rc > 0 && (pf[0].revents & (POLLIN | POLLHUP))) {
             int ch;
             while ((ch = wgetch(stdscr)) != ERR) {
+                if (t->v.show_out && !rl_line_buffer[0] && ch == ' ' && t->v.nout > t->v.out_rows &&
+                    t->v.out_rows > 0) {
+                    /* space pages a long answer, and from its end to its top again */
+                    int next = t->v.out_top + t->v.out_rows;
+                    t->v.out_top = next < t->v.nout ? next : 0;
+                    t->dirty = 1;
+                    continue;
+                }
                 if (t->v.show_out && !rl_line_buffer[0] && ch != '\n' && ch != '\r') {
                     t->v.show_out = 0; /* any key: back to the history */
                     t->dirty = 1;
