@@ -66,10 +66,10 @@ int cm_lines_next(cm_lines *l, int follow, size_t *len)
             /* an unterminated last line: report it once */
             int over = l->overlong;
             l->lineno++;
+            *len = over ? 0 : l->len; /* the partial row, for a look at what it is */
+            l->line[*len] = '\0';
             l->len = 0;
             l->overlong = 0;
-            *len = 0;
-            l->line[0] = '\0';
             return over ? CM_LINE_LONG : CM_LINE_PARTIAL;
         }
         l->end = (size_t)r;

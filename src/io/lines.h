@@ -23,7 +23,8 @@ enum {
     CM_LINE_OK = 1,      /* a whole line in l->line (no end-of-line, no CR), length *len */
     CM_LINE_EOF = 0,     /* end of data; a partial last line is left pending */
     CM_LINE_LONG = 2,    /* a line over CM_LINE_MAX was skipped */
-    CM_LINE_PARTIAL = 3, /* at end of file: a last line without end of line (a cut row) */
+    CM_LINE_PARTIAL = 3, /* at end of file: a last line without end of line (a cut row),
+                            its bytes in l->line, length *len */
     CM_LINE_ERROR = -1   /* read error (errno) */
 };
 

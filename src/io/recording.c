@@ -376,12 +376,12 @@ static int src_next(struct src *s, const cm_engine *e, cm_meta *m, int follow)
             mark_bad(s);
             continue;
         }
-        if (rc == CM_LINE_PARTIAL) {
+        char *line = s->lr.line;
+        if (rc == CM_LINE_PARTIAL && !memchr(line, '\0', len)) {
             src_msg(s, ln, "last row cut short (no end of line); dropped");
             mark_bad(s);
             continue;
         }
-        char *line = s->lr.line;
         if (memchr(line, '\0', len)) {
             src_msg(s, ln, "binary data (NUL byte) in a text file");
             if (!s->header_done)
