@@ -73,7 +73,13 @@ nobase_dist_pkgdata_DATA = \
 	data/underfuel-2L/truth.csv \
 	data/underfuel-1R/speed.csv \
 	data/underfuel-1R/pressure.csv \
-	data/underfuel-1R/truth.csv
+	data/underfuel-1R/truth.csv \
+	data/commission-600Nm/speed.csv \
+	data/commission-600Nm/pressure.csv \
+	data/commission-600Nm/truth.csv \
+	data/commission-1500rpm/speed.csv \
+	data/commission-1500rpm/pressure.csv \
+	data/commission-1500rpm/truth.csv
 dist_pkgdata_DATA = data/README
 
 # Make the bundled recordings again with the commands written in data/README.
