@@ -46,6 +46,19 @@ check "wheel off: as without" test "$(grep 'mean over windows' "$T/out")" = "$(g
 run_cm -b --wheel "$T/w.ini" -c "show params" -c quit "$T/a"
 check "show params: the wheel applied" grep -q "^wheel      applied: 118 intervals, $(printf %.4f "$rms") deg rms" "$T/out"
 
+# the README's first session, on the bundled data: the wheel from the three commissioning
+# points, calibration and baseline with it on data/healthy, then 3L found from speed alone
+D=$srcdir/data
+run_cm -b -c "wheel learn $T/bw.ini $D/healthy $D/commission-600Nm $D/commission-1500rpm" -c quit
+expect_status 0 "bundled commissioning points: wheel learned"
+run_cm -b --wheel "$T/bw.ini" -c "average 10" -c "calibrate save $T/bcal.ini" \
+    -c "baseline learn 3" -c "baseline save $T/bbase.ini" -o /dev/null "$D/healthy"
+expect_status 0 "bundled: calibration and baseline with the wheel"
+run_cm -b --wheel "$T/bw.ini" -c "average 10" --calibration "$T/bcal.ini" \
+    --baseline "$T/bbase.ini" -o "$T/b3L.csv" "$D/underfuel-3L"
+check "bundled: 3L isolated in every window ($(col "$T/b3L.csv" fault 1) ...)" \
+    test "$(awk -F, 'NR > 1 { printf "%s ", $(NF - 1) }' "$T/b3L.csv")" = "3 3 3 "
+
 # what it refuses
 run_cm -b -c "wheel learn $T/w1.ini $T/a" "$T/a"
 expect_status 65 "one point"
