@@ -81,6 +81,10 @@ static void run(const cm_engine *ep, const char *name)
     if (e.crank_mode_hz > 0)
         CHECK_NEAR(fit.mode_hz, e.crank_mode_hz, 10, "the crank mode the points show [Hz]");
     CHECK_NEAR(fit.rms_deg, 1e-3 * 0.7 * 360 / z, 1e-3 * 0.2 * 360 / z, "rms [deg]");
+    /* exact points: one wheel pattern and the fitted terms leave nothing of 0.07 % */
+    CHECK(fit.rms0 > 0.05 && fit.rms1 < 0.01 * fit.rms0,
+          "%s: the points against the model %.4f %% rms, after the fit %.2g %%", name, fit.rms0,
+          fit.rms1);
     /* the speed it gives back is the engine's, but for the eccentricity */
     cm_wheel_apply(&e, got, w[0]);
     double *w0 = malloc((size_t)nt * sizeof *w0), *zero = calloc((size_t)nt, sizeof *zero);

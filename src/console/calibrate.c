@@ -272,8 +272,11 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
     err = NULL;
     cm_say(s, "wheel learned from %d operating points (%ld cycles), saved to %s", npts, total,
            path);
-    cm_say(s, "  interval errors %.4f deg rms (first order left out); fit residual %.1f %%",
-           fit.rms_deg, fit.rsr);
+    cm_say(s, "  interval errors %.4f deg rms (first order left out)", fit.rms_deg);
+    cm_say(s,
+           "  the points' speed against the model %.3f %% rms; left after one wheel pattern and "
+           "the fitted terms %.3f %%",
+           fit.rms0, fit.rms1);
     if (fit.mode_hz > 0)
         cm_say(s, "  the points show J_E %+.1f %% of the engine file's, the crank mode at %.0f Hz",
                100 * fit.je_rel, fit.mode_hz);

@@ -110,8 +110,13 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
                    "load or speed (two at least)";
         goto free_cmean;
     }
-    double yn = gsl_blas_dnrm2(y);
-    fit->rsr = yn > 0 ? 100 * sqrt(chisq) / yn : 0;
+    /* e takes each tooth's mean over the points exactly: what is left is the least
+     * squares' residual */
+    double r0 = 0;
+    for (size_t r = 0; r < rows; r++)
+        r0 += rho[r] * rho[r];
+    fit->rms0 = 100 * sqrt(r0 / rows);
+    fit->rms1 = 100 * sqrt(chisq / rows);
     for (int q = 0; q < ncol; q++)
         gsl_vector_set(x, (size_t)q, gsl_vector_get(x, (size_t)q) / scale[q]);
     /* e_j = -(mean rho - the fitted terms' mean) */

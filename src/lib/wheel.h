@@ -30,7 +30,8 @@ typedef struct cm_wheel_fit {
     double mode_hz;  /* the crank mode the points show (0: rigid or not found) */
     double rms_deg;  /* rms of the learned interval errors, in degrees of crank angle */
     double rcond;    /* of the least squares */
-    double rsr;      /* residual after the fit over the rho's spread [%] */
+    double rms0;     /* the points' speed against the model, relative rms, before [%] */
+    double rms1;     /* and after the wheel and the fitted terms [%] */
     const char *why; /* when it refuses */
 } cm_wheel_fit;
 
