@@ -240,12 +240,22 @@ void cm_series_diff(const cm_series *s, cm_series *d)
     }
 }
 
+/* Harmonic h of a cycle of s->period radians passes at h w0 2 pi / period rad/s: its ratio
+ * to the mode's 2 pi f1 is h times this. */
+static double ratio1(const cm_series *s, double w0, double f1)
+{
+    return fabs(w0) / s->period / f1;
+}
+
+/* The flywheel's gain over the rigid model's at frequency ratio r (dir -1: its inverse). */
+static double flywheel_gain(double r, int dir)
+{
+    return dir > 0 ? 1 / (1 - r * r) : 1 - r * r;
+}
+
 int cm_series_below_mode(const cm_series *s, double w0, double f1)
 {
-    /* harmonic h of a cycle of s->period radians passes at h w0 2 pi / period rad/s: its
-     * ratio to the mode's 2 pi f1 is h r1 */
-    double r1 = fabs(w0) / s->period / f1;
-    return !(f1 > 0) || s->m * r1 < 0.9;
+    return !(f1 > 0) || s->m * ratio1(s, w0, f1) < 0.9;
 }
 
 int cm_series_flywheel(cm_series *s, double w0, double f1, int dir)
@@ -254,9 +264,9 @@ int cm_series_flywheel(cm_series *s, double w0, double f1, int dir)
         return 0;
     if (!cm_series_below_mode(s, w0, f1))
         return -1;
-    double r1 = fabs(w0) / s->period / f1;
+    double r1 = ratio1(s, w0, f1);
     for (int h = 1; h <= s->m; h++) {
-        double r = h * r1, g = dir > 0 ? 1 / (1 - r * r) : 1 - r * r;
+        double g = flywheel_gain(h * r1, dir);
         s->a[h] *= g;
         s->b[h] *= g;
     }
@@ -267,23 +277,28 @@ int cm_deriv_flywheel_teeth(const cm_deriv *d, double *w, double f1)
 {
     if (!(f1 > 0))
         return 0;
-    cm_series *s = cm_series_alloc(d), *sf = cm_series_alloc(d);
-    double *v = malloc(2 * (size_t)d->nt * sizeof *v), *vf = v ? v + d->nt : NULL;
+    cm_series *s = cm_series_alloc(d);
+    double *v = malloc((size_t)d->nt * sizeof *v);
     int rc = -1;
-    if (s && sf && v) {
+    if (s && v) {
         cm_deriv_fit_teeth(d, w, s);
-        cm_deriv_fit_teeth(d, w, sf);
-        if (cm_series_flywheel(sf, s->a0, f1, +1) == 0) {
+        if (cm_series_below_mode(s, s->a0, f1)) {
+            /* what the drive line adds: each harmonic times (gain - 1), added to w */
+            double r1 = ratio1(s, s->a0, f1);
+            s->a0 = 0;
+            for (int h = 1; h <= s->m; h++) {
+                double g1 = flywheel_gain(h * r1, +1) - 1;
+                s->a[h] *= g1;
+                s->b[h] *= g1;
+            }
             cm_deriv_eval_teeth(d, s, v, NULL);
-            cm_deriv_eval_teeth(d, sf, vf, NULL);
             for (int k = 0; k < d->nt; k++)
-                w[k] += vf[k] - v[k];
+                w[k] += v[k];
             rc = 0;
         }
     }
     free(v);
     cm_series_free(s);
-    cm_series_free(sf);
     return rc;
 }
 
