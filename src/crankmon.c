@@ -209,11 +209,8 @@ int main(int argc, char **argv)
         }
         s.settings = ns;
     }
-    if (wheelfile) {
-        s.wheel = malloc((size_t)cm_engine_cycle_teeth(&s.engine) * sizeof *s.wheel);
-        if (!s.wheel || cm_wheel_load(wheelfile, &s.engine, s.engine_name, s.wheel))
-            return access(wheelfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
-    }
+    if (wheelfile && cm_session_load_wheel(&s, wheelfile))
+        return access(wheelfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
     for (int i = 0; i < ncmds && !s.quit; i++) {
         int rc = cmds[i].file ? cm_cmd_file(&s, cmds[i].text)
                               : cm_cmd_exec(&s, cmds[i].text, "crankmon: -c", 0);

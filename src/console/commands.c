@@ -169,15 +169,11 @@ static void show_params(cm_session *s)
     cm_say(s, "refine     %s (w and peak per cylinder)", st->tpl.refine ? "on" : "off");
     cm_say(s, "threshold  %g", st->k);
     cm_say(s, "calibration %s", s->calib.m ? "loaded" : "none");
-    if (s->wheel) {
-        int z = s->engine.teeth;
-        double ss = 0;
-        for (int k = 0; k < z; k++)
-            ss += s->wheel[k] * s->wheel[k];
-        cm_say(s, "wheel      applied: %d intervals, %.4f deg rms", z, sqrt(ss / z) * 360 / z);
-    } else {
+    if (s->wheel)
+        cm_say(s, "wheel      applied: %d intervals, %.4f deg rms", s->engine.teeth,
+               cm_wheel_rms_deg(&s->engine, s->wheel));
+    else
         cm_say(s, "wheel      none");
-    }
 }
 
 static void show_engine(cm_session *s)
@@ -348,16 +344,8 @@ static int c_wheel(struct ctx *c, int argc, char **argv)
                            "of different load or speed)");
         return cm_wheel_learn_cmd(s, argv[2], argc - 3, argv + 3, c->where, c->line);
     }
-    if (argc == 3 && strcmp(argv[1], "load") == 0) {
-        double *err = malloc((size_t)cm_engine_cycle_teeth(&s->engine) * sizeof *err);
-        if (!err || cm_wheel_load(argv[2], &s->engine, s->engine_name, err)) {
-            free(err);
-            return fail(c, "wheel load: not loaded");
-        }
-        free(s->wheel);
-        s->wheel = err;
-        return 0;
-    }
+    if (argc == 3 && strcmp(argv[1], "load") == 0)
+        return cm_session_load_wheel(s, argv[2]) ? fail(c, "wheel load: not loaded") : 0;
     if (argc == 2 && strcmp(argv[1], "off") == 0) {
         free(s->wheel);
         s->wheel = NULL;

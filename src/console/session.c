@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sysexits.h>
 
@@ -55,6 +56,22 @@ static volatile sig_atomic_t g_stop;
 void cm_session_stop(void)
 {
     g_stop = 1;
+}
+
+int cm_session_load_wheel(cm_session *s, const char *path)
+{
+    double *err = malloc((size_t)cm_engine_cycle_teeth(&s->engine) * sizeof *err);
+    if (!err) {
+        cm_diag(path, 0, "out of memory");
+        return -1;
+    }
+    if (cm_wheel_load(path, &s->engine, s->engine_name, err)) {
+        free(err);
+        return -1;
+    }
+    free(s->wheel);
+    s->wheel = err;
+    return 0;
 }
 
 int cm_session_prepare(cm_session *s, cm_analysis *an)

@@ -41,6 +41,9 @@ typedef struct cm_session {
 
 /* Load the engine (reports errors; -1 on failure) and take default settings. */
 int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath);
+/* Read a wheel file (wheel load, --wheel) and apply it from the next cycle; the old one
+ * stays on failure. 0, or -1 after reporting. */
+int cm_session_load_wheel(cm_session *s, const char *path);
 /* printf-like output through s->say. */
 void cm_say(cm_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* News that is not a command's answer (baseline learned, ...). */

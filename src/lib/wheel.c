@@ -39,9 +39,10 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
     gsl_vector *y = gsl_vector_alloc(rows), *x = gsl_vector_alloc((size_t)ncol);
     gsl_multifit_linear_workspace *ws = gsl_multifit_linear_alloc(rows, (size_t)ncol);
     double *scale = calloc((size_t)ncol, sizeof *scale), *gm = calloc((size_t)z, sizeof *gm);
+    double *cmean = calloc((size_t)z * (size_t)ncol, sizeof *cmean); /* column means a tooth */
     int status = -1;
     fit->why = "out of memory";
-    if (!f || !tq || !m || !rho || !X || !y || !x || !ws || !scale || !gm)
+    if (!f || !tq || !m || !rho || !X || !y || !x || !ws || !scale || !gm || !cmean)
         goto out;
     cov = gsl_matrix_alloc((size_t)ncol, (size_t)ncol);
     if (!cov)
@@ -75,11 +76,6 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
     /* take out each tooth's mean over the points (and over a four-stroke's two turns):
      * what is left holds no e; keep the means of rho and of each column for e after */
     int per = (int)(rows / (size_t)z); /* equations per wheel tooth */
-    double *cmean = calloc((size_t)z * (size_t)ncol, sizeof *cmean);
-    if (!cmean) {
-        fit->why = "out of memory";
-        goto out;
-    }
     for (size_t r = 0; r < rows; r++) {
         int j = (int)(r % (size_t)nt) % z;
         gm[j] += rho[r] / per;
@@ -103,12 +99,12 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
     double chisq;
     fit->why = "least squares failed";
     if (gsl_multifit_linear(X, y, x, cov, &chisq, ws))
-        goto free_cmean;
+        goto out;
     fit->rcond = gsl_multifit_linear_rcond(ws);
     if (!(fit->rcond > 1e-4)) {
         fit->why = "the points do not tell the wheel from the engine: they must differ in "
                    "load or speed (two at least)";
-        goto free_cmean;
+        goto out;
     }
     /* e takes each tooth's mean over the points exactly: what is left is the least
      * squares' residual */
@@ -138,15 +134,13 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
         a1 += 2.0 / z * (gm[j] - emean) * cos(u);
         b1 += 2.0 / z * (gm[j] - emean) * sin(u);
     }
-    double ss = 0;
     for (int j = 0; j < z; j++) {
         double u = 2 * M_PI * (j + 0.5) / z;
         gm[j] -= emean + a1 * cos(u) + b1 * sin(u);
-        ss += gm[j] * gm[j];
     }
     for (int k = 0; k < nt; k++)
         err[k] = gm[k % z];
-    fit->rms_deg = sqrt(ss / z) * 360.0 / z;
+    fit->rms_deg = cm_wheel_rms_deg(e, err);
     /* the fluctuation goes as 1 / J_E: the linear step a (dje a time) is one of 1 / J_E */
     double a = gsl_vector_get(x, 0);
     fit->je_rel = a < 1 ? a / (1 - a) : NAN;
@@ -154,9 +148,8 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
     fit->mode_hz = cf > 0 ? 1 / sqrt(cf) : 0;
     fit->why = NULL;
     status = 0;
-free_cmean:
-    free(cmean);
 out:
+    free(cmean);
     cm_fwd_free(f);
     free(tq);
     free(m);
@@ -181,4 +174,12 @@ void cm_wheel_apply(const cm_engine *e, const double *err, double *omega)
     int nt = cm_engine_cycle_teeth(e);
     for (int k = 0; k < nt; k++)
         omega[k] *= 1 + err[k];
+}
+
+double cm_wheel_rms_deg(const cm_engine *e, const double *err)
+{
+    double ss = 0;
+    for (int k = 0; k < e->teeth; k++)
+        ss += err[k] * err[k];
+    return sqrt(ss / e->teeth) * 360.0 / e->teeth;
 }

@@ -41,6 +41,9 @@ typedef struct cm_wheel_fit {
 int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const double *const *p,
                    double *err, cm_wheel_fit *fit);
 
+/* The rms of a wheel's interval errors err (one turn) in degrees of crank angle. */
+double cm_wheel_rms_deg(const cm_engine *e, const double *err);
+
 /* omega[k] *= 1 + err[k]: the speed the wheel's intervals hide. */
 void cm_wheel_apply(const cm_engine *e, const double *err, double *omega);
 
