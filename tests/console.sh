@@ -40,8 +40,11 @@ check() {
     if "$@"; then ok; else bad "$d"; echo "--- screen:" >&2; screen >&2; echo "---" >&2; fi
 }
 status_line() { screen | head -1; }
-# cycle_now: the cycle number in the status line
+# status_has [GREP-OPTION] PATTERN: the status line matches
+status_has() { status_line | grep -q "$@"; }
+# cycle_now: the cycle number in the status line; cycle_past N: it is above N
 cycle_now() { status_line | sed -n 's/.* cycle \([0-9][0-9]*\) .*/\1/p'; }
+cycle_past() { [ "$(cycle_now)" -gt "$1" ] 2>/dev/null; }
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
      '$CRANKMON' --rate 0.5; echo crankmon-exited-\$?; sleep 60"
@@ -54,9 +57,9 @@ check "every cylinder has a bar" test "$(screen | grep -cE '^.* [1-6] (1L|3R|3L|
 check "J_E and harmonic-torque history" wait_for "J_E kg m2"
 check "the prompt" wait_for "crankmon>"
 check "the status line: estimator, lambda, gain, w, rate" \
-    retry sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lsef lambda=0.995 gain=0.1 w=5.5 rate 0.5'"
+    retry status_has 'lsef lambda=0.995 gain=0.1 w=5.5 rate 0.5'
 check "the cycle and its speed show" \
-    retry sh -c "$TM capture-pane -p -t cm | head -1 | grep -qE ' cycle [0-9]+ 1[12][0-9][0-9] rpm '"
+    retry status_has -E ' cycle [0-9]+ 1[12][0-9][0-9] rpm '
 
 $TM send-keys -t cm "estimator ge" Enter
 check "estimator ge in the status line" wait_for "| ge lambda="
@@ -66,7 +69,7 @@ $TM send-keys -t cm "template w 6" Enter
 check "w 6 in the status line" wait_for " w=6 rate"
 $TM send-keys -t cm "lambda 7" Enter
 check "a bad command says why" wait_for "lambda: lambda must be above 0 and at most 1"
-check "and changes nothing" retry sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'lambda=0.95 '"
+check "and changes nothing" retry status_has 'lambda=0.95 '
 $TM send-keys -t cm "frobnicate" Enter
 check "an unknown command says so" wait_for "unknown command 'frobnicate'"
 $TM send-keys -t cm "rate 4" Enter
@@ -84,7 +87,7 @@ $TM resize-window -t cm -x 120 -y 40 2>/dev/null || $TM resize-pane -t cm -x 120
 check "resize: the prompt is on the last line (40)" \
     retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon>'"
 check "resize: the screen is redrawn at 120 columns" \
-    sh -c "$TM capture-pane -p -t cm | head -1 | grep -q 'rate 4'"
+    status_has 'rate 4'
 check "resize: the panels fill the width" \
     retry sh -c "$TM capture-pane -p -t cm | grep 'dP per cylinder' | awk '{ exit !(index(\$0, \"dP per\") > 60) }'"
 $TM send-keys -t cm "quit" Enter
@@ -127,8 +130,7 @@ $TM send-keys -t cm "step 3" Enter
 check "step 3: three cycles on, paused again" wait_for " PAUSED cycle $((n + 3)) "
 $TM send-keys -t cm "resume" Enter
 check "resume: PLAYING again" wait_for " PLAYING cycle "
-check "resume: the cycles go on" retry sh -c "[ \"\$($TM capture-pane -p -t cm | head -1 |
-    sed -n 's/.* cycle \([0-9][0-9]*\) .*/\1/p')\" -gt $((n + 3)) ]"
+check "resume: the cycles go on" retry cycle_past $((n + 3))
 $TM send-keys -t cm "quit" Enter
 
 # NO_COLOR: the state still reads from the characters

@@ -22,15 +22,6 @@ static void pressures(const cm_engine *e, double *p, int np)
         }
 }
 
-/* The rigid model's tooth speeds w as a flywheel on a crank of first mode f1 [Hz] reads
- * them, to order 25 (nothing to speak of above it for these pulses). */
-static void to_flywheel(const cm_engine *e, double f1, double *w)
-{
-    cm_deriv *d = cm_deriv_alloc(e, 25);
-    CHECK(d && cm_deriv_flywheel_teeth(d, w, f1) == 0, "drive line for %g Hz", f1);
-    cm_deriv_free(d);
-}
-
 /* noise-free recording of a known engine: J_E = 4.5, Delta T = 300 sin(theta + 40 deg);
  * f1 > 0: read on the flywheel of a crank of that first mode [Hz]; analysed with the
  * engine file's crank_mode_Hz = fa */
@@ -47,14 +38,14 @@ static void recovery2(const cm_engine *e0, double f1, double fa, int est, int fo
     pressures(e, p, np);
     cm_gas_torque_table(e, p, (size_t)np, tq);
     cm_fwd *f = cm_fwd_alloc(e);
-    const double je = 4.5, th = 300, gam = 40 * M_PI / 180;
+    const double je = 4.5, th = 300, gam = 40 * M_PI / 180, omega0 = 125.66; /* 1200 rpm */
     cm_fwd_params truth = {je, e->b, th * cos(gam), th * sin(gam)};
     cm_fwd_result fr;
     CHECK(cm_fwd_set_torque_table(f, tq, (size_t)np) == 0 &&
-              cm_fwd_periodic(f, &truth, 125.66, w, &fr) == 0,
+              cm_fwd_periodic(f, &truth, omega0, w, &fr) == 0,
           "%s: forward model", name);
-    if (f1 > 0)
-        to_flywheel(e, f1, w);
+    if (f1 > 0) /* read at the flywheel, to the highest order one spring holds for */
+        CHECK(cm_flywheel_teeth(e, f1, omega0, w) == 0, "%s: read at the flywheel", name);
     cm_analysis *a = cm_analysis_alloc(e);
     cm_settings s = *cm_analysis_settings(a);
     s.ident.estimator = est;
