@@ -4,9 +4,12 @@ ACLOCAL_AMFLAGS = -I m4
 AM_CPPFLAGS = -I$(top_srcdir)/src -DCM_PKGDATADIR='"$(pkgdatadir)"'
 AM_CFLAGS = $(WARN_CFLAGS) $(GSL_CFLAGS) $(INIH_CFLAGS)
 
-# --- the engine library and the readers/writers (no curses, no readline) -------------------
-noinst_LIBRARIES = src/libcrankmon.a
-src_libcrankmon_a_SOURCES = \
+# --- two layers, kept apart by the build (tests/layers.sh) ---------------------------------
+# The maths library: geometry, model, identification, reconstruction, calibration, decision,
+# wheel. It reads no file and prints nothing: it links without the I/O library below
+# (tests/test_calib links it alone; tests/layers.sh checks its undefined symbols).
+noinst_LIBRARIES = src/libcmmath.a
+src_libcmmath_a_SOURCES = \
 	src/lib/engine.c src/lib/engine.h \
 	src/lib/geometry.c src/lib/geometry.h \
 	src/lib/model.c src/lib/model.h \
@@ -15,8 +18,14 @@ src_libcrankmon_a_SOURCES = \
 	src/lib/deriv.c src/lib/deriv.h \
 	src/lib/ident.c src/lib/ident.h \
 	src/lib/recon.c src/lib/recon.h \
+	src/lib/calib.c src/lib/calib.h \
 	src/lib/fdi.c src/lib/fdi.h \
-	src/lib/wheel.c src/lib/wheel.h \
+	src/lib/wheel.c src/lib/wheel.h
+LIBMATH = src/libcmmath.a $(GSL_LIBS) -lm
+
+# The I/O library: the readers and writers (no curses, no readline), over the maths.
+noinst_LIBRARIES += src/libcmio.a
+src_libcmio_a_SOURCES = \
 	src/io/diag.c src/io/diag.h \
 	src/io/lines.c src/io/lines.h \
 	src/io/csv.c src/io/csv.h \
@@ -25,7 +34,7 @@ src_libcrankmon_a_SOURCES = \
 	src/io/results.c src/io/results.h \
 	src/io/statefile.c src/io/statefile.h
 
-LIBCM = src/libcrankmon.a $(GSL_LIBS) $(INIH_LIBS) -lm
+LIBCM = src/libcmio.a src/libcmmath.a $(GSL_LIBS) $(INIH_LIBS) -lm
 
 # --- what batch mode and the console share: session, commands, report, calibration ---------
 noinst_LIBRARIES += src/libcmconsole.a
@@ -96,7 +105,7 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
 
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
-	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel
+	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel tests/test_calib
 FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands
 check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest $(FUZZ_DRIVERS)
 tests_fuzz_fuzz_recording_SOURCES = tests/fuzz/fuzz_recording.c tests/fuzz/fuzz.h
@@ -119,6 +128,8 @@ tests_test_recon_SOURCES = tests/test_recon.c tests/check.h
 tests_test_recon_LDADD = $(LIBCM)
 tests_test_wheel_SOURCES = tests/test_wheel.c tests/check.h
 tests_test_wheel_LDADD = $(LIBCM)
+tests_test_calib_SOURCES = tests/test_calib.c tests/check.h
+tests_test_calib_LDADD = $(LIBMATH)
 tests_test_csv_SOURCES = tests/test_csv.c tests/check.h
 tests_test_csv_LDADD = $(LIBCM)
 tests_bench_ingest_SOURCES = tests/bench_ingest.c
@@ -127,7 +138,7 @@ tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
 SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/console.sh tests/follow.sh \
-	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh
+	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

@@ -35,7 +35,9 @@ static inline int check_summary(const char *name)
     return check_failed ? 1 : 0;
 }
 
-/* The engine file shipped in share/engines, read from the source tree. */
+/* The engine file shipped in share/engines, read from the source tree. A test of the maths
+ * library alone defines CHECK_MATHS_ONLY: it must link without the I/O library. */
+#ifndef CHECK_MATHS_ONLY
 #include "io/engine_ini.h"
 static inline void check_load_engine(const char *name, cm_engine *e)
 {
@@ -47,5 +49,6 @@ static inline void check_load_engine(const char *name, cm_engine *e)
         exit(99);
     }
 }
+#endif
 
 #endif

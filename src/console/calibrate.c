@@ -1,80 +1,39 @@
-/* calibrate.c — learn the drive-line calibration from a commissioning run with pressures:
- * for each harmonic of the cycle, the complex gain from the pressures' torque to the torque
- * from speed (least squares over the windows), and the pressure template fitted to the
- * measured pressures. A speed-only run then divides each harmonic of its torque by the
- * gain before the template fit. And the IMEP gain: the symmetric template (5.5) holds less
- * work than a diesel's pressure trace, whose expansion side is fuller than its compression
- * side; the run measures the ratio of the measured IMEP to the calibrated template's. */
+/* calibrate.c — the command `calibrate save`: run the commissioning recording through the
+ * analysis, learn the drive-line calibration and the IMEP gain from it (lib/calib.c: the
+ * least squares), fit the pressure template to the measured pressures, save, and say what
+ * it changes on the same recording. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "console/commands.h"
 #include "io/diag.h"
-#include "lib/geometry.h"
+#include "lib/calib.h"
 
 struct learn {
     const cm_engine *e;
     cm_analysis *an;
-    double nre[CM_CAL_MAXH + 1], nim[CM_CAL_MAXH + 1], den[CM_CAL_MAXH + 1];
-    int m;
-    double *psum;
-    long nw, nrec;
-    double rpm, load, tp, pr;
-    double imep_meas, imep_tpl; /* sums over windows and cylinders [Pa] */
+    cm_calib_learn *L;
 };
 
 static int learn_window(void *ctx, int which, const cm_result *r, const cm_cycle *last)
 {
     (void)which;
     (void)last;
-    struct learn *L = ctx;
-    if (r->estimator < 0 || !r->recon_ok)
-        return 0;
-    double sre[CM_CAL_MAXH + 1], sim[CM_CAL_MAXH + 1], pre[CM_CAL_MAXH + 1], pim[CM_CAL_MAXH + 1];
-    int m = cm_recon_harmonics(cm_analysis_recon(L->an), sre, sim, pre, pim);
-    if (m == 0)
-        return 0;
-    L->m = m;
-    for (int h = 1; h <= m; h++) {
-        /* S conj(P) and |P|^2 */
-        L->nre[h] += sre[h] * pre[h] + sim[h] * pim[h];
-        L->nim[h] += sim[h] * pre[h] - sre[h] * pim[h];
-        L->den[h] += pre[h] * pre[h] + pim[h] * pim[h];
-    }
-    size_t pn = (size_t)cm_engine_cycle_points(L->e) * (size_t)L->e->ncyl;
-    const double *p = cm_analysis_window_pressure(L->an);
-    for (size_t j = 0; j < pn; j++)
-        L->psum[j] += p[j];
-    int np = cm_engine_cycle_points(L->e);
-    double vd = cm_engine_swept_volume(L->e);
-    for (int i = 0; i < L->e->ncyl; i++) {
-        L->imep_meas += cm_cylinder_work(L->e, i, p + (size_t)i * np, np) / vd;
-        L->imep_tpl += r->imep[i];
-    }
-    L->nw++;
-    L->rpm += r->rpm;
-    if (isfinite(r->load_Nm)) {
-        L->load += r->load_Nm;
-        L->nrec++;
-    }
-    L->tp += r->tp_rsr;
-    L->pr += r->p_rsr;
+    struct learn *w = ctx;
+    cm_calib_learn_window(w->L, w->e, w->an, r);
     return 0;
 }
 
 int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
 {
     const cm_engine *e = &s->engine;
-    struct learn L;
-    memset(&L, 0, sizeof L);
-    L.e = e;
-    size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
-    L.psum = calloc(pn, sizeof *L.psum);
+    cm_calib_learn L, A;
+    int okL = cm_calib_learn_init(&L, e) == 0, okA = cm_calib_learn_init(&A, e) == 0;
     cm_analysis *an = cm_analysis_alloc(e);
     int status = -1;
     cm_rec_counts k;
-    if (!L.psum || !an) {
+    if (!okL || !okA || !an) {
         cm_diag(where, line, "calibrate: out of memory");
         goto out;
     }
@@ -86,80 +45,33 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
         cm_diag(where, line, "calibrate: cannot set up the analysis");
         goto out;
     }
-    L.an = an;
-    if (cm_session_run(&base, &an, 1, learn_window, &L, &k)) {
+    struct learn wl = {e, an, &L};
+    if (cm_session_run(&base, &an, 1, learn_window, &wl, &k)) {
         cm_diag(where, line, "calibrate: the recording could not be read through");
         goto out;
     }
-    if (L.nw == 0) {
-        cm_diag(where, line, "calibrate: no window with pressures: a calibration needs them");
-        goto out;
-    }
     cm_calib cal;
-    memset(&cal, 0, sizeof cal);
-    cal.m = L.m;
-    /* A gain can be measured only where the pressures put torque: harmonics with at least
-     * 3 % of the largest one's (on a healthy six, the multiples of the bank and firing
-     * frequencies). The others take the gain interpolated between their measured
-     * neighbours, the drive line's response being smooth in frequency; below the first
-     * measured one and above the last, its value. */
-    double pmaxh = 0;
-    int measured[CM_CAL_MAXH + 1], nmeas = 0;
-    for (int h = 1; h <= L.m; h++)
-        pmaxh = fmax(pmaxh, L.den[h]);
-    for (int h = 1; h <= L.m; h++) {
-        measured[h] = L.den[h] >= 0.03 * 0.03 * pmaxh && L.den[h] > 0;
-        if (measured[h]) {
-            cal.re[h] = L.nre[h] / L.den[h];
-            cal.im[h] = L.nim[h] / L.den[h];
-            nmeas++;
-        }
-    }
-    if (nmeas == 0) {
-        cm_diag(where, line, "calibrate: no torque in the pressures");
+    int nmeas;
+    const char *why;
+    if (cm_calib_gains(&L, &cal, &nmeas, &why)) {
+        cm_diag(where, line, "calibrate: %s", why);
         goto out;
     }
-    for (int h = 1; h <= L.m; h++) {
-        if (measured[h])
-            continue;
-        int lo = h - 1, hi = h + 1;
-        while (lo >= 1 && !measured[lo])
-            lo--;
-        while (hi <= L.m && !measured[hi])
-            hi++;
-        if (lo < 1)
-            lo = hi;
-        if (hi > L.m)
-            hi = lo;
-        double f = hi == lo ? 0 : (double)(h - lo) / (hi - lo);
-        cal.re[h] = (1 - f) * cal.re[lo] + f * cal.re[hi];
-        cal.im[h] = (1 - f) * cal.im[lo] + f * cal.im[hi];
-    }
-    cal.rpm = L.rpm / L.nw;
-    cal.load_Nm = L.nrec ? L.load / L.nrec : NAN;
-    cal.windows = L.nw;
-    for (size_t j = 0; j < pn; j++)
-        L.psum[j] /= L.nw;
+    cm_calib_mean_pressure(&L, L.psum);
     cm_settings ns = s->settings;
     double fit = cm_tpl_fit(e, L.psum, &ns.tpl);
-    const char *why;
     if (!isfinite(fit) || cm_settings_check(e, &ns, &why)) {
         cm_diag(where, line, "calibrate: the template does not fit the measured pressures");
         goto out;
     }
     /* what it changes, on the same recording */
-    struct learn A;
-    memset(&A, 0, sizeof A);
-    A.e = e;
-    A.an = an;
-    A.psum = L.psum; /* the template is fitted already: free to be summed into */
     cm_session after = base;
     after.settings = ns;
     after.calib = cal;
-    if (cm_session_prepare(&after, an) || cm_session_run(&after, &an, 1, learn_window, &A, &k))
+    struct learn wa = {e, an, &A};
+    if (cm_session_prepare(&after, an) || cm_session_run(&after, &an, 1, learn_window, &wa, &k))
         A.nw = 0;
-    if (A.nw && A.imep_tpl > 0 && A.imep_meas > 0)
-        cal.imep_gain = A.imep_meas / A.imep_tpl;
+    cal.imep_gain = cm_calib_imep_gain(&A);
     if (cm_calib_save(path, s->engine_name, &cal, &ns.tpl))
         goto out;
     s->calib = cal;
@@ -191,7 +103,8 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
     status = 0;
 out:
     cm_analysis_free(an);
-    free(L.psum);
+    cm_calib_learn_free(&L);
+    cm_calib_learn_free(&A);
     return status;
 }
 
