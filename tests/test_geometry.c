@@ -87,5 +87,36 @@ int main(void)
         }
         free(pr);
     }
+    /* the shared tables: midpoints half a pitch after each tooth edge, J - J_E and K at them
+     * and on the pressure grid as cm_inertia_at gives them */
+    int nt = cm_engine_cycle_teeth(&e), np = cm_engine_cycle_points(&e);
+    double *tm = malloc((size_t)nt * sizeof *tm), *tj = malloc((size_t)nt * sizeof *tj),
+           *tk = malloc((size_t)nt * sizeof *tk), *ga = malloc((size_t)np * sizeof *ga),
+           *gj = malloc((size_t)np * sizeof *gj), *gk = malloc((size_t)np * sizeof *gk);
+    cm_tooth_midpoints(&e, nt, tm);
+    cm_inertia_table(&e, nt, tm, tj, tk);
+    cm_inertia_grid(&e, np, ga, gj, gk);
+    double pitch = 2 * M_PI / e.teeth, wt = 0, wg = 0;
+    for (int k = 0; k < nt; k++) {
+        wt = fmax(wt, fabs(tm[k] - (e.tooth0 + (k + 0.5) * pitch)));
+        double J, K;
+        cm_inertia_at(&e, e.je, tm[k], &J, &K);
+        wt = fmax(wt, fmax(fabs(tj[k] - (J - e.je)), fabs(tk[k] - K)));
+    }
+    for (int j = 0; j < np; j++) {
+        double J, K;
+        cm_inertia_at(&e, e.je, j * e.pstep, &J, &K);
+        wg = fmax(wg,
+                  fmax(fabs(ga[j] - j * e.pstep), fmax(fabs(gj[j] - (J - e.je)), fabs(gk[j] - K))));
+    }
+    CHECK(wt <= 1e-12, "tooth-midpoint tables: off by %.3g > 1e-12", wt);
+    CHECK(wg <= 1e-12, "pressure-grid tables: off by %.3g > 1e-12", wg);
+    CHECK_NEAR(tm[1] - tm[0], pitch, 1e-14, "midpoints one pitch apart [rad]");
+    free(tm);
+    free(tj);
+    free(tk);
+    free(ga);
+    free(gj);
+    free(gk);
     return check_summary("test_geometry");
 }

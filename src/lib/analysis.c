@@ -121,10 +121,8 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
         cm_analysis_free(a);
         return NULL;
     }
-    for (size_t j = 0; j < np; j++)
-        cm_inertia_at(e, 0.0, (double)j * e->pstep, &a->gJ[j], &a->gK[j]);
-    for (size_t k = 0; k < nt; k++)
-        a->tmid[k] = e->tooth0 + (k + 0.5) * 2 * M_PI / e->teeth;
+    cm_inertia_grid(e, a->np, NULL, a->gJ, a->gK);
+    cm_tooth_midpoints(e, a->nteeth, a->tmid);
     cm_ident_set(a->id, &a->s.ident);
     cm_analysis_reset(a);
     return a;

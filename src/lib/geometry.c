@@ -67,6 +67,28 @@ void cm_inertia_at(const cm_engine *e, double je, double theta, double *J, doubl
         *K = m * k.c12 - e->jcr * k.c34;
 }
 
+void cm_tooth_midpoints(const cm_engine *e, int n, double *tmid)
+{
+    for (int k = 0; k < n; k++)
+        tmid[k] = e->tooth0 + (k + 0.5) * 2 * M_PI / e->teeth;
+}
+
+void cm_inertia_table(const cm_engine *e, int n, const double *theta, double *gJ, double *gK)
+{
+    for (int k = 0; k < n; k++)
+        cm_inertia_at(e, 0.0, theta[k], &gJ[k], &gK[k]);
+}
+
+void cm_inertia_grid(const cm_engine *e, int n, double *theta, double *gJ, double *gK)
+{
+    for (int j = 0; j < n; j++) {
+        double th = (double)j * e->pstep;
+        if (theta)
+            theta[j] = th;
+        cm_inertia_at(e, 0.0, th, &gJ[j], &gK[j]);
+    }
+}
+
 double cm_gas_torque_at(const cm_engine *e, double theta, const double *p)
 {
     double lambda = e->r / e->l, t = 0.0;

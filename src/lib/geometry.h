@@ -25,6 +25,14 @@ cm_coef cm_coef_at(const cm_engine *e, double theta);
  * engine inertia je [kg m^2] that may differ from e->je (identification). */
 void cm_inertia_at(const cm_engine *e, double je, double theta, double *J, double *K);
 
+/* The tables every stage reads, built by one code: the tooth-interval midpoints of a cycle,
+ * tmid[k] = tooth0 + (k + 1/2) 2 pi / Z [rad], k < n; J(theta) - J_E and K(theta) at the n
+ * angles theta[k]; and on the pressure grid, theta_j = j pstep, j < n (theta, if not NULL,
+ * receives the angles). */
+void cm_tooth_midpoints(const cm_engine *e, int n, double *tmid);
+void cm_inertia_table(const cm_engine *e, int n, const double *theta, double *gJ, double *gK);
+void cm_inertia_grid(const cm_engine *e, int n, double *theta, double *gJ, double *gK);
+
 /* Gas-pressure torque [N m] at theta from the N gauge pressures p[i] [Pa] at that angle. */
 double cm_gas_torque_at(const cm_engine *e, double theta, const double *p);
 /* Indicated work of cylinder i over a cycle [J]: the integral of p dV, from its pressure

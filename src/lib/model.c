@@ -133,10 +133,7 @@ cm_fwd *cm_fwd_alloc(const cm_engine *e)
         cm_fwd_free(f);
         return NULL;
     }
-    for (size_t j = 0; j <= f->np; j++) {
-        f->ta[j] = (double)j * e->pstep;
-        cm_inertia_at(e, 0.0, f->ta[j], &f->gj[j], &f->gk[j]);
-    }
+    cm_inertia_grid(e, (int)f->np + 1, f->ta, f->gj, f->gk);
     f->ta[f->np] = cm_engine_cycle_angle(e);
     f->gj[f->np] = f->gj[0];
     f->gk[f->np] = f->gk[0];

@@ -81,10 +81,8 @@ cm_recon *cm_recon_alloc(const cm_engine *e)
         cm_recon_free(r);
         return NULL;
     }
-    for (size_t k = 0; k < nt; k++) {
-        r->tmid[k] = e->tooth0 + (k + 0.5) * 2 * M_PI / e->teeth;
-        cm_inertia_at(e, 0.0, r->tmid[k], &r->gJ[k], &r->gK[k]);
-    }
+    cm_tooth_midpoints(e, r->nt, r->tmid);
+    cm_inertia_table(e, r->nt, r->tmid, r->gJ, r->gK);
     return r;
 }
 
