@@ -105,7 +105,7 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
 
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
-	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel tests/test_calib
+	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel tests/test_calib tests/test_fdi
 FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands
 check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest $(FUZZ_DRIVERS)
 tests_fuzz_fuzz_recording_SOURCES = tests/fuzz/fuzz_recording.c tests/fuzz/fuzz.h
@@ -130,6 +130,8 @@ tests_test_wheel_SOURCES = tests/test_wheel.c tests/check.h
 tests_test_wheel_LDADD = $(LIBCM)
 tests_test_calib_SOURCES = tests/test_calib.c tests/check.h
 tests_test_calib_LDADD = $(LIBMATH)
+tests_test_fdi_SOURCES = tests/test_fdi.c tests/check.h
+tests_test_fdi_LDADD = $(LIBMATH)
 tests_test_csv_SOURCES = tests/test_csv.c tests/check.h
 tests_test_csv_LDADD = $(LIBCM)
 tests_bench_ingest_SOURCES = tests/bench_ingest.c

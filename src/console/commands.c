@@ -202,8 +202,7 @@ static void show_faults(cm_session *s)
     cm_say(s, "threshold  faulty below mu - %g s, s = sqrt(sd^2 + %g^2)", s->settings.k, b->floor);
     for (int i = 0; i < b->n; i++)
         cm_say(s, "  %d %-4s   mu %.4f  sd %.4f  limit %.4f", i + 1, s->engine.label[i], b->mu[i],
-               b->sd[i],
-               b->mu[i] - s->settings.k * sqrt(b->sd[i] * b->sd[i] + b->floor * b->floor));
+               b->sd[i], cm_fdi_limit(b, s->settings.k, i));
 }
 
 static int c_show(struct ctx *c, int argc, char **argv)

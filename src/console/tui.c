@@ -193,8 +193,7 @@ static void take_result(struct tui *t, const cm_result *r)
             v->dp[i] = r->dp[i];
             v->z[i] = r->z[i];
             /* the limit in dP: baseline mean - k s, scaled back by the window's median */
-            double sd = sqrt(b->sd[i] * b->sd[i] + b->floor * b->floor);
-            v->limit[i] = (b->mu[i] - t->s->settings.k * sd) * r->dp[i] / q[i];
+            v->limit[i] = cm_fdi_limit(b, t->s->settings.k, i) * r->dp[i] / q[i];
         }
         v->fault = r->fault;
         v->learning = b->learn_left > 0;

@@ -32,6 +32,16 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+double cm_fdi_spread(const cm_baseline *b, int i)
+{
+    return sqrt(b->sd[i] * b->sd[i] + b->floor * b->floor);
+}
+
+double cm_fdi_limit(const cm_baseline *b, double k, int i)
+{
+    return b->mu[i] - k * cm_fdi_spread(b, i);
+}
+
 void cm_fdi_relative(const double *dp, int n, double *q)
 {
     double s[CM_MAX_CYL];
@@ -74,7 +84,7 @@ int cm_fdi_decide(const cm_baseline *b, double k, const double *dp, double *z)
     int fault = 0;
     double worst = 0;
     for (int i = 0; i < b->n; i++) {
-        double sd = sqrt(b->sd[i] * b->sd[i] + b->floor * b->floor);
+        double sd = cm_fdi_spread(b, i);
         zz[i] = sd > 0 ? (q[i] - b->mu[i]) / sd : (q[i] < b->mu[i] ? -INFINITY : 0);
         if (z)
             z[i] = zz[i];

@@ -34,6 +34,11 @@ void cm_baseline_learn(cm_baseline *b, long n);
 /* Feed one window's dP (during learning); returns 1 when learning just finished. */
 int cm_baseline_feed(cm_baseline *b, const double *dp, double rpm);
 
+/* The spread cylinder i is judged by, s_i = sqrt(sd_i^2 + floor^2), and its fault limit
+ * in relative pressure, mu_i - k s_i: a cylinder is faulty when q_i is below it. */
+double cm_fdi_spread(const cm_baseline *b, int i);
+double cm_fdi_limit(const cm_baseline *b, double k, int i);
+
 /* Relative pressures q[n] of one window. */
 void cm_fdi_relative(const double *dp, int n, double *q);
 /* The decision: 0 healthy, else the firing index (1-based) of the faulty cylinder; z[i]
