@@ -23,6 +23,18 @@ run_cm -b -c "estimator kalman" "$T/m"
 expect_err "estimator: 'kalman' is not sls, ge or lsef" "bad estimator"
 run_cm -b -c "orders 59" "$T/m"
 expect_err "orders: the derivative's cut-off must be above 0 and below half the teeth" "orders"
+# every command reads its numbers one way: a number, and a whole one in range where asked
+for c in "average 2.5|average: 2.5 is not a whole number of cycles from 1 to 100000" \
+    "average 0|average: 0 is not a whole number" "average x|average: 'x' is not a number" \
+    "baseline learn 1|baseline learn: 1 is not a whole number of windows from 2" \
+    "baseline learn 3e|baseline learn: '3e' is not a number" \
+    "step 0.5|step: 0.5 is not a whole number of cycles from 1" "step inf|step: 'inf' is not a number" \
+    "seek 1.5|seek: 1.5 is not a cycle number" "seek 1e10|seek: 1e10 is not a cycle number" \
+    "rate -1|rate: -1 is not from 0 to 1000000" "lambda nan|lambda: 'nan' is not a number"; do
+    run_cm -b -c "${c%%|*}" "$T/m"
+    expect_status 65 "${c%%|*}"
+    expect_err "-c: ${c#*|}" "${c%%|*}"
+done
 printf '# a command file\n\nestimator lsef bounded   # the thesis form\nlambda 0.99\ngain two\nquit\n' >"$T/cmds"
 run_cm -b -x "$T/cmds" "$T/m"
 expect_status 65 "command file with a bad line"

@@ -54,6 +54,19 @@ static int number(struct ctx *c, const char *cmd, const char *w, double *v)
     return 0;
 }
 
+/* A whole number from lo to hi, or say "CMD: W is not WHAT". */
+static int whole(struct ctx *c, const char *cmd, const char *w, double lo, double hi,
+                 const char *what, long *n)
+{
+    double v;
+    if (number(c, cmd, w, &v))
+        return -1;
+    if (v != floor(v) || v < lo || v > hi)
+        return fail(c, "%s: %s is not %s", cmd, w, what);
+    *n = (long)v;
+    return 0;
+}
+
 /* Replace the session's settings by ns if they fit the engine. */
 static int apply(struct ctx *c, const char *cmd, const cm_settings *ns)
 {
@@ -115,11 +128,10 @@ static int c_gain(struct ctx *c, int argc, char **argv)
 static int c_average(struct ctx *c, int argc, char **argv)
 {
     cm_settings ns = c->s->settings;
-    double v;
-    if (want(c, argc, 1, 1, "average N (cycles per window)") || number(c, "average", argv[1], &v))
+    long v;
+    if (want(c, argc, 1, 1, "average N (cycles per window)") ||
+        whole(c, "average", argv[1], 1, 100000, "a whole number of cycles from 1 to 100000", &v))
         return -1;
-    if (v != floor(v) || v < 1 || v > 100000)
-        return fail(c, "average: %s is not a whole number of cycles from 1 to 100000", argv[1]);
     ns.average = (int)v;
     return apply(c, "average", &ns);
 }
@@ -253,12 +265,10 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
     if (argc < 2)
         return fail(c, "usage: %s", usage);
     if (strcmp(argv[1], "learn") == 0) {
-        double v;
-        if (want(c, argc, 2, 2, usage) || number(c, "baseline learn", argv[2], &v))
+        if (want(c, argc, 2, 2, usage) ||
+            whole(c, "baseline learn", argv[2], 2, 1e6, "a whole number of windows from 2",
+                  &s->learn_pending))
             return -1;
-        if (v != floor(v) || v < 2 || v > 1e6)
-            return fail(c, "baseline learn: %s is not a whole number of windows from 2", argv[2]);
-        s->learn_pending = (long)v;
         cm_note(s, "baseline: learning from the next %ld windows", s->learn_pending);
         return 0;
     }
@@ -420,12 +430,11 @@ static int c_pause(struct ctx *c, int argc, char **argv)
 
 static int c_step(struct ctx *c, int argc, char **argv)
 {
-    double v = 1;
-    if (want(c, argc, 0, 1, "step [N]") || (argc == 2 && number(c, "step", argv[1], &v)))
+    long v = 1;
+    if (want(c, argc, 0, 1, "step [N]") ||
+        (argc == 2 && whole(c, "step", argv[1], 1, 1e9, "a whole number of cycles from 1", &v)))
         return -1;
-    if (v != floor(v) || v < 1 || v > 1e9)
-        return fail(c, "step: %s is not a whole number of cycles from 1", argv[1]);
-    c->s->step_req = (long)v;
+    c->s->step_req = v;
     c->s->pause_req = 1;
     return 0;
 }
@@ -444,14 +453,13 @@ static int c_rate(struct ctx *c, int argc, char **argv)
 
 static int c_seek(struct ctx *c, int argc, char **argv)
 {
-    double v;
-    if (want(c, argc, 1, 1, "seek CYCLE") || number(c, "seek", argv[1], &v))
+    long v;
+    if (want(c, argc, 1, 1, "seek CYCLE") ||
+        whole(c, "seek", argv[1], -2147483647.0, 2147483647.0, "a cycle number", &v))
         return -1;
-    if (v != floor(v) || fabs(v) > 2147483647.0)
-        return fail(c, "seek: %s is not a cycle number", argv[1]);
     if (c->s->follow || strcmp(c->s->recpath, "-") == 0)
         return fail(c, "seek: a live recording cannot be replayed");
-    c->s->seek = (long)v;
+    c->s->seek = v;
     c->s->seek_req = 1;
     return 0;
 }
