@@ -163,6 +163,34 @@ static void ge_convergence(const cm_engine *e)
     cm_ident_free(id);
 }
 
+/* a change of form is another regression (its own scale and starting point): the estimator
+ * starts again, and its next cycle is that of a fresh one */
+static void form_change(const cm_engine *e)
+{
+    enum { N = 118 };
+    double theta[N], x[N], y[N];
+    cm_ident *id = cm_ident_alloc(e, N), *fresh = cm_ident_alloc(e, N);
+    cm_ident_settings s = *cm_ident_get(id);
+    s.estimator = CM_EST_GE;
+    s.form = CM_FORM_TORQUE;
+    cm_ident_set(id, &s);
+    rows(N, 5.0, theta, x, y);
+    cm_ident_result r, rf;
+    for (int c = 0; c < 20; c++)
+        cm_ident_cycle(id, theta, x, y, &r);
+    s.form = CM_FORM_ENERGY;
+    cm_ident_set(id, &s);
+    cm_ident_set(fresh, &s);
+    rows(N, 4.2, theta, x, y);
+    cm_ident_cycle(id, theta, x, y, &r);
+    cm_ident_cycle(fresh, theta, x, y, &rf);
+    CHECK(r.ok && rf.ok, "ge after a change of form: estimates");
+    CHECK_NEAR(r.je, rf.je, 1e-12 * rf.je, "ge after torque -> energy form: J_E as a fresh start");
+    CHECK_NEAR(r.th, rf.th, 1e-9, "ge after torque -> energy form: T_h as a fresh start [N m]");
+    cm_ident_free(id);
+    cm_ident_free(fresh);
+}
+
 static void ill_posed(const cm_engine *e)
 {
     enum { N = 118 };
@@ -210,5 +238,6 @@ int main(void)
     lsef_memory(&e);
     ge_convergence(&e);
     ill_posed(&e);
+    form_change(&e);
     return check_summary("test_ident");
 }

@@ -103,10 +103,11 @@ void cm_ident_reset(cm_ident *id)
 
 void cm_ident_set(cm_ident *id, const cm_ident_settings *s)
 {
-    int bounded_changed = s->lsef_bounded != id->s.lsef_bounded || s->form != id->s.form;
+    int form_changed = s->form != id->s.form;
+    int bounded_changed = s->lsef_bounded != id->s.lsef_bounded || form_changed;
     int window_changed = s->window != id->s.window;
     id->s = *s;
-    if (s->form != id->s.form)
+    if (form_changed)
         id->started = 0; /* another regression: its own scale and starting point */
     if (bounded_changed)
         lsef_init(id);
