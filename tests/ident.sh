@@ -108,7 +108,17 @@ expect_err "cycle 0: no reconstruction: the analysis band reaches the crank's fi
 check "crank mode in the band: no J_E printed" test -z "$(col "$T/f150.csv" JE_kgm2 1)"
 # a healthy engine raises no identification flag
 run_cm -b -o "$T/h.csv" "$T/h"
-check "healthy: no ident_flag" test "$(awk -F, 'NR > 1 && $NF == 1' "$T/h.csv" | wc -l)" -eq 0
+# (the column by its name: the last one is fault_label)
+flagged() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "ident_flag") c = i }
+    NR > 1 && c && $c == 1' "$1" | wc -l; }
+check "healthy: rows to judge" test "$(rows "$T/h.csv")" -gt 0
+check "healthy: no ident_flag" test "$(flagged "$T/h.csv")" -eq 0
+# and an engine file whose J_E is 20 % off the engine's raises it in every window but the
+# first (an on-line estimator's first window is unknown: -1)
+sed 's/^inertia_kgm2 = .*/inertia_kgm2 = 4.8/' "$ENGINE" >"$T/je20.ini"
+run_cm -b -e "$T/je20.ini" -o "$T/je20.csv" "$T/h"
+check "J_E 20 % off: ident_flag in $(flagged "$T/je20.csv") of $(rows "$T/je20.csv") windows, want all but one" \
+    test "$(flagged "$T/je20.csv")" -eq "$(($(rows "$T/je20.csv") - 1))"
 # without pressures the report has no identification, only the reconstruction
 rm "$T/h/pressure.csv"
 run_cm -b -c report "$T/h"
