@@ -204,7 +204,7 @@ int main(int argc, char **argv)
         if (cm_calib_load(calfile, &s.engine, s.engine_name, &s.calib, &ns.tpl))
             return access(calfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
         if (cm_settings_check(&s.engine, &ns, &why)) {
-            cm_diag(calfile, 0, "%s", why);
+            cm_diag(calfile, 0, "template: %s", why);
             return EX_DATAERR;
         }
         s.settings = ns;

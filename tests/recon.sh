@@ -156,5 +156,10 @@ check "without the IMEP gain the template's IMEP is lower" \
     'BEGIN { exit !(a > 0 && a < 0.9 * b) }'
 run_cm -b -c "template w -1" "$T/sp"
 expect_status 65 "template w -1"
-expect_err "template: template: w in (0, 100]" "template w -1"
+expect_err "template: w in (0, 100]" "template w -1"
+if grep -qF "template: template:" "$T/err"; then bad "template w -1: said twice: $(cat "$T/err")"; else ok; fi
+run_cm -b -c "threshold 0" "$T/sp"
+expect_status 65 "threshold 0"
+expect_err "threshold: k must be above 0" "threshold 0"
+if grep -qF "threshold: threshold:" "$T/err"; then bad "threshold 0: said twice: $(cat "$T/err")"; else ok; fi
 summary

@@ -72,9 +72,9 @@ int cm_settings_check(const cm_engine *e, const cm_settings *s, const char **why
         *why = "the template fit needs more orders than cylinders / 2 in the analysis band";
     else if (!(s->tpl.w > 0 && s->tpl.w <= 100) || !(s->tpl.pmax > 0 && s->tpl.pmax <= 100e6) ||
              !(s->tpl.p0 >= 0 && s->tpl.p0 < s->tpl.pmax) || !(fabs(s->tpl.peak) <= M_PI / 2))
-        *why = "template: w in (0, 100], 0 < pmax <= 100 MPa, 0 <= p0 < pmax, |peak| <= 90 deg";
+        *why = "w in (0, 100], 0 < pmax <= 100 MPa, 0 <= p0 < pmax, |peak| <= 90 deg";
     else if (!(s->k > 0 && s->k <= 100))
-        *why = "threshold: k must be above 0 and at most 100";
+        *why = "k must be above 0 and at most 100";
     return *why ? -1 : 0;
 }
 
