@@ -2,7 +2,7 @@
 ACLOCAL_AMFLAGS = -I m4
 
 AM_CPPFLAGS = -I$(top_srcdir)/src -DCM_PKGDATADIR='"$(pkgdatadir)"'
-AM_CFLAGS = $(WARN_CFLAGS) $(GSL_CFLAGS) $(INIH_CFLAGS)
+AM_CFLAGS = $(WARN_CFLAGS) $(GSL_CFLAGS) $(INIH_CFLAGS) $(SNDFILE_CFLAGS)
 
 # --- two layers, kept apart by the build (tests/layers.sh) ---------------------------------
 # The maths library: geometry, model, identification, reconstruction, calibration, decision,
@@ -31,10 +31,11 @@ src_libcmio_a_SOURCES = \
 	src/io/csv.c src/io/csv.h \
 	src/io/engine_ini.c src/io/engine_ini.h \
 	src/io/recording.c src/io/recording.h \
+	src/io/pickup.c src/io/pickup.h \
 	src/io/results.c src/io/results.h \
 	src/io/statefile.c src/io/statefile.h
 
-LIBCM = src/libcmio.a src/libcmmath.a $(GSL_LIBS) $(INIH_LIBS) -lm
+LIBCM = src/libcmio.a src/libcmmath.a $(GSL_LIBS) $(INIH_LIBS) $(SNDFILE_LIBS) -lm
 
 # --- what batch mode and the console share: session, commands, report, calibration ---------
 noinst_LIBRARIES += src/libcmconsole.a
@@ -53,7 +54,8 @@ src_crankmon_CFLAGS = $(AM_CFLAGS) $(NCURSESW_CFLAGS) $(READLINE_CFLAGS)
 src_crankmon_LDADD = $(LIBCONSOLE) $(READLINE_LIBS) $(NCURSESW_LIBS)
 src_crankmon_sim_SOURCES = src/sim/crankmon-sim.c \
 	src/sim/cylinder.c src/sim/cylinder.h \
-	src/sim/driveline.c src/sim/driveline.h
+	src/sim/driveline.c src/sim/driveline.h \
+	src/sim/pickup.c src/sim/pickup.h
 src_crankmon_sim_LDADD = $(LIBCM)
 
 # --- data ------------------------------------------------------------------------------------
@@ -107,7 +109,7 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
 	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel tests/test_calib tests/test_fdi
 FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands
-check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest $(FUZZ_DRIVERS)
+check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest tests/pickup_edges $(FUZZ_DRIVERS)
 tests_fuzz_fuzz_recording_SOURCES = tests/fuzz/fuzz_recording.c tests/fuzz/fuzz.h
 tests_fuzz_fuzz_recording_LDADD = $(LIBCM)
 tests_fuzz_fuzz_engine_SOURCES = tests/fuzz/fuzz_engine.c tests/fuzz/fuzz.h
@@ -136,6 +138,8 @@ tests_test_csv_SOURCES = tests/test_csv.c tests/check.h
 tests_test_csv_LDADD = $(LIBCM)
 tests_bench_ingest_SOURCES = tests/bench_ingest.c
 tests_bench_ingest_LDADD = $(LIBCM)
+tests_pickup_edges_SOURCES = tests/pickup_edges.c
+tests_pickup_edges_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
@@ -158,7 +162,7 @@ EXTRA_DIST = $(SH_TESTS) tests/lib.sh README.md .clang-format .ci/run tests/bad 
 FUZZ_SECONDS = 600
 fuzz:
 	$(SHELL) $(srcdir)/tests/fuzz/run-fuzz.sh '$(srcdir)' '$(abs_top_builddir)/fuzz-build' \
-	  $(FUZZ_SECONDS) '$(GSL_CFLAGS) $(INIH_CFLAGS)' '$(GSL_LIBS) $(INIH_LIBS) -lm'
+	  $(FUZZ_SECONDS) '$(GSL_CFLAGS) $(INIH_CFLAGS) $(SNDFILE_CFLAGS)' '$(GSL_LIBS) $(INIH_LIBS) $(SNDFILE_LIBS) -lm'
 .PHONY: fuzz
 
 # --- the whole suite again, built with AddressSanitizer and UBSan (CI runs it) -------------

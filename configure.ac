@@ -17,6 +17,8 @@ PKG_CHECK_MODULES([GSL], [gsl >= 2.5])
 PKG_CHECK_MODULES([NCURSESW], [ncursesw])
 PKG_CHECK_MODULES([READLINE], [readline])
 PKG_CHECK_MODULES([INIH], [inih])
+dnl the pickup-signal source (--pickup) and crankmon-sim --pickup-out
+PKG_CHECK_MODULES([SNDFILE], [sndfile])
 
 dnl GNU readline, not libedit: the console needs the callback interface.
 save_LIBS=$LIBS

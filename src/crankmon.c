@@ -3,6 +3,7 @@
 #include <config.h>
 
 #include <getopt.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,6 +18,7 @@
 #include "console/tui.h"
 #include "io/diag.h"
 #include "io/engine_ini.h"
+#include "io/pickup.h"
 
 #define DEFAULT_ENGINE "ddc-6v92ta"
 #define DEFAULT_RECORDING "healthy"
@@ -31,6 +33,8 @@ static void usage(FILE *fp)
             "RECORDING is a directory holding speed.csv (and pressure.csv from a test cell\n"
             "with pressure transducers), or '-' for speed rows on standard input. Without\n"
             "it, the bundled healthy recording is analysed.\n"
+            "With --pickup the speed comes from a sampled pickup signal instead, and\n"
+            "RECORDING, if given, only gives the pressures.\n"
             "\n"
             "  -e, --engine NAME|FILE    engine description (default %s)\n"
             "  -b, --batch               no screen: analyse, write results, exit\n"
@@ -42,6 +46,14 @@ static void usage(FILE *fp)
             "      --baseline FILE       healthy baseline written by 'baseline save'\n"
             "      --calibration FILE    drive-line calibration written by 'calibrate save'\n"
             "      --wheel FILE          tooth-wheel errors written by 'wheel learn'\n"
+            "      --pickup FILE|-       tooth edges from a pickup signal (WAV, FLAC, ...; '-':\n"
+            "                            standard input, raw with --pickup-rate)\n"
+            "      --pickup-rate HZ      samples per second of raw input (a file says its own)\n"
+            "      --pickup-format F     raw samples: S16_LE, S24_3LE, S32_LE (default), FLOAT_LE\n"
+            "      --pickup-channels N   raw samples: channels per frame (default 1)\n"
+            "      --pickup-ref N        channel of the once-per-revolution reference (default 2\n"
+            "                            on a wheel without missing teeth; 0: none)\n"
+            "      --pickup-cam N        channel of the cam signal of a four-stroke (0: none)\n"
             "  -c, --command CMD         run one command first (repeatable)\n"
             "  -x, --command-file FILE   run the commands in FILE first (repeatable)\n"
             "  -h, --help                show this help and exit\n"
@@ -96,6 +108,12 @@ int main(int argc, char **argv)
                                          {"baseline", required_argument, NULL, 'B'},
                                          {"calibration", required_argument, NULL, 'C'},
                                          {"wheel", required_argument, NULL, 'W'},
+                                         {"pickup", required_argument, NULL, 'P'},
+                                         {"pickup-rate", required_argument, NULL, 'R'},
+                                         {"pickup-format", required_argument, NULL, 'T'},
+                                         {"pickup-channels", required_argument, NULL, 'N'},
+                                         {"pickup-ref", required_argument, NULL, 'G'},
+                                         {"pickup-cam", required_argument, NULL, 'M'},
                                          {"command", required_argument, NULL, 'c'},
                                          {"command-file", required_argument, NULL, 'x'},
                                          {"help", no_argument, NULL, 'h'},
@@ -109,6 +127,8 @@ int main(int argc, char **argv)
     } cmds[MAX_CMDS];
     int ncmds = 0, format = CM_FMT_CSV, batch = 0, follow = 0, c;
     double rate = 1.0;
+    cm_pickup_opts po;
+    cm_pickup_defaults(&po);
 
     gsl_set_error_handler_off(); /* every GSL status is checked where it is returned */
     opterr = 0;
@@ -149,6 +169,38 @@ int main(int argc, char **argv)
         case 'B':
             basefile = optarg;
             break;
+        case 'P':
+            po.path = optarg;
+            break;
+        case 'T':
+            if ((po.format = cm_pickup_format_parse(optarg)) < 0) {
+                fprintf(stderr, "crankmon: --pickup-format: '%s' is not S16_LE, S24_3LE, S32_LE "
+                        "or FLOAT_LE\n", optarg);
+                return EX_USAGE;
+            }
+            break;
+        case 'R':
+        case 'N':
+        case 'G':
+        case 'M': {
+            char *end;
+            double v = strtod(optarg, &end);
+            double hi = c == 'R' ? 1e7 : 64, lo = c == 'R' || c == 'N' ? 1 : 0;
+            if (!*optarg || *end || !(v >= lo && v <= hi) || (c != 'R' && v != floor(v))) {
+                fprintf(stderr, "crankmon: %s: '%s' is not a %s from %g to %g\n",
+                        argv[optind - 1], optarg, c == 'R' ? "number" : "whole number", lo, hi);
+                return EX_USAGE;
+            }
+            if (c == 'R')
+                po.rate = v;
+            else if (c == 'N')
+                po.channels = (int)v;
+            else if (c == 'G')
+                po.ref = (int)v;
+            else
+                po.cam = (int)v;
+            break;
+        }
         case 'C':
             calfile = optarg;
             break;
@@ -186,6 +238,16 @@ int main(int argc, char **argv)
     }
     char defrec[4096];
     const char *recpath = optind < argc ? argv[optind] : NULL;
+    if (po.path) {
+        if (!recpath)
+            recpath = po.path; /* no pressures */
+        else if (strcmp(recpath, "-") == 0 && strcmp(po.path, "-") == 0) {
+            fprintf(stderr, "crankmon: the pickup and the recording cannot both be standard "
+                    "input\n");
+            return EX_USAGE;
+        }
+        cm_pickup_configure(&po);
+    }
     if (!recpath) {
         snprintf(defrec, sizeof defrec, "%s/data/%s", cm_datadir(), DEFAULT_RECORDING);
         recpath = defrec;

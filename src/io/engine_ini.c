@@ -19,7 +19,7 @@
 #define CM_PKGDATADIR "/usr/local/share/crankmon"
 #endif
 
-enum kind { K_STR, K_INT, K_DBL, K_LIST, K_LABELS };
+enum kind { K_STR, K_INT, K_DBL, K_LIST, K_LABELS, K_WHEEL };
 
 struct key {
     const char *section, *name;
@@ -52,6 +52,9 @@ static const struct key keys[] = {
     {"firing", "labels", K_LABELS, OFF(label), 0, 0, 0, 1, 0},
     {"sensors", "teeth", K_INT, OFF(teeth), 1, 10000, 0, 1, 0},
     {"sensors", "tooth0_deg", K_DBL, OFF(tooth0), 0, 360, 0, DEG, 0}, /* 360 excluded below */
+    /* a missing-tooth wheel: "Z-M" (the last M positions before tooth 0) or the positions */
+    {"sensors", "pattern", K_WHEEL, OFF(missing), 0, 0, 0, 1, 1},
+    {"sensors", "missing_teeth", K_WHEEL, OFF(missing), 0, 0, 0, 1, 1},
     {"sensors", "pressure_step_deg", K_DBL, OFF(pstep), 0, 10, 1, DEG, 0},
     {"template", "w", K_DBL, OFF(tpl.w), 0, 100, 1, 1, 0},
     {"template", "pmax_MPa", K_DBL, OFF(tpl.pmax), 0, 100, 1, 1e6, 0},
@@ -72,6 +75,9 @@ struct ctx {
     long sect_line[8]; /* line of each known section header */
     int nphase, nlabel;
     long phase_line, label_line;
+    int pattern_z;     /* Z of "pattern = Z-M", 0 if none */
+    long wheel_line;   /* line of pattern or missing_teeth */
+    char wheel_key[16];
     int errors;
 };
 
@@ -165,6 +171,66 @@ static int parse_list(struct ctx *c, const struct key *k, const char *value, int
     return 0;
 }
 
+/* pattern = Z-M, or missing_teeth = P1, P2, ...: the positions are checked against teeth
+ * once all keys are read (check_whole). */
+static void parse_wheel(struct ctx *c, const char *name, const char *value)
+{
+    cm_engine *e = c->e;
+    if (c->wheel_line) {
+        err(c, c->line, name, "the wheel is already given by pattern or missing_teeth");
+        return;
+    }
+    c->wheel_line = c->line;
+    snprintf(c->wheel_key, sizeof c->wheel_key, "%s", name);
+    if (strcmp(name, "pattern") == 0) {
+        char *end;
+        errno = 0;
+        long z = strtol(value, &end, 10);
+        long m = -1;
+        if (*end == '-') {
+            const char *mm = end + 1;
+            m = strtol(mm, &end, 10);
+            if (end == mm)
+                m = -1;
+        }
+        if (!*value || *end || errno || z < 2 || z > 10000 || m < 0 || m >= z / 2 ||
+            m > CM_MAX_MISSING) {
+            err(c, c->line, name, "must be Z-M, Z teeth less M missing (60-2, 36-1), M below Z/2");
+            return;
+        }
+        c->pattern_z = (int)z;
+        e->nmissing = (int)m;
+        for (int i = 0; i < m; i++)
+            e->missing[i] = (int)(z - m + i);
+        return;
+    }
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", value);
+    char *save = NULL;
+    int n = 0;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        char *end;
+        errno = 0;
+        long v = strtol(tok, &end, 10);
+        while (*end == ' ' || *end == '\t')
+            end++;
+        if (end == tok || *end || errno || v < 0 || v > 10000) {
+            err(c, c->line, name, "must be tooth positions 1 to Z-1, separated by commas");
+            return;
+        }
+        if (n == CM_MAX_MISSING) {
+            err(c, c->line, name, "too many missing teeth");
+            return;
+        }
+        if (n > 0 && v <= e->missing[n - 1]) {
+            err(c, c->line, name, "positions must increase");
+            return;
+        }
+        e->missing[n++] = (int)v;
+    }
+    e->nmissing = n;
+}
+
 static int handler(void *user, const char *section, const char *name, const char *value)
 {
     struct ctx *c = user;
@@ -231,6 +297,9 @@ static int handler(void *user, const char *section, const char *name, const char
         if (parse_list(c, k, value, &c->nlabel) == 0)
             c->label_line = c->line;
         break;
+    case K_WHEEL:
+        parse_wheel(c, name, value);
+        break;
     }
     return 1;
 }
@@ -286,6 +355,19 @@ static void check_whole(struct ctx *c)
         snprintf(m, sizeof m, "must divide the %g-degree cycle into a whole number of steps",
                  cyc_deg);
         err(c, key_line(c, "pressure_step_deg"), "pressure_step_deg", m);
+    }
+    if (c->wheel_line) {
+        if (c->pattern_z && c->pattern_z != e->teeth) {
+            snprintf(m, sizeof m, "%d teeth, but teeth = %d", c->pattern_z, e->teeth);
+            err(c, c->wheel_line, c->wheel_key, m);
+        }
+        if (e->nmissing && (e->missing[0] == 0 || e->missing[e->nmissing - 1] >= e->teeth)) {
+            snprintf(m, sizeof m, "positions must be 1 to %d (tooth 0 is the reference)",
+                     e->teeth - 1);
+            err(c, c->wheel_line, c->wheel_key, m);
+        }
+        if (2 * e->nmissing >= e->teeth)
+            err(c, c->wheel_line, c->wheel_key, "half the wheel or more is missing");
     }
     if (e->tooth0 >= 2.0 * M_PI)
         err(c, key_line(c, "tooth0_deg"), "tooth0_deg", "must be below 360 degrees");

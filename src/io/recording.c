@@ -14,6 +14,7 @@
 #include "csv.h"
 #include "diag.h"
 #include "lines.h"
+#include "pickup.h"
 #include "recording.h"
 
 #define MAX_MSG_PER_FILE 50
@@ -56,6 +57,7 @@ struct cm_rec {
     cm_meta meta;
     int follow;
     struct src sp, pr;
+    cm_pickup *pk; /* the speed from a pickup signal (--pickup) instead of sp */
     int has_pr;
     /* pressure group read ahead, not yet matched */
     int pr_pending, pr_done;
@@ -502,7 +504,21 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     }
     char sp[CM_PATH_MAX], pp[CM_PATH_MAX];
     struct stat st;
-    if (strcmp(path, "-") == 0) {
+    const cm_pickup_opts *po = cm_pickup_configured();
+    if (po) {
+        /* the speed from the pickup; the pressures from PATH when it is a recording */
+        r->pk = cm_pickup_open(po, e, status);
+        r->cyc.filled = calloc((size_t)nteeth, 1);
+        if (!r->pk || !r->cyc.filled) {
+            cm_rec_close(r);
+            *status = *status < 0 ? *status : CM_REC_EIO;
+            return NULL;
+        }
+        snprintf(r->sp.path, sizeof r->sp.path, "%s", cm_pickup_path(r->pk));
+        snprintf(pp, sizeof pp, "%s/pressure.csv", path);
+        if (strcmp(path, po->path) == 0 || stat(path, &st) || !S_ISDIR(st.st_mode))
+            pp[0] = '\0';
+    } else if (strcmp(path, "-") == 0) {
         snprintf(sp, sizeof sp, "-");
         pp[0] = '\0';
     } else if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
@@ -519,7 +535,7 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
         *status = CM_REC_ENOINPUT;
         return NULL;
     }
-    if (src_open(&r->sp, sp, SPEED)) {
+    if (!r->pk && src_open(&r->sp, sp, SPEED)) {
         cm_diag(sp, 0, "cannot open: %s", strerror(errno));
         cm_rec_close(r);
         *status = CM_REC_ENOINPUT;
@@ -574,8 +590,10 @@ static int match_pressure(cm_rec *r, long cycle)
 
 int cm_rec_next(cm_rec *r, const cm_cycle **cyc)
 {
-    int rc = src_next(&r->sp, r->e, &r->meta, r->follow);
-    r->counts.skipped = r->sp.bad_groups;
+    int rc = r->pk ? cm_pickup_next(r->pk, &r->sp.ready_cycle, &r->sp.ready_line, r->sp.ready,
+                                    r->cyc.filled)
+                   : src_next(&r->sp, r->e, &r->meta, r->follow);
+    r->counts.skipped = r->pk ? cm_pickup_counts_get(r->pk)->skipped : r->sp.bad_groups;
     r->counts.bad_rows = r->sp.bad_rows + r->pr.bad_rows;
     if (rc != CM_REC_CYCLE)
         return rc;
@@ -674,6 +692,8 @@ void cm_rec_close(cm_rec *r)
         return;
     src_free(&r->sp);
     src_free(&r->pr);
+    cm_pickup_close(r->pk);
+    free(r->cyc.filled);
     free(r->cyc.omega);
     free(r->cyc.p);
     free(r);

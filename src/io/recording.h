@@ -12,9 +12,10 @@
 
 typedef struct cm_cycle {
     long cycle;      /* cycle number from the file */
-    long line;       /* its first line in speed.csv */
+    long line;       /* its first line in speed.csv (a pickup: the sample of its tooth 0) */
     int nteeth;      /* tooth intervals per cycle */
     double *omega;   /* [nteeth] mean speed over tooth interval k (from edge k) [rad/s] */
+    unsigned char *filled; /* [nteeth] 1: interval k filled in (missing tooth), or NULL */
     double omega0;   /* mean of omega [rad/s] */
     double period_s; /* duration of the cycle [s] */
     double rpm;      /* cycle angle / duration, in rpm */

@@ -14,6 +14,20 @@ int cm_engine_cycle_teeth(const cm_engine *e)
     return e->teeth * e->strokes / 2;
 }
 
+int cm_engine_tooth_missing(const cm_engine *e, int k)
+{
+    int z = ((k % e->teeth) + e->teeth) % e->teeth;
+    for (int i = 0; i < e->nmissing; i++)
+        if (e->missing[i] == z)
+            return 1;
+    return 0;
+}
+
+int cm_engine_interval_filled(const cm_engine *e, int k)
+{
+    return e->nmissing && (cm_engine_tooth_missing(e, k) || cm_engine_tooth_missing(e, k + 1));
+}
+
 int cm_engine_cycle_points(const cm_engine *e)
 {
     return (int)lround(cm_engine_cycle_angle(e) / e->pstep);

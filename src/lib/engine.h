@@ -7,6 +7,7 @@
 
 #define CM_MAX_CYL 24
 #define CM_LABEL_MAX 8
+#define CM_MAX_MISSING 32
 
 typedef struct cm_engine {
     char name[128];
@@ -25,6 +26,8 @@ typedef struct cm_engine {
     char label[CM_MAX_CYL][CM_LABEL_MAX]; /* 1L, 3R, ... */
     int teeth;                            /* Z, teeth per revolution */
     double tooth0; /* crank angle of tooth edge 0 after cylinder 1 TDC [rad] */
+    int nmissing;  /* teeth missing from the wheel (pattern = 60-2, missing_teeth = ...) */
+    int missing[CM_MAX_MISSING]; /* their positions 0 .. Z-1, increasing; 0 is never missing */
     double pstep;  /* pressure grid step [rad] */
     struct {
         double w;    /* width [-] */
@@ -41,6 +44,11 @@ typedef struct cm_engine {
 double cm_engine_cycle_angle(const cm_engine *e);
 /* Tooth intervals per cycle: Z for a two-stroke, 2 Z for a four-stroke. */
 int cm_engine_cycle_teeth(const cm_engine *e);
+/* 1 when wheel position k (any whole number: taken modulo Z) has no tooth. */
+int cm_engine_tooth_missing(const cm_engine *e, int k);
+/* 1 when tooth interval k of a cycle (edge k to k + 1) runs to or from a missing tooth: its
+ * speed is filled in by interpolation, not measured. */
+int cm_engine_interval_filled(const cm_engine *e, int k);
 /* Pressure-grid points per cycle (Theta / pstep, checked to be whole). */
 int cm_engine_cycle_points(const cm_engine *e);
 /* Swept volume of one cylinder [m^3] = A_p * 2 r. */

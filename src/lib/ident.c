@@ -24,6 +24,7 @@ struct cm_ident {
     gsl_multifit_linear_workspace *mw;
     int mw_rows;
     double *traj;
+    unsigned char *skip; /* [nsamp] rows at filled tooth intervals (missing teeth), or NULL */
 };
 
 void cm_ident_defaults(cm_ident_settings *s)
@@ -77,6 +78,16 @@ cm_ident *cm_ident_alloc(const cm_engine *e, int nsamp)
         free(id);
         return NULL;
     }
+    /* a missing-tooth wheel: no rows from the intervals filled in across its gap */
+    if (e->nmissing && nsamp == cm_engine_cycle_teeth(e)) {
+        id->skip = calloc((size_t)nsamp, 1);
+        if (!id->skip) {
+            cm_ident_free(id);
+            return NULL;
+        }
+        for (int k = 0; k < nsamp; k++)
+            id->skip[k] = (unsigned char)cm_engine_interval_filled(e, k);
+    }
     cm_ident_defaults(&id->s);
     cm_ident_reset(id);
     return id;
@@ -89,6 +100,7 @@ void cm_ident_free(cm_ident *id)
     free(id->X);
     free(id->Y);
     free(id->traj);
+    free(id->skip);
     if (id->mw)
         gsl_multifit_linear_free(id->mw);
     free(id);
@@ -205,6 +217,8 @@ static void sls(cm_ident *id, const double *theta, const double *wdot, const dou
     for (int k = 0; k < n; k++) {
         row(id, theta[k], wdot[k], X + (size_t)k * CM_NPAR);
         Y[k] = y[k];
+        if (id->skip && id->skip[k]) /* a zero row: no part in the solution */
+            memset(X + (size_t)k * CM_NPAR, 0, CM_NPAR * sizeof *X), Y[k] = 0;
     }
     id->wnext = (id->wnext + 1) % id->wcap;
     if (id->wcount < id->wcap)
@@ -245,6 +259,10 @@ static void ge(cm_ident *id, const double *theta, const double *wdot, const doub
     double h = 2 * M_PI / id->e->teeth;
     for (int k = 0; k < id->nsamp; k++) {
         double phi[CM_NPAR];
+        if (id->skip && id->skip[k]) {
+            id->traj[k] = je_of(id, id->p);
+            continue;
+        }
         row(id, theta[k], wdot[k], phi);
         double e = y[k] - dot(phi, id->p);
         double g = id->s.ge_plain ? id->s.gain * h : id->s.gain / (1.0 + dot(phi, phi));
@@ -317,6 +335,10 @@ static void lsef(cm_ident *id, const double *theta, const double *wdot, const do
 {
     for (int k = 0; k < id->nsamp; k++) {
         double phi[CM_NPAR];
+        if (id->skip && id->skip[k]) {
+            id->traj[k] = je_of(id, id->p);
+            continue;
+        }
         row(id, theta[k], wdot[k], phi);
         double e = y[k] - dot(phi, id->p);
         if (id->s.lsef_bounded)

@@ -71,6 +71,11 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
             gsl_matrix_set(X, r, 1, (mc[k] / m0[k] - 1) / dc);
             gsl_matrix_set(X, r, (size_t)(2 + 2 * s), (ma[k] / m0[k] - 1) / dt);
             gsl_matrix_set(X, r, (size_t)(3 + 2 * s), (mb[k] / m0[k] - 1) / dt);
+            if (cm_engine_interval_filled(e, k)) { /* filled in across a gap: learn nothing */
+                rho[r] = 0;
+                for (int q = 0; q < ncol; q++)
+                    gsl_matrix_set(X, r, (size_t)q, 0);
+            }
         }
     }
     /* take out each tooth's mean over the points (and over a four-stroke's two turns):
@@ -139,7 +144,7 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
         gm[j] -= emean + a1 * cos(u) + b1 * sin(u);
     }
     for (int k = 0; k < nt; k++)
-        err[k] = gm[k % z];
+        err[k] = cm_engine_interval_filled(e, k) ? 0 : gm[k % z];
     fit->rms_deg = cm_wheel_rms_deg(e, err);
     /* the fluctuation goes as 1 / J_E: the linear step a (dje a time) is one of 1 / J_E */
     double a = gsl_vector_get(x, 0);

@@ -24,6 +24,7 @@
 #include "lib/geometry.h"
 #include "sim/cylinder.h"
 #include "sim/driveline.h"
+#include "sim/pickup.h"
 
 #define P_ATM 101325.0
 #define RING 4
@@ -167,6 +168,16 @@ static void usage(FILE *fp)
             "      --stiff                rigid couplings (3 kHz modes)\n"
             "      --no-controller        hold the brake torque after the warm-up\n"
             "      --no-pressure          write no pressure.csv\n"
+            "      --pickup-out FILE      also the pickup signal (.wav, .flac or .raw S32_LE) and\n"
+            "                             the true tooth-edge times (DIR/edges.csv)\n"
+            "      --pickup-rate HZ       its sample rate (default 192000)\n"
+            "      --pickup-amp X         tooth amplitude at the set speed, of full scale\n"
+            "                             (default 0.3; it grows with speed)\n"
+            "      --pickup-noise X       rms noise, of full scale (default 0.002)\n"
+            "      --pickup-hum X         mains hum amplitude, of full scale (default 0.003)\n"
+            "      --mains-hz HZ          mains frequency (default 50)\n"
+            "      --pickup-glitch N      a glitch every N teeth (default 0: none)\n"
+            "      --pickup-cam           a cam channel (four-stroke; last channel)\n"
             "  -h, --help                 show this help and exit\n"
             "  -V, --version              show the version and exit\n"
             "See crankmon-sim(1).\n");
@@ -220,7 +231,15 @@ int main(int argc, char **argv)
         O_STIFF,
         O_NOCTL,
         O_NOP,
-        O_WHEEL
+        O_WHEEL,
+        O_PKOUT,
+        O_PKRATE,
+        O_PKAMP,
+        O_PKNOISE,
+        O_PKHUM,
+        O_MAINS,
+        O_PKGLITCH,
+        O_PKCAM
     };
     static const struct option opts[] = {{"engine", required_argument, NULL, 'e'},
                                          {"rpm", required_argument, NULL, O_RPM},
@@ -242,6 +261,14 @@ int main(int argc, char **argv)
                                          {"stiff", no_argument, NULL, O_STIFF},
                                          {"no-controller", no_argument, NULL, O_NOCTL},
                                          {"no-pressure", no_argument, NULL, O_NOP},
+                                         {"pickup-out", required_argument, NULL, O_PKOUT},
+                                         {"pickup-rate", required_argument, NULL, O_PKRATE},
+                                         {"pickup-amp", required_argument, NULL, O_PKAMP},
+                                         {"pickup-noise", required_argument, NULL, O_PKNOISE},
+                                         {"pickup-hum", required_argument, NULL, O_PKHUM},
+                                         {"mains-hz", required_argument, NULL, O_MAINS},
+                                         {"pickup-glitch", required_argument, NULL, O_PKGLITCH},
+                                         {"pickup-cam", no_argument, NULL, O_PKCAM},
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
@@ -251,6 +278,9 @@ int main(int argc, char **argv)
     double rpm = 1200, load = 990, cycles = 20, warmup = 10, seed = 1, pitch = 0.005, wseed = 1;
     double clock = 10e6, pnoise = 0.01, cov = 0.01, socj = 0.2, shaft_hz = 12, crank_hz = 800;
     double jd = NAN;
+    const char *pkout = NULL;
+    cm_pu_opts po = {192000, 0.3, 0, 0.002, 0.003, 50, 0, 0, 0};
+    double pkglitch = 0;
 
     gsl_set_error_handler_off();
     opterr = 0;
@@ -275,6 +305,30 @@ int main(int argc, char **argv)
             break;
         case O_NOP:
             nop = 1;
+            break;
+        case O_PKOUT:
+            pkout = optarg;
+            break;
+        case O_PKCAM:
+            po.cam = 1;
+            break;
+        case O_PKRATE:
+            dst = &po.rate, lo = 8000, hi = 1e7;
+            break;
+        case O_PKAMP:
+            dst = &po.amp, lo = 1e-4, hi = 10;
+            break;
+        case O_PKNOISE:
+            dst = &po.noise, lo = 0, hi = 1;
+            break;
+        case O_PKHUM:
+            dst = &po.hum, lo = 0, hi = 1;
+            break;
+        case O_MAINS:
+            dst = &po.hum_hz, lo = 1, hi = 1000;
+            break;
+        case O_PKGLITCH:
+            dst = &pkglitch, lo = 0, hi = 1e9;
             break;
         case O_RPM:
             dst = &rpm, lo = 100, hi = 10000;
@@ -334,7 +388,8 @@ int main(int argc, char **argv)
         }
         if (dst && parse_num(optarg, lo, hi, dst))
             return bad_value(argv[optind - 1], optarg);
-        if ((dst == &cycles || dst == &warmup || dst == &seed || dst == &wseed) &&
+        if ((dst == &cycles || dst == &warmup || dst == &seed || dst == &wseed ||
+             dst == &pkglitch || dst == &po.rate) &&
             *dst != floor(*dst))
             return bad_value(argv[optind - 1], optarg);
     }
@@ -476,13 +531,37 @@ int main(int argc, char **argv)
 
     int nt = cm_engine_cycle_teeth(e);
     double pitch_rad = 2 * M_PI / e->teeth;
+    /* the pickup signal: from half a turn before the first recorded cycle, so that its
+     * first reference (or gap) is that cycle's */
+    cm_pu *pu = NULL;
+    FILE *fe = NULL;
+    if (pkout) {
+        if (warmup < 1) {
+            fprintf(stderr, "crankmon-sim: --pickup-out needs --warmup 1 at least\n");
+            return EX_USAGE;
+        }
+        po.w_ref = wset;
+        po.glitch = (long)pkglitch;
+        po.ref = e->nmissing == 0;
+        po.cam = po.cam && e->strokes == 4;
+        pu = cm_pu_open(pkout, e, &po, (unsigned long)seed + 7, (long)warmup * nt - e->teeth / 2);
+        snprintf(path, sizeof path, "%s/edges.csv", dir);
+        fe = pu ? fopen(path, "w") : NULL;
+        if (!pu || !fe) {
+            fprintf(stderr, "crankmon-sim: cannot write %s\n", pu ? path : pkout);
+            return EX_CANTCREAT;
+        }
+        fprintf(fe, "# engine: %s\n# the true tooth-edge times of %s, from its first sample\n"
+                "cycle,tooth,t_s\n", ename, pkout);
+    }
     long total = (long)warmup + (long)cycles;
     long g = 0; /* next edge to find */
     long count_prev = 0;
     double *tick = malloc((size_t)nt * sizeof *tick);
     double y0[DL_N];
     int status = 0;
-    for (long sc = 0; sc < total && !status; sc++) {
+    /* a pickup signal runs a cycle on: a cycle's last tooth needs the next one after it */
+    for (long sc = 0; sc < total + (pu ? 1 : 0) && !status; sc++) {
         long gend = (sc + 1) * nt;
         while (g <= gend && !status) {
             double t0 = dl.t;
@@ -512,6 +591,11 @@ int main(int argc, char **argv)
                         break;
                 }
                 double te = t0 + u * h;
+                if (pu && cm_pu_edge(pu, g, te))
+                    status = EX_IOERR;
+                if (fe && g / nt >= (long)warmup && g / nt < total &&
+                    !cm_engine_tooth_missing(e, (int)(g % e->teeth)))
+                    fprintf(fe, "%ld,%ld,%.9f\n", g / nt - (long)warmup, g % nt, te - cm_pu_t0(pu));
                 long cnt = (long)floor(te * clock + counter_phase);
                 long k = g - sc * nt; /* edge within this cycle: 0 .. nt */
                 if (g > 0 && k >= 1)
@@ -526,6 +610,8 @@ int main(int argc, char **argv)
             cm_dl_freeze(&dl, load);
         if (sc < (long)warmup)
             continue;
+        if (sc >= total)
+            break;
         long rc = sc - (long)warmup;
         for (int k = 0; k < nt; k++)
             fprintf(fs, "%ld,%d,%.0f\n", rc, k, tick[k]);
@@ -550,6 +636,12 @@ int main(int argc, char **argv)
         fprintf(stderr, "crankmon-sim: write error in %s: %s\n", dir, strerror(errno));
         status = EX_IOERR;
     }
+    if (fe)
+        fprintf(fe, "# glitches: %ld\n", cm_pu_glitches(pu));
+    if (pu && cm_pu_close(pu))
+        status = EX_IOERR;
+    if (fe && fclose(fe) == EOF)
+        status = EX_IOERR;
     cm_dl_free(&dl);
     for (int r = 0; r < RING; r++)
         free(s->ring[r].p);
