@@ -86,6 +86,7 @@ struct cm_pickup {
     int below_mid;
     double P, N, mid, env, width;
     long long ip, in, last_pulse;
+    long long prev_j; /* the sample before the last edge, or -1 */
     int env_set;
     struct trig ref, cam;
     /* the wheel */
@@ -549,6 +550,15 @@ static void on_edge(cm_pickup *p, double t)
         record(p, t, u_before);
 }
 
+/* The first falling crossing of level L between the pulse's peaks: the sample before it. */
+static long long crossing(const cm_pickup *p, double L)
+{
+    for (long long k = p->ip; k < p->in; k++)
+        if (p->ring[k & (RING - 1)] >= L && p->ring[(k + 1) & (RING - 1)] < L)
+            return k;
+    return -1;
+}
+
 /* A pulse ended (positive then negative lobe): place its edge, or reject it. */
 static void on_pulse(cm_pickup *p)
 {
@@ -557,17 +567,24 @@ static void on_pulse(cm_pickup *p)
         p->counts.glitches++;
         return;
     }
+    /* the level: the midline of the peaks first; then the signal's mean over the tooth
+     * period before this crossing, which a changing amplitude does not move */
     double L = 0.5 * (p->P + p->N);
-    long long j = -1;
-    for (long long k = p->ip; k < p->in; k++)
-        if (p->ring[k & (RING - 1)] >= L && p->ring[(k + 1) & (RING - 1)] < L) {
-            j = k;
-            break;
-        }
+    long long j = crossing(p, L);
     if (j < 0) {
         p->counts.glitches++;
         return;
     }
+    if (p->prev_j >= 0 && j - p->prev_j > 2 && j - p->prev_j < RING / 2) {
+        double sum = 0;
+        for (long long k = p->prev_j + 1; k <= j; k++)
+            sum += p->ring[k & (RING - 1)];
+        double L2 = sum / (double)(j - p->prev_j);
+        long long j2 = L2 < p->P && L2 > p->N ? crossing(p, L2) : -1;
+        if (j2 >= 0)
+            L = L2, j = j2;
+    }
+    p->prev_j = j;
     /* straight line through the samples within 30 degrees of the crossing */
     long long hw = w / 6 < 1 ? 1 : w / 6;
     long long k0 = j - hw + 1, k1 = j + hw;
@@ -805,6 +822,7 @@ cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *stat
         return NULL;
     }
     p->t_rev0 = p->t_prev_cyc0 = -1;
+    p->prev_j = -1;
     p->pend_a = p->pend_c = -1;
     if (p->revs > 1) {
         if (p->cam.ch >= 0)

@@ -19,9 +19,9 @@ struct cm_pu {
     SNDFILE *sf;
     int nch;
     gsl_rng *rng;
-    long start_g, prev_g;
-    double prev_t, t0;
-    int started;
+    long start_g;
+    double T[4], t0; /* the last four edges */
+    long nT;
     long long n; /* next sample */
     double *buf;
     int nbuf;
@@ -69,8 +69,7 @@ cm_pu *cm_pu_open(const char *path, const cm_engine *e, const cm_pu_opts *o, uns
         return NULL;
     }
     gsl_rng_set(w->rng, seed);
-    w->start_g = start_g;
-    w->prev_g = -1;
+    w->start_g = start_g < 1 ? 1 : start_g;
     return w;
 }
 
@@ -111,32 +110,30 @@ static double pulse(double phi, long period)
     return r >= period - 0.45 && r <= period - 0.2 ? 0.8 : 0.0;
 }
 
-int cm_pu_edge(cm_pu *w, long g, double t)
+/* The samples of the segment from edge k to edge k + 1 (times T[1], T[2]; T[0] and T[3] the
+ * edges either side): the tooth phase is the cubic Hermite through the edges with the
+ * speeds there, so that phase, speed and amplitude run smoothly through each edge. */
+static int segment(cm_pu *w, long k, const double *T)
 {
-    if (g < w->start_g) {
-        w->prev_g = g, w->prev_t = t;
-        return 0;
-    }
-    if (!w->started) {
-        w->started = 1;
-        w->t0 = t;
-        w->prev_g = g, w->prev_t = t;
-        return 0;
-    }
-    double dt = t - w->prev_t, wz = 2 * M_PI / w->e->teeth / dt;
-    double amp = w->o.amp * wz / w->o.w_ref;
+    double h = T[2] - T[1];
+    double m0 = 2 * h / (T[2] - T[0]), m1 = 2 * h / (T[3] - T[1]); /* teeth per segment */
+    double rate_ref = w->o.w_ref / (2 * M_PI / w->e->teeth);
+    long g = k + 1;
     int glitch = -1;
     long rel = g - w->start_g;
-    if (w->o.glitch > 0 && rel % w->o.glitch == 0 &&
+    if (w->o.glitch > 0 && rel > 0 && rel % w->o.glitch == 0 &&
         !cm_engine_tooth_missing(w->e, (int)((g - 1) % w->e->teeth)) &&
         !cm_engine_tooth_missing(w->e, (int)(g % w->e->teeth)))
         glitch = (int)(w->nglitch++ % 3);
     int nt = cm_engine_cycle_teeth(w->e);
     for (;;) {
         double ts = w->t0 + (double)w->n / w->o.rate;
-        if (ts >= t)
+        if (ts >= T[2])
             break;
-        double phi = (double)(g - 1) + (ts - w->prev_t) / dt;
+        double u = (ts - T[1]) / h, u2 = u * u, u3 = u2 * u;
+        double phi = (double)k + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) + (u3 - u2) * m1;
+        double dphi = ((3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) + (3 * u2 - 2 * u) * m1) / h;
+        double amp = w->o.amp * dphi / rate_ref;
         double x = amp * tooth(w, phi, g, glitch);
         x += w->o.noise * gsl_ran_gaussian(w->rng, 1.0) +
              w->o.hum * sin(2 * M_PI * w->o.hum_hz * ts);
@@ -151,8 +148,21 @@ int cm_pu_edge(cm_pu *w, long g, double t)
         if (++w->nbuf == BLOCK && flush(w))
             return -1;
     }
-    w->prev_g = g, w->prev_t = t;
     return 0;
+}
+
+int cm_pu_edge(cm_pu *w, long g, double t)
+{
+    /* the last four edges: g - 3 .. g */
+    memmove(w->T, w->T + 1, 3 * sizeof *w->T);
+    w->T[3] = t;
+    w->nT++;
+    if (g == w->start_g)
+        w->t0 = t;
+    /* segment g - 2 .. g - 1, once it lies in the signal */
+    if (w->nT < 4 || g - 2 < w->start_g)
+        return 0;
+    return segment(w, g - 2, w->T);
 }
 
 double cm_pu_t0(const cm_pu *w)
