@@ -74,3 +74,18 @@ if command -v tmux >/dev/null 2>&1; then
     awk -v a="$t0" -v b="$t1" -v t="$tck" 'BEGIN { printf "console paused (idle): %.2f %% of one core\n", 100 * (b - a) / t / 3 }'
     $TM kill-server
 fi
+
+# the pickup path at 192 kHz: a 6V-92TA pickup signal with its reference channel, 100
+# cycles at 1200 rpm (5 s of signal), edges alone and the whole speed-only batch
+if [ -n "${CRANKMON_SIM:-}" ]; then
+    "$CRANKMON_SIM" -n 100 --no-pressure --pickup-rate 192000 --pickup-out "$B/pk.wav" "$B/pk" \
+        >/dev/null || exit 1
+    sig=$(awk -F, '/^[0-9]/ { t = $3 } END { print t }' "$B/pk/edges.csv")
+    "$(dirname "$MKREC")/pickup_edges" "$ENGINE" "$B/pk.wav" 2>"$B/pk.err" >/dev/null
+    awk -v s="$sig" '{ for (i = 1; i < NF; i++) if ($i == "cpu_s") c = $(i + 1) }
+        END { printf "pickup edges at 192 kHz, 2 channels, %.1f s of signal: %.3f s of processor, %.0f x real time\n", s, c, s / c }' "$B/pk.err"
+    t0=$(date +%s.%N)
+    "$CRANKMON" -b --pickup "$B/pk.wav" -o /dev/null 2>/dev/null
+    t1=$(date +%s.%N)
+    awk -v a="$t0" -v b="$t1" -v s="$sig" 'BEGIN { printf "pickup at 192 kHz through the speed-only batch (reconstruction and fault decision on): %.2f s for %.1f s of signal, %.0f x real time\n", b - a, s, s / (b - a) }'
+fi
