@@ -239,6 +239,7 @@ int main(int argc, char **argv)
     char defrec[4096];
     const char *recpath = optind < argc ? argv[optind] : NULL;
     if (po.path) {
+        po.with = recpath;
         if (!recpath)
             recpath = po.path; /* no pressures */
         else if (strcmp(recpath, "-") == 0 && strcmp(po.path, "-") == 0) {

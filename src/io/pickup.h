@@ -23,6 +23,7 @@ enum { CM_PK_S16_LE, CM_PK_S24_3LE, CM_PK_S32_LE, CM_PK_FLOAT_LE };
 
 typedef struct cm_pickup_opts {
     const char *path; /* the signal ("-": standard input); NULL: no pickup source */
+    const char *with; /* the recording whose speed it replaces (its pressures), or NULL */
     double rate;      /* samples per second per channel; 0: from the file's header */
     int format;       /* raw samples (with rate): CM_PK_* */
     int channels;     /* raw samples: channels per frame */
@@ -36,7 +37,8 @@ void cm_pickup_defaults(cm_pickup_opts *o);
 int cm_pickup_format_parse(const char *name);
 
 /* The program's pickup options (--pickup ...): the recording reader takes its speed from
- * the pickup when they are set. */
+ * the pickup when asked to open the signal itself or the recording given with it (other
+ * recordings, as wheel learn's, are read as they are). */
 void cm_pickup_configure(const cm_pickup_opts *o);
 const cm_pickup_opts *cm_pickup_configured(void); /* NULL when none */
 

@@ -505,7 +505,7 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     char sp[CM_PATH_MAX], pp[CM_PATH_MAX];
     struct stat st;
     const cm_pickup_opts *po = cm_pickup_configured();
-    if (po) {
+    if (po && (strcmp(path, po->path) == 0 || (po->with && strcmp(path, po->with) == 0))) {
         /* the speed from the pickup; the pressures from PATH when it is a recording */
         r->pk = cm_pickup_open(po, e, status);
         r->cyc.filled = calloc((size_t)nteeth, 1);
