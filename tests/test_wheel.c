@@ -113,6 +113,61 @@ static void run(const cm_engine *ep, const char *name)
     free(zero);
 }
 
+/* Exact data: at each point the model of the engine file itself (nominal J_E, crank mode,
+ * no harmonic torque), read through a wheel whose intervals make the speed m (1 - e_k), a
+ * known pattern of 1e-3 without mean and first order. The linear model rho = -e then holds
+ * exactly, and the learned pattern is the known one but for what the wheel moves the mean
+ * speed by (the pattern times the fluctuation, some 1e-6 of it, which the fit reads as a
+ * speed change): within 5e-8, 5e-5 of the pattern. */
+static void exact(const cm_engine *e, const char *name)
+{
+    int nt = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e), z = e->teeth;
+    double *ew = malloc((size_t)nt * sizeof *ew), *x = malloc((size_t)nt * sizeof *x);
+    double *got = malloc((size_t)nt * sizeof *got), *p[2], *w[2];
+    for (int k = 0; k < nt; k++) {
+        int j = k % z;
+        double u = 2 * M_PI * (j + 0.5) / z;
+        /* orders 2 to 5 of the turn, and a tooth 7 off by 3e-3 (its mean spread over all) */
+        ew[k] = 0.4e-3 * cos(2 * u + 0.2) + 0.3e-3 * sin(3 * u) + 0.2e-3 * cos(5 * u + 1.0) +
+                (j == 7 ? 3e-3 : 0) - 3e-3 / z;
+    }
+    /* tooth 7's spike has a first order too: take it out, as the wheel cannot hold it */
+    double a1 = 0, b1 = 0;
+    for (int j = 0; j < z; j++) {
+        double u = 2 * M_PI * (j + 0.5) / z;
+        a1 += 2.0 / z * ew[j] * cos(u);
+        b1 += 2.0 / z * ew[j] * sin(u);
+    }
+    for (int k = 0; k < nt; k++) {
+        double u = 2 * M_PI * (k % z + 0.5) / z;
+        ew[k] -= a1 * cos(u) + b1 * sin(u);
+        x[k] = ew[k] / (1 - ew[k]); /* omega / (1 + x) = omega (1 - e) */
+    }
+    const double sc[2] = {1.0, 0.55}, om[2] = {125.66, 157.08};
+    for (int s = 0; s < 2; s++) {
+        p[s] = malloc((size_t)np * e->ncyl * sizeof *p[s]);
+        w[s] = malloc((size_t)nt * sizeof *w[s]);
+        point(e, sc[s], om[s], e->je, 0, 0, x, p[s], w[s]);
+    }
+    cm_wheel_fit fit;
+    CHECK(cm_wheel_learn(e, 2, (const double *const *)w, (const double *const *)p, got, &fit) == 0,
+          "%s, exact data: learned (%s)", name, fit.why ? fit.why : "");
+    double worst = 0;
+    for (int k = 0; k < nt; k++)
+        worst = fmax(worst, fabs(got[k] - ew[k]));
+    CHECK(worst < 5e-8, "%s, exact data: every interval's error within 5e-8 (worst %.2g)", name,
+          worst);
+    CHECK_NEAR(fit.je_rel, 0, 1e-6, "exact data: the engine file's J_E");
+    CHECK(fit.rms1 < 1e-4, "%s, exact data: nothing left after the fit (%.2g %%)", name, fit.rms1);
+    for (int s = 0; s < 2; s++) {
+        free(p[s]);
+        free(w[s]);
+    }
+    free(ew);
+    free(x);
+    free(got);
+}
+
 int main(void)
 {
     gsl_set_error_handler_off();
@@ -122,5 +177,7 @@ int main(void)
     run(&e, "two-stroke V6, crank mode 670 Hz");
     /* a four-stroke's cycle holds the wheel twice; a rigid crank */
     run(&e4, "four-stroke inline six, rigid");
+    exact(&e, "two-stroke V6, crank mode 670 Hz");
+    exact(&e4, "four-stroke inline six, rigid");
     return check_summary("test_wheel");
 }
