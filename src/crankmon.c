@@ -1,5 +1,5 @@
 /* crankmon.c — the program: options, the session, commands, and the batch run.
- * Exit statuses follow sysexits.h (FORMATS.md §6). */
+ * Exit statuses follow sysexits.h (crankmon-files(5)). */
 #include <config.h>
 
 #include <getopt.h>

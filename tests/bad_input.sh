@@ -1,5 +1,5 @@
 #!/bin/sh
-# bad_input.sh — each kind of bad input of FORMATS.md §2 gets "FILE:LINE: what is wrong";
+# bad_input.sh — each kind of bad input of crankmon-files(5) gets "FILE:LINE: what is wrong";
 # the bad cycle is skipped and counted and the good ones are still analysed.
 . "$srcdir/tests/lib.sh"
 "$MKREC" "$T/good" "$ENGINE" 5 ticks 1e7 >/dev/null || exit 99

@@ -1,4 +1,4 @@
-/* test_engine.c — the engine file: the shipped engines load with the values of MODEL.md §1,
+/* test_engine.c — the engine file: the shipped engines load with the values of crankmon-model(7),
  * and every kind of bad key is rejected with "FILE:LINE: key: what is wrong". */
 #include <string.h>
 #include <unistd.h>

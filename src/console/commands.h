@@ -1,4 +1,4 @@
-/* commands.h — the command language of FORMATS.md §5. One parser serves the prompt, -c,
+/* commands.h — the command language of crankmon(1), COMMANDS. One parser serves the prompt, -c,
  * -x and `source`: a line is parsed once, here, wherever it came from. */
 #ifndef CM_COMMANDS_H
 #define CM_COMMANDS_H

@@ -1,4 +1,4 @@
-/* engine_ini.h — the engine file of FORMATS.md §1 (INI, read with libinih).
+/* engine_ini.h — the engine file of crankmon-engine(5) (INI, read with libinih).
  * Every key is required and range-checked; errors are "FILE:LINE: key: what is wrong". */
 #ifndef CM_ENGINE_INI_H
 #define CM_ENGINE_INI_H

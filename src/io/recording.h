@@ -1,4 +1,4 @@
-/* recording.h — streaming reader of a recording (FORMATS.md §2): speed.csv in any of its
+/* recording.h — streaming reader of a recording (crankmon-files(5)): speed.csv in any of its
  * three forms, and pressure.csv where it exists, handed out one whole cycle at a time.
  * Memory is two cycles' worth per file, whatever the length of the recording.
  *

@@ -1,4 +1,4 @@
-/* results.h — per-cycle results (FORMATS.md §3) as CSV or JSON lines, written and flushed
+/* results.h — per-cycle results (crankmon-files(5)) as CSV or JSON lines, written and flushed
  * row by row so that nothing already computed is lost if the run stops. */
 #ifndef CM_RESULTS_H
 #define CM_RESULTS_H
@@ -18,7 +18,7 @@ int cm_out_row(cm_out *o, const cm_result *r);
 /* Flush and close; 0 or -1 on a write error (reported). */
 int cm_out_close(cm_out *o);
 
-/* Pressures in the recording's pressure.csv format (FORMATS.md §2), so that reconstructed
+/* Pressures in the recording's pressure.csv format (crankmon-files(5)), so that reconstructed
  * ones can be read back and compared with measured ones by the same reader. */
 void cm_pressure_header(FILE *fp, const cm_engine *e, const char *engine_name);
 /* p: ncyl * np gauge [Pa], cylinder-major. Returns -1 on a write error. */

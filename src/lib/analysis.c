@@ -216,9 +216,9 @@ static int flat(const double *w, int n)
     return !(cm_std(w, (size_t)n) > 1e-7 * cm_mean(w, (size_t)n));
 }
 
-/* The regression rows of one cycle (MODEL.md §5): omega and omega' from the smooth
- * derivative, the known torques on the pressure grid, both sides to the same orders,
- * sampled at the tooth midpoints. */
+/* The regression rows of one cycle (crankmon-model(7), IDENTIFICATION): omega and omega' from the
+ * smooth derivative, the known torques on the pressure grid, both sides to the same orders, sampled
+ * at the tooth midpoints. */
 static int ident_rows(cm_analysis *a, const double *omega, const double *p)
 {
     const cm_engine *e = a->e;
@@ -239,7 +239,7 @@ static int ident_rows(cm_analysis *a, const double *omega, const double *p)
         cm_series_integrate(a->ys); /* I = integral of (Y - mean Y) */
     double w0 = a->ws->a0;
     cm_deriv_eval_teeth(a->deriv, a->ws, a->bmeas, a->bmodel); /* scratch: w, dw */
-    /* The flexible crank (MODEL.md §5): crank J_c and flywheel J_f on a spring k, speed
+    /* The flexible crank (crankmon-model(7)): crank J_c and flywheel J_f on a spring k, speed
      * measured on the flywheel. The torque balance of both is
      *     J_E d omega_f/dt + (J_c J_f / k) d^3 omega_f/dt^3 = Y,  J_c J_f / k = J_E / w1^2,
      * w1 = 2 pi f1 the free-free mode; once integrated over theta (omega_c = omega_f +

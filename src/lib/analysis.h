@@ -27,7 +27,7 @@ void cm_settings_defaults(const cm_engine *e, cm_settings *s);
 /* 0 when the settings fit the engine, else -1 with a reason in *why. */
 int cm_settings_check(const cm_engine *e, const cm_settings *s, const char **why);
 
-/* One row of results (FORMATS.md §3). NAN marks a value not computed for this window. */
+/* One row of results (crankmon-files(5)). NAN marks a value not computed for this window. */
 typedef struct cm_result {
     long cycle;              /* last cycle of the window */
     double rpm;              /* mean speed [rpm] */

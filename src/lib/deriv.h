@@ -1,4 +1,4 @@
-/* deriv.h — the one smooth periodic derivative of measured speed (MODEL.md §7), used by
+/* deriv.h — the one smooth periodic derivative of measured speed (crankmon-model(7)), used by
  * every estimator. A cycle's tooth speeds are interval averages; their discrete Fourier
  * series up to a cut-off order, corrected for the averaging over a tooth (each harmonic is
  * divided by its sinc), gives omega(theta) and d omega / d theta anywhere in the cycle.

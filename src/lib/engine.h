@@ -1,4 +1,4 @@
-/* engine.h — the engine description of MODEL.md §1, in SI units (rad, m, kg, Pa).
+/* engine.h — the engine description of crankmon-engine(5), in SI units (rad, m, kg, Pa).
  * Filled by the engine-file reader (io/engine_ini.c); nothing here is hard-coded. */
 #ifndef CM_ENGINE_H
 #define CM_ENGINE_H

@@ -1,4 +1,4 @@
-/* fdi.h — fault detection and isolation from the template pressures (MODEL.md §6, thesis
+/* fdi.h — fault detection and isolation from the template pressures (crankmon-model(7), thesis
  * 5.11, and beyond it). Each window's dP_i is taken relative to the median of the window's
  * cylinders, q_i = dP_i / median(dP), so that a change of operating point, which moves all
  * cylinders together, does not read as a fault; q_i is compared with that cylinder's own

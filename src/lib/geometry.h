@@ -1,5 +1,5 @@
-/* geometry.h — crank and connecting-rod kinematics (thesis §3.1, MODEL.md §2) and the
- * effective inertia J(theta), K(theta) = J'(theta)/2 of the rigid crankshaft (MODEL.md §3).
+/* geometry.h — crank and connecting-rod kinematics (thesis §3.1, crankmon-model(7)) and the
+ * effective inertia J(theta), K(theta) = J'(theta)/2 of the rigid crankshaft.
  * Angles in radians measured from that cylinder's TDC; lambda = r / l < 1. */
 #ifndef CM_GEOMETRY_H
 #define CM_GEOMETRY_H

@@ -1,4 +1,4 @@
-/* ident.h — on-line identification of J_E and the harmonic torque (thesis ch. 4, MODEL.md §5)
+/* ident.h — on-line identification of J_E and the harmonic torque (thesis ch. 4, crankmon-model(7))
  * by standard least squares over a window of cycles (sls, GSL SVD), the normalised gradient
  * estimator (ge) or least squares with exponential forgetting (lsef: the discrete recursive
  * form, or the bounded-gain continuous form of thesis 4.13-4.15 with the sign of the

@@ -1,4 +1,4 @@
-/* model.c — periodic steady state of the rigid-crankshaft model (MODEL.md §3). */
+/* model.c — periodic steady state of the rigid-crankshaft model (crankmon-model(7)). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

@@ -1,8 +1,8 @@
-/* model.h — the rigid-crankshaft forward model of MODEL.md §3 in the crank-angle domain:
+/* model.h — the rigid-crankshaft forward model of crankmon-model(7) in the crank-angle domain:
  *
  *     J(theta) omega' + K(theta) omega^2 = T_ext(theta) + T_l - b omega,   ' = d/dt,
  *
- * integrated for x = omega^2 with GSL gsl_odeiv2 (rk8pd, four fixed steps a tooth interval)
+ * integrated for x = omega^2 with GSL gsl_odeiv2 (rk8pd, two fixed steps a tooth interval)
  * from tooth edge 0 through one cycle.
  * T_ext is the gas-pressure torque plus the harmonic torque T_s sin(theta) + T_c cos(theta).
  * cm_fwd_periodic returns the periodic steady state: the constant torque T_l that makes the

@@ -1,4 +1,4 @@
-/* recon.h — cylinder pressure from flywheel speed (thesis ch. 5, MODEL.md §6).
+/* recon.h — cylinder pressure from flywheel speed (thesis ch. 5, crankmon-model(7)).
  *
  * The gas-pressure torque comes from the measured speed by inverse dynamics,
  *     T_p = J(theta) omega' + K(theta) omega^2 + b omega - T_l - Delta T,

@@ -1,4 +1,4 @@
-/* stats.h — the figures of merit of MODEL.md §4. */
+/* stats.h — the figures of merit of crankmon-model(7). */
 #ifndef CM_STATS_H
 #define CM_STATS_H
 

@@ -1,5 +1,5 @@
 /* driveline.h — crankmon-sim's drive line in the time domain: crank (with the reciprocating
- * and rod inertia of MODEL.md §3), flywheel and dynamometer rotor as three inertias joined by
+ * and rod inertia of crankmon-model(7)), flywheel and dynamometer rotor as three inertias joined by
  * torsional springs and dampers, viscous friction at the crank, and a PI speed controller
  * setting the dynamometer's brake torque. Integrated with GSL gsl_odeiv2 (rk8pd). */
 #ifndef CM_SIM_DRIVELINE_H
