@@ -103,7 +103,8 @@ regen-data: src/crankmon-sim
 	done
 .PHONY: regen-data
 
-dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1
+dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1 man/crankmon-files.5 \
+	man/crankmon-model.7
 
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
