@@ -168,6 +168,53 @@ static void exact(const cm_engine *e, const char *name)
     free(got);
 }
 
+/* A 60-2 wheel: the intervals filled in across its gap teach the wheel nothing. Spoiled
+ * speeds there learn the same pattern as clean ones, and it is 0 there. */
+static void gap_wheel(const cm_engine *ep)
+{
+    cm_engine e = *ep;
+    e.nmissing = 2;
+    e.missing[0] = 58;
+    e.missing[1] = 59;
+    int np = cm_engine_cycle_points(&e), nt = cm_engine_cycle_teeth(&e);
+    double *ew = calloc((size_t)nt, sizeof *ew), *got[2], *p[3], *w[3];
+    for (int k = 0; k < nt; k++)
+        ew[k] = 1e-3 * sin(2.7 * (k % 60) * (k % 60));
+    const double sc[3] = {1.0, 0.6, 0.8}, om[3] = {125.66, 157.08, 104.72};
+    for (int s = 0; s < 3; s++) {
+        p[s] = malloc((size_t)np * e.ncyl * sizeof *p[s]);
+        w[s] = malloc((size_t)nt * sizeof *w[s]);
+        point(&e, sc[s], om[s], e.je, 100, s, ew, p[s], w[s]);
+    }
+    cm_wheel_fit fit;
+    for (int pass = 0; pass < 2; pass++) {
+        got[pass] = malloc((size_t)nt * sizeof *got[pass]);
+        if (pass == 1) /* the filled intervals spoiled by 2 % */
+            for (int s = 0; s < 3; s++)
+                for (int k = 0; k < nt; k++)
+                    if (cm_engine_interval_filled(&e, k))
+                        w[s][k] *= 1.02;
+        CHECK(cm_wheel_learn(&e, 3, (const double *const *)w, (const double *const *)p, got[pass],
+                             &fit) == 0,
+              "60-2 wheel: learned (%s)", fit.why ? fit.why : "");
+    }
+    double diff = 0, filled = 0;
+    for (int k = 0; k < nt; k++) {
+        diff = fmax(diff, fabs(got[1][k] - got[0][k]));
+        if (cm_engine_interval_filled(&e, k))
+            filled = fmax(filled, fabs(got[0][k]));
+    }
+    CHECK(diff < 1e-12, "60-2 wheel: spoiled filled intervals change nothing (%.2g)", diff);
+    CHECK(filled == 0, "60-2 wheel: no error learned for a filled interval (%.2g)", filled);
+    for (int s = 0; s < 3; s++) {
+        free(p[s]);
+        free(w[s]);
+    }
+    free(got[0]);
+    free(got[1]);
+    free(ew);
+}
+
 int main(void)
 {
     gsl_set_error_handler_off();
@@ -179,5 +226,6 @@ int main(void)
     run(&e4, "four-stroke inline six, rigid");
     exact(&e, "two-stroke V6, crank mode 670 Hz");
     exact(&e4, "four-stroke inline six, rigid");
+    gap_wheel(&e4);
     return check_summary("test_wheel");
 }

@@ -50,8 +50,11 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
     fit->why = "the forward model failed on a point";
     for (int s = 0; s < S; s++) {
         double omega0 = 0;
+        int nm = 0; /* the mean speed of the measured intervals only */
         for (int k = 0; k < nt; k++)
-            omega0 += w[s][k] / nt;
+            if (!cm_engine_interval_filled(e, k))
+                omega0 += w[s][k], nm++;
+        omega0 /= nm;
         cm_gas_torque_table(e, p[s], (size_t)np, tq);
         if (cm_fwd_set_torque_table(f, tq, (size_t)np) != CM_FWD_OK)
             goto out;
