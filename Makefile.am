@@ -29,6 +29,7 @@ src_libcmio_a_SOURCES = \
 	src/io/diag.c src/io/diag.h \
 	src/io/lines.c src/io/lines.h \
 	src/io/csv.c src/io/csv.h \
+	src/io/ini_read.c src/io/ini_read.h \
 	src/io/engine_ini.c src/io/engine_ini.h \
 	src/io/recording.c src/io/recording.h \
 	src/io/pickup.c src/io/pickup.h \
@@ -150,6 +151,7 @@ tests_mkrec_LDADD = $(LIBCM)
 SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/console.sh tests/follow.sh \
 	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
 SH_TESTS += tests/pickup.sh
+SH_TESTS += tests/integrity.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

@@ -2,6 +2,7 @@
  * Exit statuses follow sysexits.h (crankmon-files(5)). */
 #include <config.h>
 
+#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <signal.h>
@@ -97,7 +98,7 @@ static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *l
     return cm_session_after_window(b->s, b->an, r) ? EX_IOERR : 0;
 }
 
-int main(int argc, char **argv)
+static int run(int argc, char **argv)
 {
     static const struct option opts[] = {{"engine", required_argument, NULL, 'e'},
                                          {"batch", no_argument, NULL, 'b'},
@@ -259,7 +260,9 @@ int main(int argc, char **argv)
         return EX_CONFIG;
     s.follow = follow;
     s.rate = rate;
-    if (basefile && cm_baseline_load(basefile, &s.engine, s.engine_name, &s.baseline))
+    int base_average = 0;
+    if (basefile &&
+        cm_baseline_load(basefile, &s.engine, s.engine_name, &base_average, &s.baseline))
         return access(basefile, R_OK) ? EX_NOINPUT : EX_DATAERR;
     if (calfile) {
         cm_settings ns = s.settings;
@@ -279,6 +282,14 @@ int main(int argc, char **argv)
                               : cm_cmd_exec(&s, cmds[i].text, "crankmon: -c", 0);
         if (rc)
             return EX_DATAERR;
+    }
+    /* checked after the commands, which may set the window length the baseline needs */
+    if (basefile && base_average != s.settings.average) {
+        cm_diag(basefile, 0,
+                "average: learned over windows of %d cycles, the analysis averages %d "
+                "(command average)",
+                base_average, s.settings.average);
+        return EX_DATAERR;
     }
     if (s.quit)
         return 0;
@@ -338,5 +349,25 @@ int main(int argc, char **argv)
             status = EX_DATAERR;
     }
     cm_analysis_free(an);
+    return status;
+}
+
+/* Standard output is checked once at the end: a report, help or results that could not all
+ * be written (a full disk, a closed pipe) fail the run with 74, whatever else went right. */
+int main(int argc, char **argv)
+{
+    int status = run(argc, argv);
+    int err = 0;
+    if (fflush(stdout) == EOF)
+        err = errno;
+    else if (ferror(stdout))
+        err = EIO;
+    if (fclose(stdout) == EOF && !err)
+        err = errno;
+    if (err) {
+        fprintf(stderr, "crankmon: standard output: write error: %s\n", strerror(err));
+        if (status == 0)
+            status = EX_IOERR;
+    }
     return status;
 }

@@ -311,10 +311,15 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
     }
     if (strcmp(argv[1], "load") == 0) {
         cm_baseline b;
+        int avg;
         if (want(c, argc, 2, 2, usage))
             return -1;
-        if (cm_baseline_load(argv[2], &s->engine, s->engine_name, &b))
+        if (cm_baseline_load(argv[2], &s->engine, s->engine_name, &avg, &b))
             return fail(c, "baseline load: not loaded");
+        if (avg != s->settings.average)
+            return fail(c, "baseline load: %s was learned over windows of %d cycles, the "
+                           "analysis averages %d (command average)",
+                        argv[2], avg, s->settings.average);
         s->baseline = b;
         s->learn_pending = 0;
         return 0;

@@ -1,6 +1,6 @@
 /* engine_ini.c — engine-file reader: libinih does the INI syntax, this file the meaning.
- * libinih does not pass line numbers to the handler in Debian's build, so the stream reader
- * below counts the lines it hands over (one call per line). */
+ * The lines reach libinih through cm_ini_parse (ini_read.c), which counts them and refuses
+ * those too long for libinih's buffer. */
 #include <config.h>
 
 #include <errno.h>
@@ -14,6 +14,7 @@
 
 #include "diag.h"
 #include "engine_ini.h"
+#include "ini_read.h"
 
 #ifndef CM_PKGDATADIR
 #define CM_PKGDATADIR "/usr/local/share/crankmon"
@@ -69,8 +70,7 @@ static const struct key keys[] = {
 struct ctx {
     const char *path;
     cm_engine *e;
-    FILE *fp;
-    long line;         /* line being parsed */
+    cm_ini ini;        /* the reader; ini.line is the line being parsed */
     long seen[NKEYS];  /* line of each key, 0 if absent */
     long sect_line[8]; /* line of each known section header */
     int nphase, nlabel;
@@ -94,8 +94,9 @@ static int section_index(const char *s)
 
 /* libinih does not report section headers to the handler in Debian's build: note their
  * lines here, for "missing key" messages. */
-static void note_section(struct ctx *c, const char *s)
+static void note_section(void *ctx, const char *s)
 {
+    struct ctx *c = ctx;
     while (*s == ' ' || *s == '\t')
         s++;
     if (*s != '[')
@@ -108,18 +109,7 @@ static void note_section(struct ctx *c, const char *s)
     name[end - s - 1] = '\0';
     int si = section_index(name);
     if (si >= 0 && !c->sect_line[si])
-        c->sect_line[si] = c->line;
-}
-
-static char *reader(char *str, int num, void *stream)
-{
-    struct ctx *c = stream;
-    char *r = fgets(str, num, c->fp);
-    if (r) {
-        c->line++;
-        note_section(c, r);
-    }
-    return r;
+        c->sect_line[si] = c->ini.line;
 }
 
 static void err(struct ctx *c, long line, const char *key, const char *what)
@@ -141,7 +131,7 @@ static int parse_list(struct ctx *c, const struct key *k, const char *value, int
         while (len > 0 && (tok[len - 1] == ' ' || tok[len - 1] == '\t'))
             tok[--len] = '\0';
         if (n >= CM_MAX_CYL) {
-            err(c, c->line, k->name, "too many values");
+            err(c, c->ini.line, k->name, "too many values");
             return -1;
         }
         if (k->kind == K_LIST) {
@@ -151,7 +141,7 @@ static int parse_list(struct ctx *c, const struct key *k, const char *value, int
             if (!*tok || *end || errno || !isfinite(v)) {
                 char m[128];
                 snprintf(m, sizeof m, "value %d is not a number", n + 1);
-                err(c, c->line, k->name, m);
+                err(c, c->ini.line, k->name, m);
                 return -1;
             }
             c->e->phase[n] = v;
@@ -160,7 +150,7 @@ static int parse_list(struct ctx *c, const struct key *k, const char *value, int
                 char m[128];
                 snprintf(m, sizeof m, "label %d must have 1 to %d characters", n + 1,
                          CM_LABEL_MAX - 1);
-                err(c, c->line, k->name, m);
+                err(c, c->ini.line, k->name, m);
                 return -1;
             }
             memcpy(c->e->label[n], tok, len + 1);
@@ -177,10 +167,10 @@ static void parse_wheel(struct ctx *c, const char *name, const char *value)
 {
     cm_engine *e = c->e;
     if (c->wheel_line) {
-        err(c, c->line, name, "the wheel is already given by pattern or missing_teeth");
+        err(c, c->ini.line, name, "the wheel is already given by pattern or missing_teeth");
         return;
     }
-    c->wheel_line = c->line;
+    c->wheel_line = c->ini.line;
     snprintf(c->wheel_key, sizeof c->wheel_key, "%s", name);
     if (strcmp(name, "pattern") == 0) {
         char *end;
@@ -195,7 +185,7 @@ static void parse_wheel(struct ctx *c, const char *name, const char *value)
         }
         if (!*value || *end || errno || z < 2 || z > 10000 || m < 0 || m >= z / 2 ||
             m > CM_MAX_MISSING) {
-            err(c, c->line, name, "must be Z-M, Z teeth less M missing (60-2, 36-1), M below Z/2");
+            err(c, c->ini.line, name, "must be Z-M, Z teeth less M missing (60-2, 36-1), M below Z/2");
             return;
         }
         c->pattern_z = (int)z;
@@ -215,15 +205,15 @@ static void parse_wheel(struct ctx *c, const char *name, const char *value)
         while (*end == ' ' || *end == '\t')
             end++;
         if (end == tok || *end || errno || v < 0 || v > 10000) {
-            err(c, c->line, name, "must be tooth positions 1 to Z-1, separated by commas");
+            err(c, c->ini.line, name, "must be tooth positions 1 to Z-1, separated by commas");
             return;
         }
         if (n == CM_MAX_MISSING) {
-            err(c, c->line, name, "too many missing teeth");
+            err(c, c->ini.line, name, "too many missing teeth");
             return;
         }
         if (n > 0 && v <= e->missing[n - 1]) {
-            err(c, c->line, name, "positions must increase");
+            err(c, c->ini.line, name, "positions must increase");
             return;
         }
         e->missing[n++] = (int)v;
@@ -244,22 +234,22 @@ static int handler(void *user, const char *section, const char *name, const char
         if (strcmp(keys[i].section, section) == 0 && strcmp(keys[i].name, name) == 0)
             break;
     if (i == NKEYS) {
-        err(c, c->line, name, "unknown key");
+        err(c, c->ini.line, name, "unknown key");
         return 1;
     }
     const struct key *k = &keys[i];
     if (c->seen[i]) {
         char m[96];
         snprintf(m, sizeof m, "given twice (first on line %ld)", c->seen[i]);
-        err(c, c->line, name, m);
+        err(c, c->ini.line, name, m);
         return 1;
     }
-    c->seen[i] = c->line;
+    c->seen[i] = c->ini.line;
     char *base = (char *)c->e + k->off;
     switch (k->kind) {
     case K_STR:
         if (!*value || strlen(value) >= sizeof c->e->name)
-            err(c, c->line, name, "must have 1 to 127 characters");
+            err(c, c->ini.line, name, "must have 1 to 127 characters");
         else
             snprintf(base, sizeof c->e->name, "%s", value);
         break;
@@ -269,18 +259,18 @@ static int handler(void *user, const char *section, const char *name, const char
         errno = 0;
         double v = strtod(value, &end);
         if (!*value || *end || errno || !isfinite(v)) {
-            err(c, c->line, name, "not a number");
+            err(c, c->ini.line, name, "not a number");
             break;
         }
         if (k->kind == K_INT && v != floor(v)) {
-            err(c, c->line, name, "not a whole number");
+            err(c, c->ini.line, name, "not a whole number");
             break;
         }
         if (v < k->lo || v > k->hi || (k->lo_open && v == k->lo)) {
             char m[128];
             snprintf(m, sizeof m, "%g is out of range (%s %g to %g)", v,
                      k->lo_open ? "above" : "from", k->lo, k->hi);
-            err(c, c->line, name, m);
+            err(c, c->ini.line, name, m);
             break;
         }
         if (k->kind == K_INT)
@@ -291,11 +281,11 @@ static int handler(void *user, const char *section, const char *name, const char
     }
     case K_LIST:
         if (parse_list(c, k, value, &c->nphase) == 0)
-            c->phase_line = c->line;
+            c->phase_line = c->ini.line;
         break;
     case K_LABELS:
         if (parse_list(c, k, value, &c->nlabel) == 0)
-            c->label_line = c->line;
+            c->label_line = c->ini.line;
         break;
     case K_WHEEL:
         parse_wheel(c, name, value);
@@ -383,26 +373,27 @@ int cm_engine_load(const char *path, cm_engine *e)
     memset(e, 0, sizeof *e);
     c.path = path;
     c.e = e;
-    c.fp = fopen(path, "r");
-    if (!c.fp) {
+    c.ini.path = path;
+    c.ini.on_line = note_section;
+    c.ini.ctx = &c;
+    c.ini.fp = fopen(path, "r");
+    if (!c.ini.fp) {
         cm_diag(path, 0, "cannot open engine file: %s", strerror(errno));
         return -1;
     }
-    int rc = ini_parse_stream(reader, &c, handler, &c);
-    fclose(c.fp);
+    int rc = cm_ini_parse(&c.ini, handler, &c);
+    fclose(c.ini.fp);
     if (rc > 0) {
         cm_diag(path, rc, "not an INI line");
         return -1;
     }
-    if (rc < 0) {
-        cm_diag(path, 0, "cannot read engine file");
+    if (rc < 0)
         return -1;
-    }
     for (size_t i = 0; i < NKEYS; i++) {
         if (c.seen[i] || keys[i].optional)
             continue;
         int si = section_index(keys[i].section);
-        long at = c.sect_line[si] ? c.sect_line[si] : c.line;
+        long at = c.sect_line[si] ? c.sect_line[si] : c.ini.line;
         char m[96];
         snprintf(m, sizeof m, "missing from [%s]", keys[i].section);
         err(&c, at, keys[i].name, m);

@@ -50,6 +50,7 @@ struct src {
     int nmsg;
     long bad_rows, bad_groups;
     int eof;
+    long meta_line[4]; /* where each metadata key was given (engine, clock_hz, rpm, load_Nm) */
 };
 
 struct cm_rec {
@@ -104,14 +105,16 @@ static void src_free(struct src *s)
     free(s->ready);
 }
 
-static void meta_line(cm_meta *m, struct src *s, char *line)
+/* A comment line before the header: 0, or CM_REC_EDATA (reported) for a metadata key given
+ * twice (which of the two would be the truth?). */
+static int meta_line(cm_meta *m, struct src *s, char *line)
 {
     char *p = line + 1;
     while (*p == ' ' || *p == '\t')
         p++;
     char *colon = strchr(p, ':');
     if (!colon)
-        return; /* a plain comment */
+        return 0; /* a plain comment */
     *colon = '\0';
     char *key = p, *val = colon + 1;
     size_t n = strlen(key);
@@ -123,7 +126,17 @@ static void meta_line(cm_meta *m, struct src *s, char *line)
     while (n > 0 && (val[n - 1] == ' ' || val[n - 1] == '\t'))
         val[--n] = '\0';
     if (s->kind != SPEED)
-        return; /* speed.csv carries the recording's metadata */
+        return 0; /* speed.csv carries the recording's metadata */
+    static const char *const known[] = {"engine", "clock_hz", "rpm", "load_Nm"};
+    for (int i = 0; i < 4; i++)
+        if (strcmp(key, known[i]) == 0) {
+            if (s->meta_line[i]) {
+                cm_diag(s->path, s->lr.lineno, "%s: given twice (first on line %ld)", key,
+                        s->meta_line[i]);
+                return CM_REC_EDATA;
+            }
+            s->meta_line[i] = s->lr.lineno;
+        }
     double v;
     if (strcmp(key, "engine") == 0) {
         snprintf(m->engine, sizeof m->engine, "%s", val);
@@ -143,6 +156,7 @@ static void meta_line(cm_meta *m, struct src *s, char *line)
         else
             m->load_Nm = v;
     }
+    return 0;
 }
 
 static int find_col(char **f, int n, const char *name)
@@ -397,8 +411,8 @@ static int src_next(struct src *s, const cm_engine *e, cm_meta *m, int follow)
         if (*p == '\0')
             continue;
         if (*p == '#') {
-            if (!s->header_done)
-                meta_line(m, s, p);
+            if (!s->header_done && meta_line(m, s, p))
+                return CM_REC_EDATA;
             continue;
         }
         if (!s->header_done) {
@@ -628,6 +642,7 @@ static int src_reopen(struct src *s, const char *path)
     s->fd = open(path, O_RDONLY | O_CLOEXEC);
     cm_lines_init(&s->lr, s->fd < 0 ? -1 : s->fd);
     s->header_done = 0;
+    memset(s->meta_line, 0, sizeof s->meta_line);
     s->have_cur = s->have_last = s->have_ooo = 0;
     s->eof = 0;
     return s->fd < 0 ? -1 : 0;

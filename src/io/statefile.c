@@ -1,23 +1,63 @@
-/* statefile.c — baseline and calibration files. */
+/* statefile.c — baseline, calibration and wheel files. */
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
-#include <ini.h>
-
 #include "diag.h"
+#include "ini_read.h"
 #include "statefile.h"
+
+/* Where the temporary file goes: beside the file itself (a symbolic link is followed, so
+ * that the link stays and its target is replaced). */
+static void target_of(const char *path, char *out, size_t n)
+{
+    struct stat st;
+    char *real;
+    if (lstat(path, &st) == 0 && S_ISLNK(st.st_mode) && (real = realpath(path, NULL))) {
+        snprintf(out, n, "%s", real);
+        free(real);
+    } else {
+        snprintf(out, n, "%s", path);
+    }
+}
 
 int cm_atomic_open(cm_atomic *a, const char *path)
 {
+    memset(a, 0, sizeof *a);
     snprintf(a->path, sizeof a->path, "%s", path);
-    snprintf(a->tmp, sizeof a->tmp, "%s.tmp", path);
-    a->fp = fopen(a->tmp, "w");
-    if (!a->fp) {
+    struct stat st;
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
+        /* a device or a pipe (/dev/stdout, a fifo): written in place, never replaced */
+        a->fp = fopen(path, "w");
+        if (!a->fp) {
+            cm_diag(path, 0, "cannot write: %s", strerror(errno));
+            return -1;
+        }
+        return 0;
+    }
+    char target[sizeof a->path];
+    target_of(path, target, sizeof target);
+    snprintf(a->tmp, sizeof a->tmp, "%s.XXXXXX", target);
+    snprintf(a->dest, sizeof a->dest, "%s", target);
+    int fd = mkstemp(a->tmp);
+    if (fd < 0) {
         cm_diag(path, 0, "cannot write: %s", strerror(errno));
+        a->tmp[0] = '\0';
+        return -1;
+    }
+    /* the mode a new file would get (mkstemp makes it 0600) */
+    mode_t um = umask(0);
+    umask(um);
+    if (fchmod(fd, 0666 & ~um) || !(a->fp = fdopen(fd, "w"))) {
+        cm_diag(path, 0, "cannot write: %s", strerror(errno));
+        close(fd);
+        unlink(a->tmp);
+        a->tmp[0] = '\0';
         return -1;
     }
     return 0;
@@ -25,16 +65,43 @@ int cm_atomic_open(cm_atomic *a, const char *path)
 
 int cm_atomic_commit(cm_atomic *a)
 {
-    int bad = ferror(a->fp);
-    if (fclose(a->fp) == EOF || bad) {
-        cm_diag(a->path, 0, "write error: %s", strerror(errno));
+    /* errno is taken where the failure is seen, never from an older call */
+    int err = 0;
+    if (fflush(a->fp) == EOF)
+        err = errno;
+    else if (ferror(a->fp))
+        err = EIO;
+    else if (a->tmp[0] && fsync(fileno(a->fp)))
+        err = errno;
+    if (fclose(a->fp) == EOF && !err)
+        err = errno;
+    a->fp = NULL;
+    if (err) {
+        cm_diag(a->path, 0, "write error: %s", strerror(err));
+        if (a->tmp[0])
+            unlink(a->tmp);
+        return -1;
+    }
+    if (!a->tmp[0])
+        return 0;
+    if (rename(a->tmp, a->dest)) {
+        err = errno;
+        cm_diag(a->path, 0, "cannot replace: %s", strerror(err));
         unlink(a->tmp);
         return -1;
     }
-    if (rename(a->tmp, a->path)) {
-        cm_diag(a->path, 0, "cannot replace: %s", strerror(errno));
-        unlink(a->tmp);
-        return -1;
+    /* the rename itself is on disk once the directory is */
+    char dir[sizeof a->dest];
+    snprintf(dir, sizeof dir, "%s", a->dest);
+    char *slash = strrchr(dir, '/');
+    if (slash)
+        *(slash == dir ? slash + 1 : slash) = '\0';
+    else
+        snprintf(dir, sizeof dir, ".");
+    int dfd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+        fsync(dfd);
+        close(dfd);
     }
     return 0;
 }
@@ -43,7 +110,9 @@ void cm_atomic_abort(cm_atomic *a)
 {
     if (a->fp)
         fclose(a->fp);
-    unlink(a->tmp);
+    a->fp = NULL;
+    if (a->tmp[0])
+        unlink(a->tmp);
 }
 
 static void put_list(FILE *fp, const char *key, const double *v, int n)
@@ -73,10 +142,16 @@ int cm_baseline_save(const char *path, const cm_engine *e, const char *engine_na
 /* A small reader for both files: the handler records values by key, with line numbers. */
 struct rd {
     const char *path;
-    FILE *fp;
-    long line;
+    cm_ini ini; /* the reader; ini.line is the line being parsed */
+    long line;  /* where a message about the whole file points */
     int errors;
-    char section[32];
+    /* the keys given so far, to refuse one given twice */
+    struct {
+        char section[32], name[32];
+        long line;
+    } keys[48];
+    int nkeys;
+    long gain_line[CM_CAL_MAXH + 1];
     /* baseline */
     cm_baseline *b;
     int nmu, nsd;
@@ -88,25 +163,47 @@ struct rd {
     const char *engine_name;
     long engine_line;
     char engine[256];
+    /* baseline: its cylinders and window length, checked against the session */
+    double cylinders, average;
+    long cylinders_line, average_line;
     /* wheel */
     double *wheel; /* [teeth] relative interval errors */
-    char *wseen;   /* [teeth] given */
+    long *wseen;   /* [teeth] line where given, 0: not yet */
     double wteeth; /* teeth = */
 };
 
-static char *rd_reader(char *str, int num, void *stream)
-{
-    struct rd *r = stream;
-    char *s = fgets(str, num, r->fp);
-    if (s)
-        r->line++;
-    return s;
-}
-
 static void rd_err(struct rd *r, const char *key, const char *what)
 {
-    cm_diag(r->path, r->line, "%s: %s", key, what);
+    cm_diag(r->path, r->ini.line, "%s: %s", key, what);
     r->errors++;
+}
+
+/* 0 for a key's first appearance, 1 (after reporting) for a repeat. prev: where an indexed
+ * key (t5, h3) was first given, or NULL for a named key. */
+static int repeated(struct rd *r, const char *section, const char *name, long *prev)
+{
+    long first = 0;
+    if (prev) {
+        first = *prev;
+        if (!first)
+            *prev = r->ini.line;
+    } else {
+        for (int i = 0; i < r->nkeys && !first; i++)
+            if (strcmp(r->keys[i].section, section) == 0 && strcmp(r->keys[i].name, name) == 0)
+                first = r->keys[i].line;
+        if (!first && r->nkeys < (int)(sizeof r->keys / sizeof r->keys[0]) &&
+            strlen(section) < sizeof r->keys[0].section && strlen(name) < sizeof r->keys[0].name) {
+            snprintf(r->keys[r->nkeys].section, sizeof r->keys[0].section, "%s", section);
+            snprintf(r->keys[r->nkeys].name, sizeof r->keys[0].name, "%s", name);
+            r->keys[r->nkeys++].line = r->ini.line;
+        }
+    }
+    if (!first)
+        return 0;
+    char m[96];
+    snprintf(m, sizeof m, "given twice (first on line %ld)", first);
+    rd_err(r, name, m);
+    return 1;
 }
 
 static int num(struct rd *r, const char *key, const char *v, double *out)
@@ -151,13 +248,24 @@ static int rd_handler(void *user, const char *section, const char *name, const c
     if (!name)
         return 1;
     double v;
+    int indexed = (strcmp(section, "error_ppm") == 0 || strcmp(section, "gain") == 0);
+    if (!indexed && repeated(r, section, name, NULL))
+        return 1;
     if (strcmp(name, "engine") == 0) {
         snprintf(r->engine, sizeof r->engine, "%s", value);
-        r->engine_line = r->line;
+        r->engine_line = r->ini.line;
         return 1;
     }
     if (r->b && strcmp(section, "baseline") == 0) {
-        if (strcmp(name, "mu") == 0)
+        if (strcmp(name, "cylinders") == 0 && num(r, name, value, &v) == 0) {
+            r->cylinders = v;
+            r->cylinders_line = r->ini.line;
+        } else if (strcmp(name, "average") == 0 && num(r, name, value, &v) == 0) {
+            if (v != floor(v) || v < 1 || v > 100000)
+                rd_err(r, name, "not a whole number of cycles from 1 to 100000");
+            r->average = v;
+            r->average_line = r->ini.line;
+        } else if (strcmp(name, "mu") == 0)
             r->nmu = list(r, name, value, r->b->mu, CM_MAX_CYL);
         else if (strcmp(name, "sd") == 0)
             r->nsd = list(r, name, value, r->b->sd, CM_MAX_CYL);
@@ -218,11 +326,12 @@ static int rd_handler(void *user, const char *section, const char *name, const c
             rd_err(r, name, "not an interval t0 to t(teeth - 1)");
             return 1;
         }
+        if (repeated(r, section, name, &r->wseen[k]))
+            return 1;
         if (num(r, name, value, &v) == 0) {
             if (fabs(v) > 1e5)
                 rd_err(r, name, "out of range (-100000 to 100000 ppm)");
             r->wheel[k] = v * 1e-6;
-            r->wseen[k] = 1;
         }
         return 1;
     }
@@ -234,6 +343,8 @@ static int rd_handler(void *user, const char *section, const char *name, const c
             rd_err(r, name, "not a harmonic h1 to h64");
             return 1;
         }
+        if (repeated(r, section, name, &r->gain_line[h]))
+            return 1;
         if (list(r, name, value, g, 2) != 2) {
             if (!r->errors)
                 rd_err(r, name, "needs two numbers: real, imaginary");
@@ -254,19 +365,26 @@ static int rd_handler(void *user, const char *section, const char *name, const c
 
 static int rd_run(struct rd *r)
 {
-    r->fp = fopen(r->path, "r");
-    if (!r->fp) {
+    r->ini.path = r->path;
+    r->ini.fp = fopen(r->path, "r");
+    if (!r->ini.fp) {
         cm_diag(r->path, 0, "cannot open: %s", strerror(errno));
         return -1;
     }
-    int rc = ini_parse_stream(rd_reader, r, rd_handler, r);
-    fclose(r->fp);
+    int rc = cm_ini_parse(&r->ini, rd_handler, r);
+    fclose(r->ini.fp);
+    r->line = r->ini.line;
+    if (rc < 0)
+        return -1;
     if (rc > 0) {
         cm_diag(r->path, rc, "not an INI line");
         return -1;
     }
-    if (r->engine[0] && strcmp(r->engine, r->engine_name) != 0) {
-        r->line = r->engine_line;
+    if (!r->engine[0]) {
+        r->ini.line = 0;
+        rd_err(r, "engine", "missing: the file does not say which engine it was made for");
+    } else if (strcmp(r->engine, r->engine_name) != 0) {
+        r->ini.line = r->engine_line;
         char m[512];
         snprintf(m, sizeof m, "made for engine '%s', not '%s'", r->engine, r->engine_name);
         rd_err(r, "engine", m);
@@ -274,7 +392,8 @@ static int rd_run(struct rd *r)
     return r->errors ? -1 : 0;
 }
 
-int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_name, cm_baseline *b)
+int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_name, int *average,
+                     cm_baseline *b)
 {
     cm_baseline nb;
     cm_baseline_defaults(e, &nb);
@@ -286,6 +405,14 @@ int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_na
     r.nmu = r.nsd = -1;
     if (rd_run(&r))
         return -1;
+    if (!r.cylinders_line || !r.average_line) {
+        cm_diag(path, r.line, "%s: missing from [baseline]", r.cylinders_line ? "average" : "cylinders");
+        return -1;
+    }
+    if (r.cylinders != e->ncyl) {
+        cm_diag(path, r.cylinders_line, "cylinders: %g, the engine has %d", r.cylinders, e->ncyl);
+        return -1;
+    }
     if (r.nmu != e->ncyl || r.nsd != e->ncyl) {
         cm_diag(path, r.line, "mu, sd: need %d values each, one a cylinder", e->ncyl);
         return -1;
@@ -299,6 +426,7 @@ int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_na
         nb.windows = 1;
     nb.learn_left = 0;
     *b = nb;
+    *average = (int)r.average;
     return 0;
 }
 
@@ -383,7 +511,7 @@ int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name,
     r.e = e;
     r.engine_name = engine_name;
     r.wheel = calloc((size_t)e->teeth, sizeof *r.wheel);
-    r.wseen = calloc((size_t)e->teeth, 1);
+    r.wseen = calloc((size_t)e->teeth, sizeof *r.wseen);
     int rc = -1;
     if (!r.wheel || !r.wseen) {
         cm_diag(path, 0, "out of memory");

@@ -1,0 +1,100 @@
+#!/bin/sh
+# integrity.sh — nothing lost, nothing invented (issue 12): long INI lines and repeated keys
+# refused, state files checked against the session, write errors seen, outputs that are
+# inputs refused, engines the model cannot serve refused, empty answers said.
+. "$srcdir/tests/lib.sh"
+D=$srcdir/data
+"$MKREC" "$T/rec" "$ENGINE" 30 ticks 1e9 >/dev/null || exit 99
+# good state files to edit
+run_cm -b -c "baseline learn 3" -c "baseline save $T/b.ini" -o /dev/null "$T/rec"
+check "a baseline to edit" test -s "$T/b.ini"
+run_cm -b -c "calibrate save $T/c.ini" "$D/healthy"
+check "a calibration to edit" test -s "$T/c.ini"
+run_cm -b -c "wheel learn $T/w.ini $D/healthy $D/commission-600Nm" -c quit
+check "a wheel to edit" test -s "$T/w.ini"
+x198=$(printf '%198s' '' | tr ' ' x)
+
+# --- 6: a line longer than libinih's buffer is refused, its tail never read as a key -----
+# after_line FILE PATTERN TEXT OUT: OUT is FILE with line TEXT after the first PATTERN
+after_line() { awk -v p="$2" -v t="$3" '{ print } !done && $0 ~ p { print t; done = 1 }' "$1" >"$4"; }
+after_line "$ENGINE" '^\[engine\]' "#${x198}crank_mode_Hz = 50" "$T/long.ini"
+ln=$(grep -n "^#xxx" "$T/long.ini" | cut -d: -f1)
+run_cm -b -e "$T/long.ini" -c "show engine" -c quit
+expect_status 78 "engine: a long line"
+expect_err "$T/long.ini:$ln: line too long (more than 199 characters)" "engine: long line message"
+check "engine: no crank mode read from the tail" test -z "$(grep '50 Hz' "$T/out")"
+# a line of 199 characters is read whole
+after_line "$ENGINE" '^\[engine\]' "#${x198}" "$T/fits.ini"
+run_cm -b -e "$T/fits.ini" -c quit
+expect_status 0 "engine: a line of 199 characters"
+for f in b c w; do
+    after_line "$T/$f.ini" '^\[(baseline|calibration|wheel)\]' "#${x198}floor = 0.5" "$T/long-$f.ini"
+    ln=$(grep -n "^#xxx" "$T/long-$f.ini" | cut -d: -f1)
+    opt=$(case $f in b) echo --baseline ;; c) echo --calibration ;; w) echo --wheel ;; esac)
+    run_cm -b "$opt" "$T/long-$f.ini" -c "show faults" -c quit
+    expect_status 65 "$opt: a long line"
+    expect_err "$T/long-$f.ini:$ln: line too long" "$opt: long line message"
+done
+
+# --- 7: a key given twice is refused, and the baseline must fit the session --------------
+twice() { after_line "$T/$1.ini" "$2" "$3" "$T/twice-$1.ini"; }
+twice b '^mu = ' 'mu = 2, 2, 2, 2, 2, 2'
+twice c '^w = ' 'w = 9'
+twice w '^t5 = ' 't5 = 900'
+for f in b c w; do
+    opt=$(case $f in b) echo --baseline ;; c) echo --calibration ;; w) echo --wheel ;; esac)
+    run_cm -b "$opt" "$T/twice-$f.ini" -o "$T/o.csv" "$T/rec"
+    expect_status 65 "$opt: a key given twice"
+    expect_err "given twice (first on line" "$opt: given twice message"
+done
+sed 's/^cylinders = 6/cylinders = 8/' "$T/b.ini" >"$T/b8.ini"
+run_cm -b --baseline "$T/b8.ini" -o "$T/o.csv" "$T/rec"
+expect_status 65 "baseline for 8 cylinders"
+expect_err "cylinders: 8, the engine has 6" "baseline cylinders message"
+run_cm -b --baseline "$T/b.ini" -c "average 5" -o "$T/o.csv" "$T/rec"
+expect_status 65 "baseline learned at average 1, run at 5"
+expect_err "average: learned over windows of 1 cycles, the analysis averages 5" "baseline average message"
+run_cm -b -c "average 5" -c "baseline load $T/b.ini" -o "$T/o.csv" "$T/rec"
+expect_status 65 "baseline load at another average"
+sed '/^engine = /d' "$T/b.ini" >"$T/bnoeng.ini"
+run_cm -b --baseline "$T/bnoeng.ini" -o "$T/o.csv" "$T/rec"
+expect_status 65 "baseline without engine"
+expect_err "engine: missing" "baseline without engine message"
+run_cm -b --baseline "$T/b.ini" -o "$T/o.csv" "$T/rec"
+expect_status 0 "the good baseline still loads"
+# a repeated metadata line of speed.csv
+cp -r "$T/rec" "$T/meta2"
+sed -i '2a\
+# clock_hz: 2000000000' "$T/meta2/speed.csv"
+run_cm -b -o "$T/o.csv" "$T/meta2"
+expect_status 65 "speed.csv: clock_hz twice"
+expect_err "$T/meta2/speed.csv:3: clock_hz: given twice (first on line 2)" "clock_hz twice message"
+
+# --- 5: write errors are seen; state files replaced whole ---------------------------------
+"$CRANKMON" -b -c report "$T/rec" >/dev/full 2>"$T/err"
+st=$?
+expect_status 74 "report to a full device"
+expect_err "crankmon: standard output: write error: No space left on device" "report write error"
+"$CRANKMON" --help >/dev/full 2>"$T/err"
+st=$?
+expect_status 74 "--help to a full device"
+"$CRANKMON" -b -c help -c quit >/dev/full 2>"$T/err"
+st=$?
+expect_status 74 "help to a full device"
+# a state file onto a full device: a link to /dev/full (never /dev/full itself: an old
+# crankmon would rename its temporary file over it)
+ln -s /dev/full "$T/full"
+for cmd in "baseline save" "calibrate save"; do
+    run_cm -b -c "baseline load $T/b.ini" -c "$cmd $T/full" -o /dev/null "$D/healthy"
+    check "$cmd to a full device fails ($st)" test "$st" -ne 0
+    expect_err "$T/full: write error: No space left on device" "$cmd write error"
+    check "$cmd: the link is kept" test -L "$T/full"
+done
+# a saved file replaces the old one whole, by a rename: a new inode, no temporary left
+cp "$T/b.ini" "$T/b2.ini"
+ino=$(stat -c %i "$T/b2.ini")
+run_cm -b -c "baseline load $T/b.ini" -c "baseline save $T/b2.ini" -c quit
+expect_status 0 "baseline save over an old file"
+check "replaced by a rename" test "$(stat -c %i "$T/b2.ini")" != "$ino"
+check "no temporary file left" test "$(ls "$T" | grep -c 'b2.ini.')" -eq 0
+summary
