@@ -20,6 +20,9 @@ PKG_CHECK_MODULES([INIH], [inih])
 dnl the pickup-signal source (--pickup) and crankmon-sim --pickup-out
 PKG_CHECK_MODULES([SNDFILE], [sndfile])
 
+dnl --follow waits on inotify where the system has it, and polls otherwise.
+AC_CHECK_HEADERS([sys/inotify.h])
+
 dnl GNU readline, not libedit: the console needs the callback interface.
 save_LIBS=$LIBS
 LIBS="$READLINE_LIBS $LIBS"

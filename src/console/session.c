@@ -153,7 +153,7 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
             if (cm_rec_check(rec, msg, sizeof msg))
                 cm_diag(msg, 0, "(following)");
             struct pollfd pf = {cm_rec_fd(rec), POLLIN, 0};
-            if (strcmp(s->recpath, "-") == 0 && pf.fd >= 0)
+            if (pf.fd >= 0) /* standard input, or inotify on the directory */
                 poll(&pf, 1, 200);
             else
                 poll(NULL, 0, 200);
@@ -183,10 +183,15 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
         }
     }
     *counts = *cm_rec_counts_get(rec);
-    if (counts->skipped || counts->pressure_bad)
+    if (counts->skipped || counts->pressure_bad) {
+        char late[96] = "";
+        if (counts->pressure_late)
+            snprintf(late, sizeof late, " (%ld waited for them %g s in vain)",
+                     counts->pressure_late, CM_REC_PRESSURE_WAIT_S);
         cm_diag(cm_rec_speed_path(rec), 0,
-                "%ld cycles analysed, %ld skipped as bad, %ld without pressures", counts->cycles,
-                counts->skipped, counts->pressure_bad);
+                "%ld cycles analysed, %ld skipped as bad, %ld without pressures%s", counts->cycles,
+                counts->skipped, counts->pressure_bad, late);
+    }
     if (status == 0 && counts->cycles == 0) {
         cm_diag(cm_rec_speed_path(rec), 0, "no whole cycle to analyse");
         status = EX_DATAERR;

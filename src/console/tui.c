@@ -504,6 +504,7 @@ int cm_tui_run(cm_session *s)
     s->console = 1;
     t->v.rate = s->rate;
     set_msg(t, 0, "type 'help' for the commands, 'quit' to leave");
+    after_command(t); /* -c pause, -c step N: the replay is held from its start */
     draw(t);
 
     double last_draw = 0;
@@ -526,8 +527,9 @@ int cm_tui_run(cm_session *s)
         int n = 0;
         pf[n++] = (struct pollfd){fileno(t->tty_in), POLLIN, 0};
         pf[n++] = (struct pollfd){g_sigpipe[0], POLLIN, 0};
-        if (t->stdin_src && want_cycle)
-            pf[n++] = (struct pollfd){0, POLLIN, 0};
+        /* live: standard input, or inotify on the followed directory */
+        if (t->live && want_cycle && t->rec && cm_rec_fd(t->rec) >= 0)
+            pf[n++] = (struct pollfd){cm_rec_fd(t->rec), POLLIN, 0};
         int rc = poll(pf, (nfds_t)n, tmo < 0 ? -1 : (int)ceil(tmo * 1000));
         if (rc < 0 && errno != EINTR)
             break;
@@ -573,8 +575,13 @@ int cm_tui_run(cm_session *s)
                 char m[512];
                 if (cm_rec_check(t->rec, m, sizeof m))
                     set_msg(t, 0, m);
-                while (one_cycle(t) && now() - start < 0.05)
-                    ;
+                /* what is waiting, but no more than a step asks for */
+                while ((!t->paused || t->step_left > 0) && one_cycle(t)) {
+                    if (t->step_left > 0)
+                        t->step_left--;
+                    if (now() - start >= 0.05)
+                        break;
+                }
             } else {
                 while (!t->ended && (!t->paused || t->step_left > 0) && now() >= t->next_due &&
                        now() - start < 0.05) {

@@ -9,6 +9,17 @@ void cm_lines_init(cm_lines *l, int fd)
 {
     memset(l, 0, sizeof *l);
     l->fd = fd;
+    l->head_hash = CM_FNV_START;
+}
+
+unsigned long long cm_fnv1a(unsigned long long h, const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++) {
+        h ^= b[i];
+        h *= 1099511628211ULL;
+    }
+    return h;
 }
 
 void cm_lines_reset(cm_lines *l, int fd)
@@ -61,6 +72,7 @@ int cm_lines_next(cm_lines *l, int follow, size_t *len)
             return CM_LINE_ERROR;
         }
         if (r == 0) {
+            l->eof = 1;
             if (follow || (l->len == 0 && !l->overlong))
                 return CM_LINE_EOF;
             /* an unterminated last line: report it once */
@@ -72,6 +84,14 @@ int cm_lines_next(cm_lines *l, int follow, size_t *len)
             l->overlong = 0;
             return over ? CM_LINE_LONG : CM_LINE_PARTIAL;
         }
+        l->eof = 0;
         l->end = (size_t)r;
+        if (l->head_len < CM_LINES_HEAD) {
+            size_t n = CM_LINES_HEAD - l->head_len;
+            if (n > (size_t)r)
+                n = (size_t)r;
+            l->head_hash = cm_fnv1a(l->head_hash, l->buf, n);
+            l->head_len += n;
+        }
     }
 }

@@ -16,8 +16,17 @@ typedef struct cm_lines {
     char line[CM_LINE_MAX + 1];
     size_t len;   /* bytes of the line being assembled */
     int overlong; /* the line being assembled passed CM_LINE_MAX */
-    int eof;
+    int eof; /* the last read() returned 0: end of a pipe, or of the file for now */
+    /* a checksum (FNV-1a) of the first head_len bytes read, to tell a file rewritten from
+     * its start from one that only grew */
+    size_t head_len;
+    unsigned long long head_hash;
 } cm_lines;
+
+#define CM_LINES_HEAD 65536
+/* FNV-1a of n bytes, continuing from h (start with CM_FNV_START). */
+#define CM_FNV_START 1469598103934665603ULL
+unsigned long long cm_fnv1a(unsigned long long h, const void *p, size_t n);
 
 enum {
     CM_LINE_OK = 1,      /* a whole line in l->line (no end-of-line, no CR), length *len */

@@ -1,6 +1,8 @@
 /* recording.c — the recording reader. One mechanism (struct src) reads both files: comment
  * and metadata lines, the header, rows, and the grouping of rows into whole cycles; the two
  * files differ only in how a row becomes a slot (tooth or grid point) and its values. */
+#include <config.h>
+
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -9,7 +11,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
+#ifdef HAVE_SYS_INOTIFY_H
+#include <sys/inotify.h>
+#endif
 
 #include "csv.h"
 #include "diag.h"
@@ -50,6 +56,8 @@ struct src {
     int nmsg;
     long bad_rows, bad_groups;
     int eof;
+    int is_stdin;
+    int gone; /* follow mode: the file was deleted (said once) */
     long meta_line[4]; /* where each metadata key was given (engine, clock_hz, rpm, load_Nm) */
 };
 
@@ -64,7 +72,20 @@ struct cm_rec {
     int pr_pending, pr_done;
     cm_cycle cyc;
     cm_rec_counts counts;
+    /* follow mode */
+    char pr_path[CM_PATH_MAX]; /* pressure.csv, which may appear later */
+    int waited;                /* the last call said CM_REC_AGAIN: look at the files first */
+    int held;                  /* the speed cycle in cyc waits for its pressures */
+    double held_since, pr_progress; /* when it began to wait; the last pressure cycle read */
+    int ino_fd;                /* inotify on the recording's directory, or -1: poll */
 };
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 static void src_msg(struct src *s, long line, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
@@ -367,7 +388,13 @@ static int src_next(struct src *s, const cm_engine *e, cm_meta *m, int follow)
         if (s->eof)
             return CM_REC_END;
         size_t len;
+        /* the end of standard input is the end of the stream (a pipe's writer closed it, a
+         * redirected file has no more): it is not followed */
+        if (s->is_stdin && s->lr.eof)
+            follow = 0;
         int rc = cm_lines_next(&s->lr, follow, &len);
+        if (rc == CM_LINE_EOF && follow && s->is_stdin && s->lr.eof)
+            continue;
         long ln = s->lr.lineno;
         if (rc == CM_LINE_ERROR) {
             cm_diag(s->path, ln, "read error: %s", strerror(errno));
@@ -486,6 +513,7 @@ static int src_open(struct src *s, const char *path, int kind)
     if (strcmp(path, "-") == 0) {
         snprintf(s->path, sizeof s->path, "(standard input)");
         s->fd = 0;
+        s->is_stdin = 1;
     } else {
         s->fd = open(path, O_RDONLY | O_CLOEXEC);
         if (s->fd < 0)
@@ -499,25 +527,29 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
 {
     cm_rec *r = calloc(1, sizeof *r);
     if (!r) {
-        *status = CM_REC_EIO;
+        cm_diag(path, 0, "out of memory for the reader");
+        *status = CM_REC_ENOMEM;
         return NULL;
     }
     r->e = e;
     r->follow = follow;
     r->meta.clock_hz = r->meta.rpm = r->meta.load_Nm = NAN;
     r->sp.fd = r->pr.fd = -1;
+    r->ino_fd = -1;
     int nteeth = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e);
     r->cyc.nteeth = nteeth;
     r->cyc.np = np;
     r->cyc.omega = calloc((size_t)nteeth, sizeof(double));
     r->cyc.p = calloc((size_t)np * (size_t)e->ncyl, sizeof(double));
     if (!r->cyc.omega || !r->cyc.p || src_alloc(&r->sp, nteeth, 1)) {
+        cm_diag(path, 0, "out of memory for a cycle");
         cm_rec_close(r);
-        *status = CM_REC_EIO;
+        *status = CM_REC_ENOMEM;
         return NULL;
     }
     char sp[CM_PATH_MAX], pp[CM_PATH_MAX];
     struct stat st;
+    int st_rc = strcmp(path, "-") == 0 ? 0 : stat(path, &st);
     const cm_pickup_opts *po = cm_pickup_configured();
     if (po && (strcmp(path, po->path) == 0 || (po->with && strcmp(path, po->with) == 0))) {
         /* the speed from the pickup; the pressures from PATH when it is a recording */
@@ -535,10 +567,11 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     } else if (strcmp(path, "-") == 0) {
         snprintf(sp, sizeof sp, "-");
         pp[0] = '\0';
-    } else if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+    } else if ((st_rc == 0 && S_ISDIR(st.st_mode)) || (st_rc != 0 && follow && errno == ENOENT)) {
+        /* following, a directory still to be made is waited for as tail -F would */
         snprintf(sp, sizeof sp, "%s/speed.csv", path);
         snprintf(pp, sizeof pp, "%s/pressure.csv", path);
-    } else if (stat(path, &st) == 0) {
+    } else if (st_rc == 0) {
         cm_diag(path, 0, "a recording is a directory holding speed.csv (or '-')");
         cm_rec_close(r);
         *status = CM_REC_ENOINPUT;
@@ -550,34 +583,66 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
         return NULL;
     }
     if (!r->pk && src_open(&r->sp, sp, SPEED)) {
-        cm_diag(sp, 0, "cannot open: %s", strerror(errno));
-        cm_rec_close(r);
-        *status = CM_REC_ENOINPUT;
-        return NULL;
-    }
-    if (pp[0] && access(pp, F_OK) == 0) {
-        if (src_alloc(&r->pr, np, e->ncyl) || src_open(&r->pr, pp, PRESSURE)) {
-            cm_diag(pp, 0, "cannot open: %s", strerror(errno));
+        if (!(follow && errno == ENOENT)) {
+            cm_diag(sp, 0, "cannot open: %s", strerror(errno));
             cm_rec_close(r);
             *status = CM_REC_ENOINPUT;
             return NULL;
         }
-        r->has_pr = 1;
+        r->sp.fd = -1;
+        cm_diag(sp, 0, "not there yet: waiting for it (following)");
     }
+    snprintf(r->pr_path, sizeof r->pr_path, "%s", pp);
+    if (pp[0] && (follow || access(pp, F_OK) == 0)) {
+        if (src_alloc(&r->pr, np, e->ncyl)) {
+            cm_diag(pp, 0, "out of memory for a cycle of pressures");
+            cm_rec_close(r);
+            *status = CM_REC_ENOMEM;
+            return NULL;
+        }
+        if (src_open(&r->pr, pp, PRESSURE)) {
+            if (!(follow && errno == ENOENT)) {
+                cm_diag(pp, 0, "cannot open: %s", strerror(errno));
+                cm_rec_close(r);
+                *status = CM_REC_ENOINPUT;
+                return NULL;
+            }
+            r->pr.fd = -1; /* following: read when it appears */
+        } else {
+            r->has_pr = 1;
+        }
+    }
+    r->pr_progress = now_s();
+#ifdef HAVE_SYS_INOTIFY_H
+    if (follow && pp[0]) {
+        r->ino_fd = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+        char dir[CM_PATH_MAX];
+        snprintf(dir, sizeof dir, "%s", path);
+        if (r->ino_fd >= 0 &&
+            inotify_add_watch(r->ino_fd, dir,
+                              IN_MODIFY | IN_CREATE | IN_DELETE | IN_MOVED_TO | IN_MOVED_FROM |
+                                  IN_CLOSE_WRITE | IN_ATTRIB | IN_DELETE_SELF | IN_MOVE_SELF) < 0) {
+            close(r->ino_fd); /* the directory is not there yet: poll */
+            r->ino_fd = -1;
+        }
+    }
+#endif
     *status = 0;
     return r;
 }
 
-/* Attach the pressure cycle with the same number, reading ahead as needed. */
+/* Attach the pressure cycle with the same number, reading ahead as needed: 1 attached, 0
+ * none for this cycle, 2 not yet (following: the pressure file has not got that far). */
 static int match_pressure(cm_rec *r, long cycle)
 {
     while (!r->pr_done) {
         if (!r->pr_pending) {
-            int rc = src_next(&r->pr, r->e, &r->meta, r->follow);
-            if (rc == CM_REC_CYCLE)
+            int rc = r->pr.fd < 0 ? CM_REC_AGAIN : src_next(&r->pr, r->e, &r->meta, r->follow);
+            if (rc == CM_REC_CYCLE) {
                 r->pr_pending = 1;
-            else if (rc == CM_REC_AGAIN)
-                return 0;
+                r->pr_progress = now_s();
+            } else if (rc == CM_REC_AGAIN)
+                return 2;
             else {
                 if (rc < 0)
                     cm_diag(r->pr.path, 0, "pressures no longer read; speed goes on alone");
@@ -602,33 +667,61 @@ static int match_pressure(cm_rec *r, long cycle)
     return 0;
 }
 
+static void follow_look(cm_rec *r);
+
 int cm_rec_next(cm_rec *r, const cm_cycle **cyc)
 {
-    int rc = r->pk ? cm_pickup_next(r->pk, &r->sp.ready_cycle, &r->sp.ready_line, r->sp.ready,
-                                    r->cyc.filled)
-                   : src_next(&r->sp, r->e, &r->meta, r->follow);
-    r->counts.skipped = r->pk ? cm_pickup_counts_get(r->pk)->skipped : r->sp.bad_groups;
-    r->counts.bad_rows = r->sp.bad_rows + r->pr.bad_rows;
-    if (rc != CM_REC_CYCLE)
-        return rc;
+    if (r->follow && r->waited)
+        follow_look(r); /* before reading on: the file may have been rewritten meanwhile */
+    r->waited = 0;
     cm_cycle *c = &r->cyc;
-    c->cycle = r->sp.ready_cycle;
-    c->line = r->sp.ready_line;
-    double sum = 0.0, t = 0.0, pitch = 2.0 * M_PI / r->e->teeth;
-    for (int k = 0; k < c->nteeth; k++) {
-        c->omega[k] = r->sp.ready[k];
-        sum += c->omega[k];
-        t += pitch / c->omega[k];
+    if (!r->held) {
+        int rc = r->pk      ? cm_pickup_next(r->pk, &r->sp.ready_cycle, &r->sp.ready_line,
+                                             r->sp.ready, r->cyc.filled)
+                 : r->sp.fd < 0 ? CM_REC_AGAIN
+                                : src_next(&r->sp, r->e, &r->meta, r->follow);
+        r->counts.skipped = r->pk ? cm_pickup_counts_get(r->pk)->skipped : r->sp.bad_groups;
+        r->counts.bad_rows = r->sp.bad_rows + r->pr.bad_rows;
+        if (rc != CM_REC_CYCLE) {
+            r->waited = rc == CM_REC_AGAIN;
+            return rc;
+        }
+        c->cycle = r->sp.ready_cycle;
+        c->line = r->sp.ready_line;
+        double sum = 0.0, t = 0.0, pitch = 2.0 * M_PI / r->e->teeth;
+        for (int k = 0; k < c->nteeth; k++) {
+            c->omega[k] = r->sp.ready[k];
+            sum += c->omega[k];
+            t += pitch / c->omega[k];
+        }
+        c->omega0 = sum / c->nteeth;
+        c->period_s = t;
+        c->rpm = cm_engine_cycle_angle(r->e) / t * 30.0 / M_PI;
     }
-    c->omega0 = sum / c->nteeth;
-    c->period_s = t;
-    c->rpm = cm_engine_cycle_angle(r->e) / t * 30.0 / M_PI;
     c->has_p = 0;
     if (r->has_pr) {
-        c->has_p = match_pressure(r, c->cycle);
+        int m = match_pressure(r, c->cycle);
+        if (m == 2) {
+            /* following: a live cell writes its two files at their own pace; the pressures
+             * of this cycle may be on their way. Wait for them a bounded time, and not at
+             * all while the pressure file has been silent that long. */
+            double t = now_s();
+            if (!r->held) {
+                r->held = 1;
+                r->held_since = t;
+            }
+            if (t - r->held_since < CM_REC_PRESSURE_WAIT_S &&
+                t - r->pr_progress < CM_REC_PRESSURE_WAIT_S) {
+                r->waited = 1;
+                return CM_REC_AGAIN;
+            }
+            r->counts.pressure_late++;
+        }
+        c->has_p = m == 1;
         if (!c->has_p)
             r->counts.pressure_bad++;
     }
+    r->held = 0;
     r->counts.cycles++;
     *cyc = c;
     return CM_REC_CYCLE;
@@ -639,6 +732,7 @@ static int src_reopen(struct src *s, const char *path)
 {
     if (s->fd > 0)
         close(s->fd);
+    s->gone = 0;
     s->fd = open(path, O_RDONLY | O_CLOEXEC);
     cm_lines_init(&s->lr, s->fd < 0 ? -1 : s->fd);
     s->header_done = 0;
@@ -648,42 +742,102 @@ static int src_reopen(struct src *s, const char *path)
     return s->fd < 0 ? -1 : 0;
 }
 
-/* What happened to one file of a followed recording: 0 nothing, 1 truncated, 2 replaced. */
+enum { F_SAME, F_TRUNCATED, F_REPLACED, F_APPEARED, F_DELETED, F_REWRITTEN };
+
+/* Has the start of the open file changed under the reader (rewritten in place)? */
+static int head_changed(struct src *s)
+{
+    size_t n = s->lr.head_len, got = 0;
+    unsigned long long h = CM_FNV_START;
+    char buf[8192];
+    while (got < n) {
+        size_t want = n - got < sizeof buf ? n - got : sizeof buf;
+        ssize_t k = pread(s->fd, buf, want, (off_t)got);
+        if (k <= 0)
+            return k < 0 ? 0 : 1; /* shorter than what was read: changed */
+        h = cm_fnv1a(h, buf, (size_t)k);
+        got += (size_t)k;
+    }
+    return h != s->lr.head_hash;
+}
+
+/* What happened to one file of a followed recording (F_...). */
 static int src_check(struct src *s, const char *path)
 {
     struct stat now, cur;
-    if (s->fd <= 0 || stat(path, &now) || fstat(s->fd, &cur))
-        return 0;
+    if (s->fd < 0) {
+        if (src_reopen(s, path))
+            return F_SAME; /* still not there */
+        return F_APPEARED;
+    }
+    if (s->fd == 0 && s->is_stdin)
+        return F_SAME;
+    if (stat(path, &now)) {
+        if (errno != ENOENT || s->gone)
+            return F_SAME;
+        s->gone = 1;
+        return F_DELETED;
+    }
+    s->gone = 0;
+    if (fstat(s->fd, &cur))
+        return F_SAME;
     if (now.st_ino != cur.st_ino || now.st_dev != cur.st_dev)
-        return src_reopen(s, path) ? 0 : 2;
+        return src_reopen(s, path) ? F_SAME : F_REPLACED;
     off_t pos = lseek(s->fd, 0, SEEK_CUR);
     if (pos > now.st_size)
-        return src_reopen(s, path) ? 0 : 1;
-    return 0;
+        return src_reopen(s, path) ? F_SAME : F_TRUNCATED;
+    if (s->lr.head_len && head_changed(s))
+        return src_reopen(s, path) ? F_SAME : F_REWRITTEN;
+    return F_SAME;
 }
+
+static const char *const what_happened[] = {
+    "", "truncated: reading it from the start", "replaced: reading the new file",
+    "there now: reading it", "deleted: waiting for it to come back",
+    "rewritten from its start: reading it again"};
 
 int cm_rec_check(cm_rec *r, char *msg, size_t n)
 {
-    if (!r->follow || strcmp(r->sp.path, "(standard input)") == 0)
+    if (!r->follow || r->sp.is_stdin)
         return 0;
-    static const char *const what[] = {"", "truncated: reading it from the start",
-                                       "replaced: reading the new file"};
-    int a = src_check(&r->sp, r->sp.path);
-    int b = r->has_pr ? src_check(&r->pr, r->pr.path) : 0;
-    if (b) {
+    int a = r->pk ? F_SAME : src_check(&r->sp, r->sp.path); /* a pickup reads its own */
+    int b = F_SAME;
+    if (r->pr_path[0] && r->pr.seen) {
+        b = src_check(&r->pr, r->pr_path);
+        if (b == F_APPEARED) {
+            r->has_pr = 1;
+            r->pr_progress = now_s();
+        }
+    }
+    if (b != F_SAME && b != F_DELETED) {
         r->pr_pending = 0;
         r->pr_done = 0;
     }
     if (a || b) {
-        snprintf(msg, n, "%s %s", a ? r->sp.path : r->pr.path, what[a ? a : b]);
+        snprintf(msg, n, "%s %s", a ? r->sp.path : r->pr.path, what_happened[a ? a : b]);
         return 1;
     }
     return 0;
 }
 
+/* After a wait: take the inotify events, and look at the files. */
+static void follow_look(cm_rec *r)
+{
+#ifdef HAVE_SYS_INOTIFY_H
+    if (r->ino_fd >= 0) {
+        char buf[4096];
+        while (read(r->ino_fd, buf, sizeof buf) > 0)
+            ;
+    }
+#endif
+    char msg[CM_PATH_MAX + 128];
+    if (cm_rec_check(r, msg, sizeof msg))
+        cm_diag(msg, 0, "(following)");
+}
+
 int cm_rec_fd(const cm_rec *r)
 {
-    return r->sp.fd;
+    return r->sp.is_stdin ? r->sp.fd : r->ino_fd;
 }
 
 const cm_meta *cm_rec_meta(const cm_rec *r)
@@ -709,6 +863,8 @@ void cm_rec_close(cm_rec *r)
     src_free(&r->pr);
     cm_pickup_close(r->pk);
     free(r->cyc.filled);
+    if (r->ino_fd >= 0)
+        close(r->ino_fd);
     free(r->cyc.omega);
     free(r->cyc.p);
     free(r);

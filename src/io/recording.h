@@ -33,6 +33,8 @@ typedef struct cm_rec_counts {
     long cycles;       /* handed out */
     long skipped;      /* speed cycles skipped as bad */
     long pressure_bad; /* cycles handed out without their (bad or missing) pressures */
+    long pressure_late; /* of those, following: cycles whose pressures did not come within
+                           CM_REC_PRESSURE_WAIT_S of their speed */
     long bad_rows;     /* rows reported */
 } cm_rec_counts;
 
@@ -45,11 +47,20 @@ enum {
     CM_REC_AGAIN = 2,      /* follow mode: no whole cycle yet, wait for more data */
     CM_REC_EDATA = -65,    /* bad data that stops the run (no usable header, ...) */
     CM_REC_ENOINPUT = -66, /* recording not found */
+    CM_REC_ENOMEM = -70,   /* out of memory (reported) */
     CM_REC_EIO = -74       /* read error */
 };
 
+/* Following, how long a whole speed cycle waits for its pressure rows before it is handed
+ * out from speed alone [s]. It does not wait while the pressure file has been silent this
+ * long (a cell without pressures, or a writer that stopped). */
+#define CM_REC_PRESSURE_WAIT_S 2.0
+
 /* Open PATH (a directory with speed.csv and optionally pressure.csv, or "-" for speed rows
- * on standard input). On failure returns NULL with *status < 0, after reporting why. */
+ * on standard input). On failure returns NULL with *status < 0, after reporting why.
+ * Following (follow != 0), a directory or a speed.csv not there yet is waited for (said
+ * once), and a pressure.csv that appears later is read from then on. The end of standard
+ * input is the end of the recording, followed or not. */
 cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *status);
 /* Next whole cycle; *cyc stays valid until the next call. */
 int cm_rec_next(cm_rec *r, const cm_cycle **cyc);
@@ -57,10 +68,13 @@ const cm_meta *cm_rec_meta(const cm_rec *r);
 const cm_rec_counts *cm_rec_counts_get(const cm_rec *r);
 const char *cm_rec_speed_path(const cm_rec *r);
 void cm_rec_close(cm_rec *r);
-/* Follow mode: notice a file truncated or replaced under us and read it again from its
- * start; 1 with a message when it happened. */
+/* Follow mode: notice a file that appeared, was deleted, truncated, replaced (another inode)
+ * or rewritten from its start (a checksum of the first bytes read), and read it again from
+ * its start; 1 with a message when it happened. cm_rec_next also looks, after it said
+ * CM_REC_AGAIN, and reports through cm_diag. */
 int cm_rec_check(cm_rec *r, char *msg, size_t n);
-/* The speed file's descriptor (to poll standard input). */
+/* A descriptor to poll for more data: standard input, or (following files) an inotify
+ * descriptor on the recording's directory; -1 where there is none (sleep and look again). */
 int cm_rec_fd(const cm_rec *r);
 
 #endif

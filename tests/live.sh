@@ -1,0 +1,146 @@
+#!/bin/sh
+# live.sh — the live source (issue 12): the end of standard input ends the run; --follow
+# waits for a recording not there yet, says when its file is deleted, sees a file rewritten
+# from its start, and waits a bounded time for pressures that come after their speed.
+. "$srcdir/tests/lib.sh"
+"$MKREC" "$T/src" "$ENGINE" 10 ticks 1e9 >/dev/null || exit 99
+S=$T/src/speed.csv P=$T/src/pressure.csv
+# speed.csv: 5 lines of metadata and header, 118 rows a cycle; pressure.csv: 1 and 720
+speed_cycles() { sed -n "$((6 + 118 * $1)),$((5 + 118 * $2))p" "$S"; }
+pressure_cycles() { sed -n "$((2 + 720 * $1)),$((1 + 720 * $2))p" "$P"; }
+# with_p FILE [N]: rows (of the last N) with measured pressures (p_rms_MPa is given)
+with_p() { awk -F, -v n="${2:-0}" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "p_rms_MPa") c = i; next }
+           { v[NR] = $c } END { k = 0; for (r = (n ? NR - n + 1 : 2); r <= NR; r++) k += v[r] != ""; print k }' "$1"; }
+# wait_rows FILE N: up to 20 s for N result rows
+wait_rows() {
+    i=0
+    while [ $i -lt 200 ]; do
+        [ -f "$1" ] && [ "$(rows "$1")" -ge "$2" ] && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
+# wait_err TEXT: up to 20 s for TEXT on the follower's standard error
+wait_err() {
+    i=0
+    while [ $i -lt 200 ]; do
+        grep -qF -- "$1" "$T/ferr" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
+
+# --- 1: the end of standard input is the end of the recording -----------------------------
+timeout 20 "$CRANKMON" -b -f -o "$T/stdin.csv" - <"$S" 2>"$T/err"
+st=$?
+expect_status 0 "-f - from a file: ends at its end"
+expect_rows "$T/stdin.csv" 10 "-f - from a file"
+cat "$S" | timeout 20 "$CRANKMON" -b -f -o "$T/pipe.csv" - 2>"$T/err"
+st=$?
+expect_status 0 "-f - from a pipe: ends when the writer closes it"
+expect_rows "$T/pipe.csv" 10 "-f - from a pipe"
+
+# --- 10: a recording not there yet is waited for; deleted, rewritten ----------------------
+"$CRANKMON" -b --follow -o "$T/later.csv" "$T/later" 2>"$T/ferr" &
+pid=$!
+check "not there yet: it says so" wait_err "$T/later/speed.csv: not there yet: waiting for it"
+sleep 0.5
+check "not there yet: it waits" kill -0 $pid
+mkdir "$T/later"
+{ head -n 5 "$S"; speed_cycles 0 3; } >"$T/later/speed.csv"
+check "there now: three results" wait_rows "$T/later.csv" 3
+rm "$T/later/speed.csv"
+check "deleted: it says so" wait_err "$T/later/speed.csv deleted: waiting for it to come back"
+check "deleted: it waits" kill -0 $pid
+{ head -n 5 "$S"; speed_cycles 0 2; } >"$T/later/speed.csv"
+check "back again: two more results" wait_rows "$T/later.csv" 5
+# rewritten in place (the same inode), larger, between two looks of the reader: another
+# run's file, whose start differs
+kill -STOP $pid
+{ echo "# run: 2"; head -n 5 "$S"; speed_cycles 0 6; } >"$T/later/speed.csv"
+kill -CONT $pid
+check "rewritten larger: six more results" wait_rows "$T/later.csv" 11
+check "rewritten: it says so" grep -qE "speed.csv (rewritten from its start|truncated)" "$T/ferr"
+check "rewritten: no row read from the middle" test -z "$(grep -E 'short row|too many fields|must increase' "$T/ferr")"
+check "rewritten: the new run's cycles 0-5" test "$(tail -n 6 "$T/later.csv" | cut -d, -f1 | tr '\n' ' ')" = "0 1 2 3 4 5 "
+kill -TERM $pid
+wait $pid
+check "SIGTERM ends it with status 0" test $? -eq 0
+
+# --- 3: pressures that come after their speed rows are waited for ------------------------
+mkdir "$T/cell"
+head -n 5 "$S" >"$T/cell/speed.csv"
+head -n 1 "$P" >"$T/cell/pressure.csv"
+"$CRANKMON" -b --follow -o "$T/cell.csv" "$T/cell" 2>"$T/ferr" &
+pid=$!
+for c in 0 1 2 3 4 5; do
+    speed_cycles $c $((c + 1)) >>"$T/cell/speed.csv"
+    sleep 0.3
+    pressure_cycles $c $((c + 1)) >>"$T/cell/pressure.csv"
+done
+check "pressures 0.3 s behind: six results" wait_rows "$T/cell.csv" 6
+check "pressures 0.3 s behind: every cycle with its pressures" \
+    test "$(with_p "$T/cell.csv")" -eq 6
+# pressures that never come: each cycle waits at most the bound, then goes on from speed
+speed_cycles 6 8 >>"$T/cell/speed.csv"
+check "pressures that never come: two more results" wait_rows "$T/cell.csv" 8
+check "... from speed alone" test "$(with_p "$T/cell.csv" 2)" -eq 0
+kill -TERM $pid
+wait $pid
+check "the speed-only cycles counted" grep -q "8 cycles analysed, 0 skipped as bad, 2 without pressures (2 waited for" "$T/ferr"
+
+# --- the console: ENDED at the end of standard input; pause and step --------------------
+command -v tmux >/dev/null 2>&1 || { echo "tmux missing: console checks skipped"; summary; exit $?; }
+TM="tmux -L crankmon-live-$$ -f /dev/null"
+trap '$TM kill-server 2>/dev/null; rm -rf "$T"' EXIT
+screen() { $TM capture-pane -p -t cm; }
+status_line() { screen | head -1; }
+# wait_status PATTERN: up to 30 s for the status line to match
+wait_status() {
+    i=0
+    while [ $i -lt 300 ]; do
+        status_line | grep -q -- "$1" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
+# console ARGS...: crankmon in a new tmux session cm (the last one ended)
+console() {
+    $TM kill-session -t cm 2>/dev/null
+    $TM new-session -d -s cm -x 100 -y 30 \
+        "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$CRANKMON_DATADIR' XDG_STATE_HOME='$T' $*; sleep 60"
+}
+# cpu_ticks: user + system clock ticks of the console's crankmon so far
+cpu_ticks() {
+    p=$(pgrep -P "$($TM display -p -t cm '#{pane_pid}')" crankmon | head -1)
+    awk '{ print $14 + $15 }' "/proc/$p/stat"
+}
+console "'$CRANKMON' --rate 0 - <'$S'"
+check "standard input at its end: ENDED" wait_status " ENDED cycle 9 "
+if [ -d /proc/self ] && command -v pgrep >/dev/null 2>&1; then
+    a=$(cpu_ticks)
+    sleep 2
+    b=$(cpu_ticks)
+    check "standard input at its end: idle (ticks $a -> $b in 2 s)" test $((b - a)) -le 20
+fi
+console "'$CRANKMON' --rate 0 -c pause '$T/src'"
+check "-c pause: PAUSED from the start" wait_status " PAUSED cycle 0 0 rpm"
+sleep 1
+check "-c pause: nothing played" wait_status " PAUSED cycle 0 0 rpm"
+mkdir "$T/step"
+head -n 5 "$S" >"$T/step/speed.csv"
+console "'$CRANKMON' --follow '$T/step'"
+check "live: LIVE" wait_status " LIVE "
+$TM send-keys -t cm "pause" Enter
+check "live: paused" wait_status " PAUSED "
+speed_cycles 0 10 >>"$T/step/speed.csv"
+sleep 0.5
+$TM send-keys -t cm "step 3" Enter
+check "live: step 3 analyses three cycles" wait_status " PAUSED cycle 2 "
+sleep 1
+check "live: and no more" wait_status " PAUSED cycle 2 "
+$TM send-keys -t cm "quit" Enter
+summary
