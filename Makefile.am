@@ -30,6 +30,7 @@ src_libcmio_a_SOURCES = \
 	src/io/lines.c src/io/lines.h \
 	src/io/csv.c src/io/csv.h \
 	src/io/ini_read.c src/io/ini_read.h \
+	src/io/inputs.c src/io/inputs.h \
 	src/io/engine_ini.c src/io/engine_ini.h \
 	src/io/recording.c src/io/recording.h \
 	src/io/pickup.c src/io/pickup.h \

@@ -97,4 +97,62 @@ run_cm -b -c "baseline load $T/b.ini" -c "baseline save $T/b2.ini" -c quit
 expect_status 0 "baseline save over an old file"
 check "replaced by a rename" test "$(stat -c %i "$T/b2.ini")" != "$ino"
 check "no temporary file left" test "$(ls "$T" | grep -c 'b2.ini.')" -eq 0
+
+# --- 8: engines the model cannot serve are refused when the engine file is loaded -------
+# even N N: the engine file with N evenly spaced cylinders and a rigid crank
+even() {
+    awk -v n="$1" 'BEGIN { for (i = 0; i < n; i++) { ph = ph (i ? ", " : "") 360 * i / n; lb = lb (i ? ", " : "") "c" i } }
+        /^cylinders =/ { print "cylinders = " n; next } /^phase_deg =/ { print "phase_deg = " ph; next }
+        /^labels =/ { print "labels = " lb; next } /^crank_mode_Hz/ { next } { print }' "$ENGINE" >"$T/even$1.ini"
+}
+even 8
+run_cm -b -e "$T/even8.ini" -c quit
+expect_status 0 "8 evenly spaced cylinders: served"
+for n in 12 16 24; do
+    even $n
+    ln=$(grep -n '^phase_deg' "$T/even$n.ini" | cut -d: -f1)
+    run_cm -b -e "$T/even$n.ini" "$T/rec"
+    expect_status 78 "$n evenly spaced cylinders: refused"
+    expect_err "$T/even$n.ini:$ln: phase_deg: the cylinders' template torques cannot be told apart" "$n cylinders message"
+    check "$n cylinders: no result row" test ! -s "$T/out"
+done
+sed 's/^teeth = 118/teeth = 24/' "$ENGINE" >"$T/t24.ini"
+ln=$(grep -n '^teeth' "$T/t24.ini" | cut -d: -f1)
+run_cm -b -e "$T/t24.ini" "$T/rec"
+expect_status 78 "24 teeth: refused"
+expect_err "$T/t24.ini:$ln: teeth: 24 teeth cannot resolve the 12 engine orders" "24 teeth message"
+sed 's/^teeth = 118/teeth = 25/' "$ENGINE" >"$T/t25.ini"
+run_cm -b -e "$T/t25.ini" -c quit
+expect_status 0 "25 teeth: served"
+sed 's/^p0_MPa = .*/p0_MPa = 11/' "$ENGINE" >"$T/p0.ini"
+ln=$(grep -n '^p0_MPa' "$T/p0.ini" | cut -d: -f1)
+run_cm -b -e "$T/p0.ini" "$T/rec"
+expect_status 78 "p0 = pmax: refused"
+expect_err "$T/p0.ini:$ln: p0_MPa: 11 MPa must be below pmax_MPa (11 MPa)" "p0 message"
+
+# --- 4: no output is one of the inputs ------------------------------------------------------
+cp -r "$T/rec" "$T/r4"
+sum4=$(cat "$T/r4/speed.csv" "$T/r4/pressure.csv" | cksum)
+run_cm -b -o "$T/r4/speed.csv" "$T/r4"
+check "-o onto speed.csv: refused ($st)" test "$st" -ne 0
+expect_err "$T/r4/speed.csv: is an input of this run" "-o onto speed.csv message"
+ln "$T/r4/speed.csv" "$T/hard.csv"
+run_cm -b -o "$T/hard.csv" "$T/r4"
+check "-o onto a hard link of speed.csv: refused ($st)" test "$st" -ne 0
+run_cm -b -c "export pressure $T/r4/../r4/pressure.csv" -o /dev/null "$T/r4"
+check "export pressure onto pressure.csv: refused ($st)" test "$st" -ne 0
+expect_err "is an input of this run ($T/r4/pressure.csv)" "export pressure message"
+run_cm -b -c "export results $T/r4/speed.csv" "$T/r4"
+check "export results onto speed.csv: refused ($st)" test "$st" -ne 0
+check "the recording is untouched" test "$(cat "$T/r4/speed.csv" "$T/r4/pressure.csv" | cksum)" = "$sum4"
+cp "$ENGINE" "$T/e4.ini"
+run_cm -b -e "$T/e4.ini" -c "baseline load $T/b.ini" -c "baseline save $T/e4.ini" -c quit
+check "baseline save onto the engine file: refused ($st)" test "$st" -ne 0
+check "the engine file is untouched" cmp -s "$ENGINE" "$T/e4.ini"
+run_cm -b --calibration "$T/c.ini" -c "calibrate save $T/c.ini" "$D/healthy"
+check "calibrate save onto the loaded calibration: refused ($st)" test "$st" -ne 0
+cp -r "$D/healthy" "$T/h4"
+run_cm -b -c "wheel learn $T/h4/speed.csv $T/h4 $D/commission-600Nm" -c quit
+check "wheel learn onto a recording: refused ($st)" test "$st" -ne 0
+expect_err "is an input of this run" "wheel learn onto a recording message"
 summary

@@ -12,6 +12,7 @@
 
 #include "console/commands.h"
 #include "io/diag.h"
+#include "io/inputs.h"
 #include "io/lines.h"
 #include "io/statefile.h"
 
@@ -622,6 +623,7 @@ int cm_cmd_file(cm_session *s, const char *path)
         cm_diag(path, 0, "cannot read commands: %s", strerror(errno));
         return -1;
     }
+    cm_input_add(path);
     char line[CM_LINE_MAX + 2];
     long ln = 0;
     int rc = 0;

@@ -11,6 +11,7 @@
 #include "console/session.h"
 #include "io/diag.h"
 #include "io/engine_ini.h"
+#include "io/inputs.h"
 
 int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
 {
@@ -24,6 +25,7 @@ int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
     if (n > 4 && strcmp(s->engine_name + n - 4, ".ini") == 0)
         s->engine_name[n - 4] = '\0';
     snprintf(s->recpath, sizeof s->recpath, "%s", recpath);
+    cm_input_add_recording(recpath); /* no output may overwrite it */
     cm_settings_defaults(&s->engine, &s->settings);
     cm_baseline_defaults(&s->engine, &s->baseline);
     s->rate = 1.0;

@@ -10,11 +10,17 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_multifit.h>
 #include <ini.h>
 
 #include "diag.h"
 #include "engine_ini.h"
 #include "ini_read.h"
+#include "inputs.h"
+#include "lib/analysis.h"
+#include "lib/deriv.h"
+#include "lib/geometry.h"
+#include "lib/recon.h"
 
 #ifndef CM_PKGDATADIR
 #define CM_PKGDATADIR "/usr/local/share/crankmon"
@@ -302,6 +308,53 @@ static long key_line(const struct ctx *c, const char *name)
     return 0;
 }
 
+double cm_engine_template_rcond(const cm_engine *e)
+{
+    /* the least squares of the reconstruction (recon.h): each column a cylinder's template
+     * gas torque, each row the cosine or sine of one harmonic within the analysis band */
+    double orders = cm_deriv_default_orders(e), lambda = e->r / e->l, apr = e->ap * e->r;
+    int np = cm_engine_cycle_points(e), n = e->ncyl;
+    cm_deriv *d = cm_deriv_alloc(e, orders);
+    cm_series *s = d ? cm_series_alloc(d) : NULL;
+    double *grid = malloc((size_t)np * sizeof *grid);
+    gsl_matrix *X = NULL;
+    gsl_multifit_linear_workspace *w = NULL;
+    double rcond = NAN;
+    cm_tpl t = {e->tpl.w, e->tpl.pmax, e->tpl.p0, e->tpl.peak, 0, 0};
+    if (!s || !grid)
+        goto out;
+    int m = s->m, rows = 2 * m;
+    if (rows <= n) {
+        rcond = 0; /* fewer harmonics than cylinders: no unique answer */
+        goto out;
+    }
+    X = gsl_matrix_alloc((size_t)rows, (size_t)n);
+    w = gsl_multifit_linear_alloc((size_t)rows, (size_t)n);
+    if (!X || !w)
+        goto out;
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < np; j++) {
+            double th = j * e->pstep;
+            grid[j] = apr * cm_tpl_pressure(e, &t, i, t.peak, th) *
+                      cm_c1(th - e->phase[i], lambda);
+        }
+        cm_deriv_fit_grid(d, grid, np, 0.0, s);
+        for (int h = 1; h <= m; h++) {
+            gsl_matrix_set(X, (size_t)(2 * (h - 1)), (size_t)i, s->a[h]);
+            gsl_matrix_set(X, (size_t)(2 * (h - 1) + 1), (size_t)i, s->b[h]);
+        }
+    }
+    if (gsl_multifit_linear_svd(X, w) == 0)
+        rcond = gsl_multifit_linear_rcond(w);
+out:
+    gsl_multifit_linear_free(w);
+    gsl_matrix_free(X);
+    free(grid);
+    cm_series_free(s);
+    cm_deriv_free(d);
+    return rcond;
+}
+
 /* Checks between keys, once all are read. */
 static void check_whole(struct ctx *c)
 {
@@ -364,6 +417,39 @@ static void check_whole(struct ctx *c)
     if (!c->errors && cm_engine_min_inertia(e) <= 0.0)
         err(c, key_line(c, "inertia_kgm2"), "inertia_kgm2",
             "too small: the effective inertia J(theta) becomes zero or negative");
+    if (c->errors)
+        return;
+    /* what the model cannot serve is refused here, not answered with nonsense later */
+    if (!(e->tpl.p0 < e->tpl.pmax)) {
+        snprintf(m, sizeof m, "%g MPa must be below pmax_MPa (%g MPa)", e->tpl.p0 / 1e6,
+                 e->tpl.pmax / 1e6);
+        err(c, key_line(c, "p0_MPa"), "p0_MPa", m);
+        return;
+    }
+    double orders = cm_deriv_default_orders(e);
+    if (!(2 * orders < e->teeth)) {
+        snprintf(m, sizeof m,
+                 "%d teeth cannot resolve the %g engine orders the analysis needs "
+                 "(Nyquist): more than %g are needed",
+                 e->teeth, orders, 2 * orders);
+        err(c, key_line(c, "teeth"), "teeth", m);
+        return;
+    }
+    cm_settings st;
+    const char *why;
+    cm_settings_defaults(e, &st);
+    if (cm_settings_check(e, &st, &why)) {
+        err(c, key_line(c, "cylinders"), "cylinders", why);
+        return;
+    }
+    double rc = cm_engine_template_rcond(e);
+    if (!(rc >= CM_ENGINE_MIN_RCOND)) {
+        snprintf(m, sizeof m,
+                 "the cylinders' template torques cannot be told apart in the %g orders "
+                 "of the analysis (template matrix reciprocal condition %.2g, below %g)",
+                 orders, rc, CM_ENGINE_MIN_RCOND);
+        err(c, key_line(c, "phase_deg"), "phase_deg", m);
+    }
 }
 
 int cm_engine_load(const char *path, cm_engine *e)
@@ -381,6 +467,7 @@ int cm_engine_load(const char *path, cm_engine *e)
         cm_diag(path, 0, "cannot open engine file: %s", strerror(errno));
         return -1;
     }
+    cm_input_add(path);
     int rc = cm_ini_parse(&c.ini, handler, &c);
     fclose(c.ini.fp);
     if (rc > 0) {

@@ -19,6 +19,7 @@
 
 #include "csv.h"
 #include "diag.h"
+#include "inputs.h"
 #include "lines.h"
 #include "pickup.h"
 #include "recording.h"
@@ -518,6 +519,7 @@ static int src_open(struct src *s, const char *path, int kind)
         s->fd = open(path, O_RDONLY | O_CLOEXEC);
         if (s->fd < 0)
             return -1;
+        cm_input_add(path);
     }
     cm_lines_init(&s->lr, s->fd);
     return 0;
@@ -554,6 +556,7 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     if (po && (strcmp(path, po->path) == 0 || (po->with && strcmp(path, po->with) == 0))) {
         /* the speed from the pickup; the pressures from PATH when it is a recording */
         r->pk = cm_pickup_open(po, e, status);
+        cm_input_add(po->path); /* no output may overwrite it */
         r->cyc.filled = calloc((size_t)nteeth, 1);
         if (!r->pk || !r->cyc.filled) {
             cm_rec_close(r);

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "diag.h"
+#include "inputs.h"
 #include "results.h"
 
 enum { T_DBL, T_LONG, T_EST, T_FLAG, T_CYL, T_LABEL };
@@ -80,9 +81,13 @@ static int put_value(cm_out *o, const char *key, double v, int prec, const char 
 
 cm_out *cm_out_open(const char *path, int format, const cm_engine *e)
 {
-    cm_out *o = calloc(1, sizeof *o);
-    if (!o)
+    if (cm_output_check(path))
         return NULL;
+    cm_out *o = calloc(1, sizeof *o);
+    if (!o) {
+        cm_diag(path, 0, "out of memory");
+        return NULL;
+    }
     o->e = e;
     o->format = format;
     snprintf(o->path, sizeof o->path, "%s", strcmp(path, "-") == 0 ? "(standard output)" : path);

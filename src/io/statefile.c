@@ -10,6 +10,7 @@
 
 #include "diag.h"
 #include "ini_read.h"
+#include "inputs.h"
 #include "statefile.h"
 
 /* Where the temporary file goes: beside the file itself (a symbolic link is followed, so
@@ -30,6 +31,8 @@ int cm_atomic_open(cm_atomic *a, const char *path)
 {
     memset(a, 0, sizeof *a);
     snprintf(a->path, sizeof a->path, "%s", path);
+    if (cm_output_check(path))
+        return -1;
     struct stat st;
     if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
         /* a device or a pipe (/dev/stdout, a fifo): written in place, never replaced */
@@ -371,6 +374,7 @@ static int rd_run(struct rd *r)
         cm_diag(r->path, 0, "cannot open: %s", strerror(errno));
         return -1;
     }
+    cm_input_add(r->path);
     int rc = cm_ini_parse(&r->ini, rd_handler, r);
     fclose(r->ini.fp);
     r->line = r->ini.line;

@@ -1,0 +1,16 @@
+/* inputs.h — the files this run reads, so that no output is one of them: crankmon -o
+ * R/speed.csv R, or export pressure R/pressure.csv, would otherwise truncate the recording
+ * (or replace measured pressures with reconstructed ones) before a row was read. Files are
+ * the same when their device and inode are, whatever the names (links, ../, symlinks). */
+#ifndef CM_INPUTS_H
+#define CM_INPUTS_H
+
+/* Note PATH as an input (nothing when it does not exist). */
+void cm_input_add(const char *path);
+/* Note a recording's files: DIR/speed.csv and DIR/pressure.csv. */
+void cm_input_add_recording(const char *dir);
+/* 0 when PATH may be written; -1, after "PATH: is an input of this run (INPUT): not
+ * written", when it is one of the inputs. Called before an output is opened. */
+int cm_output_check(const char *path);
+
+#endif
