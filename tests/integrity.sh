@@ -130,6 +130,28 @@ run_cm -b -e "$T/p0.ini" "$T/rec"
 expect_status 78 "p0 = pmax: refused"
 expect_err "$T/p0.ini:$ln: p0_MPa: 11 MPa must be below pmax_MPa (11 MPa)" "p0 message"
 
+# --- 9: an empty answer says what happened ------------------------------------------------
+run_cm -b -c "average 1000" -o "$T/o9.csv" "$T/rec"
+expect_status 65 "average 1000 on 30 cycles"
+expect_err "no result: 30 cycles at the end, fewer than a window of 1000 (average): not analysed" "average 1000 message"
+run_cm -b -c "average 7" -o "$T/o9.csv" "$T/rec"
+expect_status 0 "average 7 on 30 cycles"
+expect_rows "$T/o9.csv" 4 "average 7 on 30 cycles"
+expect_err "2 cycles at the end, fewer than a window of 7 (average): not analysed" "the trailing partial window"
+run_cm -b -c "seek 999999" -o "$T/o9.csv" "$T/rec"
+expect_status 65 "seek past the end"
+expect_err "no cycle at or after cycle 999999 (seek): the last is cycle 29" "seek past the end message"
+run_cm -b -c "seek -1" -o "$T/o9.csv" "$T/rec"
+expect_status 65 "seek -1"
+expect_err "seek: -1 is not a cycle number (0 or more)" "seek -1 message"
+run_cm -b -c "seek 25" -o "$T/o9.csv" "$T/rec"
+expect_status 0 "seek 25"
+expect_rows "$T/o9.csv" 5 "seek 25: cycles 25-29"
+run_cm -b -c "wheel learn $T/w9.ini $D/healthy $D/healthy/../healthy" -c quit
+check "wheel learn, one recording twice: refused ($st)" test "$st" -ne 0
+expect_err "are the same recording: one operating point, not two" "wheel learn twice message"
+check "wheel learn, one recording twice: no file" test ! -e "$T/w9.ini"
+
 # --- 4: no output is one of the inputs ------------------------------------------------------
 cp -r "$T/rec" "$T/r4"
 sum4=$(cat "$T/r4/speed.csv" "$T/r4/pressure.csv" | cksum)

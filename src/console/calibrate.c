@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "console/commands.h"
 #include "io/diag.h"
@@ -152,6 +153,18 @@ static int wheel_point(cm_session *s, const char *path, double *w, double *p, lo
     return 0;
 }
 
+/* Two recordings are the same when their speed.csv is the same file (device and inode). */
+static int same_recording(const char *a, const char *b)
+{
+    char pa[4200], pb[4200];
+    struct stat sa, sb;
+    snprintf(pa, sizeof pa, "%s/speed.csv", a);
+    snprintf(pb, sizeof pb, "%s/speed.csv", b);
+    if (stat(pa, &sa) || stat(pb, &sb))
+        return strcmp(a, b) == 0;
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
 int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, const char *where,
                        long line)
 {
@@ -165,6 +178,16 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
         cm_diag(where, line, "wheel learn: out of memory");
         goto out;
     }
+    /* one recording given twice is one operating point, not two */
+    for (int i = 0; i < npts; i++)
+        for (int j = 0; j < i; j++)
+            if (same_recording(recs[i], recs[j])) {
+                cm_diag(where, line,
+                        "wheel learn: %s and %s are the same recording: one operating point, "
+                        "not two",
+                        recs[j], recs[i]);
+                goto out;
+            }
     for (int i = 0; i < npts; i++) {
         w[i] = calloc((size_t)nt, sizeof *w[i]);
         p[i] = calloc(pn, sizeof *p[i]);

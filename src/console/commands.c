@@ -461,7 +461,7 @@ static int c_seek(struct ctx *c, int argc, char **argv)
 {
     long v;
     if (want(c, argc, 1, 1, "seek CYCLE") ||
-        whole(c, "seek", argv[1], -2147483647.0, 2147483647.0, "a cycle number", &v))
+        whole(c, "seek", argv[1], 0, 2147483647.0, "a cycle number (0 or more)", &v))
         return -1;
     if (c->s->follow || strcmp(c->s->recpath, "-") == 0)
         return fail(c, "seek: a live recording cannot be replayed");

@@ -128,6 +128,7 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
     if (!rec)
         return -st;
     int status = 0, checked = 0;
+    long results = 0, before_seek = 0, last = 0; /* to say what an empty run was */
     const cm_cycle *cy;
     for (int i = 0; i < n; i++)
         cm_analysis_reset(an[i]);
@@ -163,8 +164,11 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
                 break;
             continue;
         }
-        if (cy->cycle < s->seek)
+        last = cy->cycle;
+        if (cy->cycle < s->seek) {
+            before_seek++;
             continue;
+        }
         int stop = 0;
         for (int i = 0; i < n && !stop; i++) {
             cm_result r;
@@ -177,6 +181,7 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
             if (!r.recon_ok && r.recon_why && i == 0)
                 cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no reconstruction: %s",
                         cy->cycle, r.recon_why);
+            results += i == 0;
             stop = fn(ctx, i, &r, cy);
         }
         if (stop) {
@@ -194,9 +199,21 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
                 "%ld cycles analysed, %ld skipped as bad, %ld without pressures%s", counts->cycles,
                 counts->skipped, counts->pressure_bad, late);
     }
+    const char *sp = cm_rec_speed_path(rec);
+    int pending = n > 0 ? cm_analysis_pending(an[0]) : 0;
     if (status == 0 && counts->cycles == 0) {
-        cm_diag(cm_rec_speed_path(rec), 0, "no whole cycle to analyse");
+        cm_diag(sp, 0, "no whole cycle to analyse");
         status = EX_DATAERR;
+    } else if (status == 0 && before_seek == counts->cycles) {
+        cm_diag(sp, 0, "no cycle at or after cycle %ld (seek): the last is cycle %ld", s->seek,
+                last);
+        status = EX_DATAERR;
+    } else if (pending > 0) {
+        /* a window is analysed when it is full: say what was left over, never drop it mute */
+        cm_diag(sp, 0, "%s%d cycles at the end, fewer than a window of %d (average): not analysed",
+                results ? "" : "no result: ", pending, s->settings.average);
+        if (status == 0 && results == 0)
+            status = EX_DATAERR;
     }
     cm_rec_close(rec);
     return status;

@@ -473,6 +473,11 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
     return 1;
 }
 
+int cm_analysis_pending(const cm_analysis *a)
+{
+    return a->nwin;
+}
+
 const double *cm_analysis_measured_speed(const cm_analysis *a)
 {
     return a->wavg;

@@ -62,6 +62,9 @@ int cm_analysis_set(cm_analysis *a, const cm_settings *s);
 const cm_settings *cm_analysis_settings(const cm_analysis *a);
 /* Forget the window and the estimator state (a new recording). */
 void cm_analysis_reset(cm_analysis *a);
+/* Cycles taken into the window being filled, not yet analysed (at the end of a recording:
+ * the trailing partial window). */
+int cm_analysis_pending(const cm_analysis *a);
 
 /* Add one cycle: omega [nteeth] tooth-averaged speeds [rad/s] (interval k starts at tooth
  * edge k); p [ncyl * np] gauge pressures [Pa] or NULL; rpm its mean speed. Returns 1 and
