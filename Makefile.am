@@ -111,7 +111,8 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1 man/cran
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
 	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel tests/test_calib tests/test_fdi
-FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands
+FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands \
+	tests/fuzz/fuzz_state tests/fuzz/fuzz_follow
 check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest tests/pickup_edges $(FUZZ_DRIVERS)
 tests_fuzz_fuzz_recording_SOURCES = tests/fuzz/fuzz_recording.c tests/fuzz/fuzz.h
 tests_fuzz_fuzz_recording_LDADD = $(LIBCM)
@@ -119,6 +120,10 @@ tests_fuzz_fuzz_engine_SOURCES = tests/fuzz/fuzz_engine.c tests/fuzz/fuzz.h
 tests_fuzz_fuzz_engine_LDADD = $(LIBCM)
 tests_fuzz_fuzz_commands_SOURCES = tests/fuzz/fuzz_commands.c tests/fuzz/fuzz.h
 tests_fuzz_fuzz_commands_LDADD = $(LIBCONSOLE)
+tests_fuzz_fuzz_state_SOURCES = tests/fuzz/fuzz_state.c tests/fuzz/fuzz.h
+tests_fuzz_fuzz_state_LDADD = $(LIBCM)
+tests_fuzz_fuzz_follow_SOURCES = tests/fuzz/fuzz_follow.c tests/fuzz/fuzz.h
+tests_fuzz_fuzz_follow_LDADD = $(LIBCM)
 tests_test_geometry_SOURCES = tests/test_geometry.c tests/check.h
 tests_test_geometry_LDADD = $(LIBCM)
 tests_test_model_SOURCES = tests/test_model.c tests/check.h

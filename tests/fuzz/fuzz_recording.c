@@ -5,18 +5,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <gsl/gsl_errno.h>
-
 #include "fuzz.h"
 #include "io/diag.h"
 #include "io/engine_ini.h"
 #include "io/recording.h"
-
-static void quiet(void *ctx, const char *msg)
-{
-    (void)ctx;
-    (void)msg;
-}
 
 static void put(const char *path, const uint8_t *d, size_t n)
 {
@@ -33,15 +25,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     static char dir[64];
     static int init;
     if (!init) {
-        gsl_set_error_handler_off();
-        const char *src = getenv("srcdir");
-        char path[4096];
-        snprintf(path, sizeof path, "%s/share/engines/ddc-6v92ta.ini", src ? src : ".");
-        if (cm_engine_load(path, &e))
-            abort();
+        fuzz_setup(&e);
         snprintf(dir, sizeof dir, "/tmp/cm-fuzz-rec-%d", (int)getpid());
         mkdir(dir, 0700);
-        cm_diag_set_sink(quiet, NULL);
         init = 1;
     }
     char sp[128], pp[128];
