@@ -11,26 +11,20 @@ pressure_cycles() { sed -n "$((2 + 720 * $1)),$((1 + 720 * $2))p" "$P"; }
 # with_p FILE [N]: rows (of the last N) with measured pressures (p_rms_MPa is given)
 with_p() { awk -F, -v n="${2:-0}" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "p_rms_MPa") c = i; next }
            { v[NR] = $c } END { k = 0; for (r = (n ? NR - n + 1 : 2); r <= NR; r++) k += v[r] != ""; print k }' "$1"; }
-# wait_rows FILE N: up to 20 s for N result rows
-wait_rows() {
+# retry CMD...: up to 30 s for CMD to succeed
+retry() {
     i=0
-    while [ $i -lt 200 ]; do
-        [ -f "$1" ] && [ "$(rows "$1")" -ge "$2" ] && return 0
+    while [ $i -lt 300 ]; do
+        "$@" && return 0
         sleep 0.1
         i=$((i + 1))
     done
     return 1
 }
-# wait_err TEXT: up to 20 s for TEXT on the follower's standard error
-wait_err() {
-    i=0
-    while [ $i -lt 200 ]; do
-        grep -qF -- "$1" "$T/ferr" && return 0
-        sleep 0.1
-        i=$((i + 1))
-    done
-    return 1
-}
+has_rows() { [ -f "$1" ] && [ "$(rows "$1")" -ge "$2" ]; }
+# wait_rows FILE N: N result rows; wait_err TEXT: TEXT on the follower's standard error
+wait_rows() { retry has_rows "$@"; }
+wait_err() { retry grep -qF -- "$1" "$T/ferr"; }
 
 # --- 1: the end of standard input is the end of the recording -----------------------------
 timeout 20 "$CRANKMON" -b -f -o "$T/stdin.csv" - <"$S" 2>"$T/err"
@@ -97,16 +91,9 @@ TM="tmux -L crankmon-live-$$ -f /dev/null"
 trap '$TM kill-server 2>/dev/null; rm -rf "$T"' EXIT
 screen() { $TM capture-pane -p -t cm; }
 status_line() { screen | head -1; }
-# wait_status PATTERN: up to 30 s for the status line to match
-wait_status() {
-    i=0
-    while [ $i -lt 300 ]; do
-        status_line | grep -q -- "$1" && return 0
-        sleep 0.1
-        i=$((i + 1))
-    done
-    return 1
-}
+# wait_status PATTERN: the status line matches
+status_has() { status_line | grep -q -- "$1"; }
+wait_status() { retry status_has "$1"; }
 # console ARGS...: crankmon in a new tmux session cm (the last one ended)
 console() {
     $TM kill-session -t cm 2>/dev/null

@@ -1,6 +1,6 @@
 #!/bin/sh
 # numeric.sh — numerical faults are reported, never printed as numbers: a window with no
-# excitation, a diverging estimator, a singular template matrix.
+# excitation, a diverging estimator; an engine with a singular template matrix is refused.
 . "$srcdir/tests/lib.sh"
 # no_numbers FILE: no nan or inf anywhere in the results
 no_numbers() { ! grep -qiE 'nan|inf' "$1"; }
@@ -29,12 +29,12 @@ expect_err "no identification: the estimate diverged" "diverging estimator"
 check "diverging estimator: no nan or inf" no_numbers "$T/div.csv"
 check "diverging estimator: the reconstruction goes on" test -n "$(col "$T/div.csv" dP1 4)"
 
-# a singular template matrix: two cylinders at the same phase cannot be told apart
+# a singular template matrix: two cylinders at the same phase cannot be told apart; such an
+# engine is refused when its file is loaded, naming the key (crankmon-engine(5))
 sed 's/^phase_deg = .*/phase_deg = 0, 0, 120, 176.5, 240, 296.5/' "$ENGINE" >"$T/same.ini"
 sed 's/^# engine: .*/# engine: same/' "$T/m/speed.csv" >"$T/m/s" && mv "$T/m/s" "$T/m/speed.csv"
 run_cm -b -e "$T/same.ini" -o "$T/sing.csv" "$T/m"
-expect_status 0 "singular template: the run goes on"
-expect_err "the template matrix is singular: the cylinders cannot be told apart" "singular"
-check "singular template: dP empty" test -z "$(col "$T/sing.csv" dP1 2)"
-check "singular template: no nan or inf" no_numbers "$T/sing.csv"
+expect_status 78 "singular template: refused at load"
+expect_err "same.ini:$(grep -n '^phase_deg' "$T/same.ini" | cut -d: -f1): phase_deg: the cylinders' template torques cannot be told apart" "singular"
+check "singular template: no results file" test ! -s "$T/sing.csv"
 summary

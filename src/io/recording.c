@@ -525,13 +525,20 @@ static int src_open(struct src *s, const char *path, int kind)
     return 0;
 }
 
+/* cm_rec_open gives up (after reporting why). */
+static cm_rec *open_failed(cm_rec *r, int *status, int st)
+{
+    cm_rec_close(r);
+    *status = st;
+    return NULL;
+}
+
 cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *status)
 {
     cm_rec *r = calloc(1, sizeof *r);
     if (!r) {
         cm_diag(path, 0, "out of memory for the reader");
-        *status = CM_REC_ENOMEM;
-        return NULL;
+        return open_failed(r, status, CM_REC_ENOMEM);
     }
     r->e = e;
     r->follow = follow;
@@ -545,9 +552,7 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     r->cyc.p = calloc((size_t)np * (size_t)e->ncyl, sizeof(double));
     if (!r->cyc.omega || !r->cyc.p || src_alloc(&r->sp, nteeth, 1)) {
         cm_diag(path, 0, "out of memory for a cycle");
-        cm_rec_close(r);
-        *status = CM_REC_ENOMEM;
-        return NULL;
+        return open_failed(r, status, CM_REC_ENOMEM);
     }
     char sp[CM_PATH_MAX], pp[CM_PATH_MAX];
     struct stat st;
@@ -576,21 +581,15 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
         snprintf(pp, sizeof pp, "%s/pressure.csv", path);
     } else if (st_rc == 0) {
         cm_diag(path, 0, "a recording is a directory holding speed.csv (or '-')");
-        cm_rec_close(r);
-        *status = CM_REC_ENOINPUT;
-        return NULL;
+        return open_failed(r, status, CM_REC_ENOINPUT);
     } else {
         cm_diag(path, 0, "no such recording: %s", strerror(errno));
-        cm_rec_close(r);
-        *status = CM_REC_ENOINPUT;
-        return NULL;
+        return open_failed(r, status, CM_REC_ENOINPUT);
     }
     if (!r->pk && src_open(&r->sp, sp, SPEED)) {
         if (!(follow && errno == ENOENT)) {
             cm_diag(sp, 0, "cannot open: %s", strerror(errno));
-            cm_rec_close(r);
-            *status = CM_REC_ENOINPUT;
-            return NULL;
+            return open_failed(r, status, CM_REC_ENOINPUT);
         }
         r->sp.fd = -1;
         cm_diag(sp, 0, "not there yet: waiting for it (following)");
@@ -599,16 +598,12 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     if (pp[0] && (follow || access(pp, F_OK) == 0)) {
         if (src_alloc(&r->pr, np, e->ncyl)) {
             cm_diag(pp, 0, "out of memory for a cycle of pressures");
-            cm_rec_close(r);
-            *status = CM_REC_ENOMEM;
-            return NULL;
+            return open_failed(r, status, CM_REC_ENOMEM);
         }
         if (src_open(&r->pr, pp, PRESSURE)) {
             if (!(follow && errno == ENOENT)) {
                 cm_diag(pp, 0, "cannot open: %s", strerror(errno));
-                cm_rec_close(r);
-                *status = CM_REC_ENOINPUT;
-                return NULL;
+                return open_failed(r, status, CM_REC_ENOINPUT);
             }
             r->pr.fd = -1; /* following: read when it appears */
         } else {

@@ -222,6 +222,21 @@ static int num(struct rd *r, const char *key, const char *v, double *out)
     return 0;
 }
 
+/* A count of windows: a whole number from 0 to 10^9 (a cast of anything else to long is
+ * undefined). */
+static int count(struct rd *r, const char *key, const char *v, long *out)
+{
+    double d;
+    if (num(r, key, v, &d))
+        return -1;
+    if (d != floor(d) || d < 0 || d > 1e9) {
+        rd_err(r, key, "not a whole number from 0 to 1000000000");
+        return -1;
+    }
+    *out = (long)d;
+    return 0;
+}
+
 static int list(struct rd *r, const char *key, const char *v, double *out, int max)
 {
     char buf[2048];
@@ -272,8 +287,8 @@ static int rd_handler(void *user, const char *section, const char *name, const c
             r->nmu = list(r, name, value, r->b->mu, CM_MAX_CYL);
         else if (strcmp(name, "sd") == 0)
             r->nsd = list(r, name, value, r->b->sd, CM_MAX_CYL);
-        else if (strcmp(name, "windows") == 0 && num(r, name, value, &v) == 0)
-            r->b->windows = (long)v;
+        else if (strcmp(name, "windows") == 0)
+            count(r, name, value, &r->b->windows);
         else if (strcmp(name, "rpm") == 0 && num(r, name, value, &v) == 0)
             r->b->rpm = v;
         else if (strcmp(name, "floor") == 0 && num(r, name, value, &v) == 0) {
@@ -304,8 +319,8 @@ static int rd_handler(void *user, const char *section, const char *name, const c
             r->c->rpm = v;
         else if (strcmp(name, "load_Nm") == 0 && num(r, name, value, &v) == 0)
             r->c->load_Nm = v;
-        else if (strcmp(name, "windows") == 0 && num(r, name, value, &v) == 0)
-            r->c->windows = (long)v;
+        else if (strcmp(name, "windows") == 0)
+            count(r, name, value, &r->c->windows);
         else if (strcmp(name, "imep_gain") == 0 && num(r, name, value, &v) == 0) {
             if (v >= 0.2 && v <= 5)
                 r->c->imep_gain = v;
