@@ -35,16 +35,21 @@ src_libcmio_a_SOURCES = \
 	src/io/recording.c src/io/recording.h \
 	src/io/pickup.c src/io/pickup.h \
 	src/io/results.c src/io/results.h \
-	src/io/statefile.c src/io/statefile.h
+	src/io/statefile.c src/io/statefile.h \
+	src/io/sha256.c src/io/sha256.h \
+	src/io/store.c src/io/store.h src/io/store_db.h \
+	src/io/store_sqlite.c src/io/store_pg.c
+src_libcmio_a_CFLAGS = $(AM_CFLAGS) $(SQLITE_CFLAGS) $(LIBPQ_CFLAGS)
 
-LIBCM = src/libcmio.a src/libcmmath.a $(GSL_LIBS) $(INIH_LIBS) $(SNDFILE_LIBS) -lm
+LIBCM = src/libcmio.a src/libcmmath.a $(GSL_LIBS) $(INIH_LIBS) $(SNDFILE_LIBS) $(SQLITE_LIBS) $(LIBPQ_LIBS) -lm
 
 # --- what batch mode and the console share: session, commands, report, calibration ---------
 noinst_LIBRARIES += src/libcmconsole.a
 src_libcmconsole_a_SOURCES = \
 	src/console/session.c src/console/session.h \
 	src/console/commands.c src/console/commands.h \
-	src/console/report.c src/console/calibrate.c
+	src/console/report.c src/console/calibrate.c \
+	src/console/storectl.c src/console/storectl.h
 LIBCONSOLE = src/libcmconsole.a $(LIBCM)
 
 # --- programs --------------------------------------------------------------------------------

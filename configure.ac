@@ -19,6 +19,9 @@ PKG_CHECK_MODULES([READLINE], [readline])
 PKG_CHECK_MODULES([INIH], [inih])
 dnl the pickup-signal source (--pickup) and crankmon-sim --pickup-out
 PKG_CHECK_MODULES([SNDFILE], [sndfile])
+dnl the results store (crankmon(1), THE STORE): part of the product, so required
+PKG_CHECK_MODULES([SQLITE], [sqlite3 >= 3.35])
+PKG_CHECK_MODULES([LIBPQ], [libpq])
 
 dnl --follow waits on inotify where the system has it, and polls otherwise.
 AC_CHECK_HEADERS([sys/inotify.h])

@@ -16,6 +16,7 @@
 
 #include "console/commands.h"
 #include "console/session.h"
+#include "console/storectl.h"
 #include "console/tui.h"
 #include "io/diag.h"
 #include "io/engine_ini.h"
@@ -24,6 +25,7 @@
 #define DEFAULT_ENGINE "ddc-6v92ta"
 #define DEFAULT_RECORDING "healthy"
 #define MAX_CMDS 256
+enum { OPT_STORE = 256, OPT_NO_STORE, OPT_CELL }; /* long options without a letter */
 
 static void usage(FILE *fp)
 {
@@ -55,19 +57,31 @@ static void usage(FILE *fp)
             "      --pickup-ref N        channel of the once-per-revolution reference (default 2\n"
             "                            on a wheel without missing teeth; 0: none)\n"
             "      --pickup-cam N        channel of the cam signal of a four-stroke (0: none)\n"
+            "      --store URI           store every window: a file or sqlite:FILE (SQLite),\n"
+            "                            postgresql://... (PostgreSQL); the console's default\n"
+            "                            is $XDG_DATA_HOME/crankmon/history.sqlite\n"
+            "      --no-store            the console stores nothing\n"
+            "      --cell NAME           the test cell's name in the store (default the host's)\n"
             "  -c, --command CMD         run one command first (repeatable)\n"
             "  -x, --command-file FILE   run the commands in FILE first (repeatable)\n"
             "  -h, --help                show this help and exit\n"
             "  -V, --version             show the version and exit\n"
             "\n"
             "Commands (crankmon -b -c help): estimator, lambda, gain, average, orders, form,\n"
-            "template, baseline, calibrate, wheel, threshold, export, show, report, source, help,\n"
-            "quit.\n"
+            "template, baseline, calibrate, wheel, threshold, export, show, report, store,\n"
+            "history, source, help, quit.\n"
             "\n"
             "Exit status: 0 success, 64 usage error, 65 bad data or a failing command that\n"
-            "stopped the run, 66 input not found, 74 I/O error, 78 bad engine file.\n"
+            "stopped the run, 66 input not found, 69 the store asked for does not open,\n"
+            "74 I/O error, 78 bad engine file.\n"
             "See crankmon(1).\n",
             DEFAULT_ENGINE);
+}
+
+static cm_session *g_session;
+static void close_store(void)
+{
+    cm_storectl_close(g_session);
 }
 
 static void stop_following(int sig)
@@ -115,18 +129,21 @@ static int run(int argc, char **argv)
                                          {"pickup-channels", required_argument, NULL, 'N'},
                                          {"pickup-ref", required_argument, NULL, 'G'},
                                          {"pickup-cam", required_argument, NULL, 'M'},
+                                         {"store", required_argument, NULL, OPT_STORE},
+                                         {"no-store", no_argument, NULL, OPT_NO_STORE},
+                                         {"cell", required_argument, NULL, OPT_CELL},
                                          {"command", required_argument, NULL, 'c'},
                                          {"command-file", required_argument, NULL, 'x'},
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     const char *engine_arg = DEFAULT_ENGINE, *output = NULL, *basefile = NULL, *calfile = NULL,
-               *wheelfile = NULL;
+               *wheelfile = NULL, *store = NULL, *cell = NULL;
     struct {
         int file;
         const char *text;
     } cmds[MAX_CMDS];
-    int ncmds = 0, format = CM_FMT_CSV, batch = 0, follow = 0, c;
+    int ncmds = 0, format = CM_FMT_CSV, batch = 0, follow = 0, no_store = 0, c;
     double rate = 1.0;
     cm_pickup_opts po;
     cm_pickup_defaults(&po);
@@ -208,6 +225,19 @@ static int run(int argc, char **argv)
         case 'W':
             wheelfile = optarg;
             break;
+        case OPT_STORE:
+            store = optarg;
+            break;
+        case OPT_NO_STORE:
+            no_store = 1;
+            break;
+        case OPT_CELL:
+            cell = optarg;
+            if (!*cell) {
+                fprintf(stderr, "crankmon: --cell: an empty name\n");
+                return EX_USAGE;
+            }
+            break;
         case 'c':
         case 'x':
             if (ncmds == MAX_CMDS) {
@@ -277,6 +307,22 @@ static int run(int argc, char **argv)
     }
     if (wheelfile && cm_session_load_wheel(&s, wheelfile))
         return access(wheelfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
+    /* the store: asked for, or the console's default */
+    if (basefile)
+        cm_storectl_using(&s, "baseline", basefile);
+    if (calfile)
+        cm_storectl_using(&s, "calibration", calfile);
+    if (wheelfile)
+        cm_storectl_using(&s, "wheel", wheelfile);
+    char defstore[4200] = "";
+    if (!store && !batch && !no_store && cm_storectl_datadir(defstore, 4096) == 0)
+        strcat(defstore, "/history.sqlite");
+    cm_storectl_setup(&s, no_store ? NULL : store ? store : defstore, cell, format);
+    g_session = &s;
+    atexit(close_store); /* the run ended and a spool sent, however main returns */
+    int st = cm_storectl_open(&s, store && !no_store);
+    if (st)
+        return st;
     for (int i = 0; i < ncmds && !s.quit; i++) {
         int rc = cmds[i].file ? cm_cmd_file(&s, cmds[i].text)
                               : cm_cmd_exec(&s, cmds[i].text, "crankmon: -c", 0);
@@ -294,8 +340,7 @@ static int run(int argc, char **argv)
     if (s.quit)
         return 0;
     if (!batch) {
-        int st = cm_tui_run(&s);
-        return st;
+        return cm_tui_run(&s);
     }
     if (!output && s.export_results[0])
         output = s.export_results;

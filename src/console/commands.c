@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 
 #include "console/commands.h"
+#include "console/storectl.h"
 #include "io/diag.h"
 #include "io/inputs.h"
 #include "io/lines.h"
@@ -487,6 +488,16 @@ static int c_open(struct ctx *c, int argc, char **argv)
 
 static int c_help(struct ctx *c, int argc, char **argv);
 
+static int c_store(struct ctx *c, int argc, char **argv)
+{
+    return cm_storectl_cmd_store(c->s, argc, argv, c->where, c->line);
+}
+
+static int c_history(struct ctx *c, int argc, char **argv)
+{
+    return cm_storectl_cmd_history(c->s, argc, argv, c->where, c->line);
+}
+
 static const char *const est_args[] = {"sls", "ge", "lsef", NULL};
 static const char *const show_args[] = {"params", "engine", "faults", NULL};
 static const char *const form_args[] = {"speed", "energy", "torque", NULL};
@@ -495,6 +506,7 @@ static const char *const calibrate_args[] = {"save", "load", NULL};
 static const char *const wheel_args[] = {"learn", "load", "off", NULL};
 static const char *const template_args[] = {"w", "pmax", "p0", "peak", "refine", NULL};
 static const char *const export_args[] = {"results", "pressure", NULL};
+static const char *const store_args[] = {"off", "sqlite:", "postgresql://", NULL};
 
 static const struct cmd cmds[] = {
     {"estimator", "estimator sls | ge [normalised|plain] | lsef [discrete|bounded]",
@@ -527,6 +539,11 @@ static const struct cmd cmds[] = {
     {"rate", "rate X", "replay speed: 1 = real time, 0 = as fast as possible", c_rate, NULL},
     {"seek", "seek CYCLE", "replay from CYCLE (the analysis starts again)", c_seek, NULL},
     {"open", "open PATH", "analyse another recording", c_open, NULL},
+    {"store", "store [URI|off]",
+     "store every window in URI (a file, sqlite:FILE, postgresql://...), or stop", c_store,
+     store_args},
+    {"history", "history [CYLINDER]",
+     "the cell's runs from the store, or one cylinder's trend over them", c_history, NULL},
     {"source", "source FILE", "run the commands in FILE", c_source, NULL},
     {"help", "help [COMMAND]", "list the commands, or explain one", c_help, NULL},
     {"quit", "quit", "leave crankmon", c_quit, NULL},
@@ -611,8 +628,12 @@ int cm_cmd_exec(cm_session *s, const char *text, const char *where, long line)
     if (argc == 0)
         return 0;
     for (size_t i = 0; i < NCMD; i++)
-        if (strcmp(w[0], cmds[i].name) == 0)
-            return cmds[i].fn(&c, argc, w);
+        if (strcmp(w[0], cmds[i].name) == 0) {
+            int rc = cmds[i].fn(&c, argc, w);
+            if (rc == 0)
+                cm_storectl_command(s, argc, w); /* files loaded or saved, for the store */
+            return rc;
+        }
     return fail(&c, "unknown command '%s' (try 'help')", w[0]);
 }
 

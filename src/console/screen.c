@@ -207,13 +207,14 @@ void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
     const char *src = strrchr(v->source, '/');
     src = src && src[1] ? src + 1 : v->source;
     /* the source last: on a narrow terminal it is what gets cut */
-    snprintf(s, sizeof s, " %s cycle %ld %.0f rpm | %s lambda=%g gain=%g w=%g rate %g | %s",
+    snprintf(s, sizeof s, " %s cycle %ld %.0f rpm | %s lambda=%g gain=%g w=%g rate %g | %s%s%s",
              v->ended    ? "ENDED"
              : v->paused ? "PAUSED"
              : v->live   ? "LIVE"
                          : "PLAYING",
              v->have ? v->cycle : 0, v->have ? v->rpm : 0.0, cm_est_name(st->ident.estimator),
-             st->ident.lambda, st->ident.gain, st->tpl.w, v->rate, src);
+             st->ident.lambda, st->ident.gain, st->tpl.w, v->rate,
+             v->store_state ? v->store_state : "", v->store_state ? " | " : "", src);
     attron(A_REVERSE);
     mvhline(0, 0, ' ', cols);
     clip_print(0, 0, cols, s);

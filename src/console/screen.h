@@ -23,6 +23,7 @@ typedef struct cm_view {
     long cycle;
     double rpm;
     int have; /* a window has been analysed */
+    const char *store_state; /* the store's trouble (server away), or NULL */
     /* traces over the last window */
     int nt, np;
     double *wmeas, *wmodel; /* delta omega [rad/s] at the teeth */

@@ -9,6 +9,7 @@
 #include <sysexits.h>
 
 #include "console/session.h"
+#include "console/storectl.h"
 #include "io/diag.h"
 #include "io/engine_ini.h"
 #include "io/inputs.h"
@@ -94,6 +95,8 @@ int cm_session_prepare(cm_session *s, cm_analysis *an)
 int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r)
 {
     cm_baseline *b = cm_analysis_baseline(an);
+    if (cm_storectl_window(s, r))
+        return -1;
     if (!r->baseline_done)
         return 0;
     s->baseline = *b;
@@ -101,8 +104,10 @@ int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r)
     if (s->baseline_save[0]) {
         int rc =
             cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b, s->settings.average);
-        if (rc == 0)
+        if (rc == 0) {
             cm_note(s, "baseline saved to %s", s->baseline_save);
+            cm_storectl_saved(s, "baseline", s->baseline_save);
+        }
         s->baseline_save[0] = '\0';
         return rc;
     }
@@ -216,5 +221,6 @@ int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void
             status = EX_DATAERR;
     }
     cm_rec_close(rec);
+    cm_storectl_end(s); /* the recording's run */
     return status;
 }

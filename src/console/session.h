@@ -37,6 +37,7 @@ typedef struct cm_session {
     int seek_req, open_req, pause_req; /* pause_req: 1 pause, 2 resume */
     long step_req;
     int console; /* commands run at the console */
+    struct cm_storectl *store; /* the results store (console/storectl.h), or NULL */
 } cm_session;
 
 /* Load the engine (reports errors; -1 on failure) and take default settings. */

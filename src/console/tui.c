@@ -23,6 +23,7 @@
 
 #include "console/commands.h"
 #include "console/screen.h"
+#include "console/storectl.h"
 #include "console/tui.h"
 #include "io/diag.h"
 #include "lib/geometry.h"
@@ -116,6 +117,7 @@ static int open_recording(struct tui *t)
     if (t->rec)
         cm_rec_close(t->rec);
     t->rec = NULL;
+    cm_storectl_end(s); /* another recording, or the same from elsewhere: another run */
     t->stdin_src = strcmp(s->recpath, "-") == 0;
     t->live = s->follow || t->stdin_src;
     int st;
@@ -339,6 +341,7 @@ static char **complete(const char *text, int start, int end)
     first[k] = '\0';
     /* file names after open, source, save, load and export's second word */
     if (strcmp(first, "open") == 0 || strcmp(first, "source") == 0 ||
+        (strcmp(first, "store") == 0 && text[0] && strchr("/.~", text[0])) ||
         strstr(rl_line_buffer, " save ") || strstr(rl_line_buffer, " load ") ||
         (strcmp(first, "export") == 0 && strchr(rl_line_buffer + n + 1, ' '))) {
         rl_attempted_completion_over = 0;
@@ -387,6 +390,7 @@ static void draw(struct tui *t)
 {
     t->v.rate = t->s->rate;
     t->v.paused = t->paused;
+    t->v.store_state = cm_storectl_state(t->s);
     cm_screen_draw(&t->v, &t->s->settings, t->rows, t->cols);
     redisplay();
     t->dirty = 0;

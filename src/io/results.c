@@ -190,6 +190,51 @@ int cm_out_close(cm_out *o)
     return rc;
 }
 
+int cm_result_ncols(void)
+{
+    return (int)NCOLS;
+}
+
+void cm_result_col(int i, cm_col_desc *d)
+{
+    const struct col *c = &cols[i];
+    d->name = c->name;
+    d->suffix = c->suffix;
+    d->per_cyl = c->type == T_CYL;
+    d->type = c->type == T_DBL || c->type == T_CYL            ? CM_COLT_REAL
+              : c->type == T_LONG || c->type == T_FLAG ? CM_COLT_INT
+                                                       : CM_COLT_TEXT;
+}
+
+int cm_result_value(const cm_result *r, const cm_engine *e, int i, int cyl, double *v,
+                    const char **s)
+{
+    const struct col *c = &cols[i];
+    const char *p = (const char *)r + c->off;
+    switch (c->type) {
+    case T_DBL:
+    case T_CYL:
+        *v = (c->type == T_CYL ? ((const double *)p)[cyl] : *(const double *)p) * c->scale;
+        return isfinite(*v) ? 1 : 0;
+    case T_LONG:
+        *v = (double)*(const long *)p;
+        return 1;
+    case T_FLAG:
+        *v = *(const int *)p;
+        return *v >= 0 ? 1 : 0;
+    case T_EST: {
+        int k = *(const int *)p;
+        *s = k >= 0 ? cm_est_name(k) : NULL;
+        return k >= 0 ? 2 : 0;
+    }
+    default: { /* T_LABEL */
+        int f = *(const int *)p;
+        *s = f > 0 && f <= e->ncyl ? e->label[f - 1] : "";
+        return f >= 0 ? 2 : 0;
+    }
+    }
+}
+
 void cm_pressure_header(FILE *fp, const cm_engine *e, const char *engine_name)
 {
     fprintf(fp, "# engine: %s\n# source: crankmon, pressures reconstructed from speed\n",

@@ -18,6 +18,20 @@ int cm_out_row(cm_out *o, const cm_result *r);
 /* Flush and close; 0 or -1 on a write error (reported). */
 int cm_out_close(cm_out *o);
 
+/* The result columns one by one, for the store (store.c): what cm_out_row writes, in its
+ * order and units. A per-cylinder column (per_cyl) is name N suffix for cylinder N. */
+enum { CM_COLT_REAL, CM_COLT_INT, CM_COLT_TEXT };
+typedef struct cm_col_desc {
+    const char *name, *suffix;
+    int per_cyl, type;
+} cm_col_desc;
+int cm_result_ncols(void);
+void cm_result_col(int i, cm_col_desc *d);
+/* Column i of r (cylinder cyl from 0 for per-cylinder ones) in the file's unit: 0 when it
+ * has no value, 1 with the number in *v, 2 with the text in *s. */
+int cm_result_value(const cm_result *r, const cm_engine *e, int i, int cyl, double *v,
+                    const char **s);
+
 /* Pressures in the recording's pressure.csv format (crankmon-files(5)), so that reconstructed
  * ones can be read back and compared with measured ones by the same reader. */
 void cm_pressure_header(FILE *fp, const cm_engine *e, const char *engine_name);

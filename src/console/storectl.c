@@ -1,0 +1,246 @@
+/* storectl.c — the session and the store: one store per session, one run per recording
+ * analysed, the files in use by their content. */
+#include <errno.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sysexits.h>
+#include <unistd.h>
+
+#include "console/storectl.h"
+#include "io/diag.h"
+#include "io/store.h"
+
+struct cm_storectl {
+    char uri[4096], cell[256];
+    int format;
+    cm_store *st;
+    char files[3][4096]; /* wheel, calibration, baseline in use */
+    int failed;          /* a window could not be stored: said once */
+};
+
+static const char *const kinds[3] = {"wheel", "calibration", "baseline"};
+
+static struct cm_storectl *ctl(cm_session *s)
+{
+    if (!s->store)
+        s->store = calloc(1, sizeof *s->store);
+    return s->store;
+}
+
+int cm_storectl_datadir(char *buf, size_t n)
+{
+    const char *d = getenv("XDG_DATA_HOME"), *home = getenv("HOME");
+    char dir[4096];
+    if (d && *d)
+        snprintf(dir, sizeof dir, "%s/crankmon", d);
+    else if (home && *home)
+        snprintf(dir, sizeof dir, "%s/.local/share/crankmon", home);
+    else
+        return -1;
+    for (char *p = dir + 1; *p; p++)
+        if (*p == '/') {
+            *p = '\0';
+            mkdir(dir, 0700);
+            *p = '/';
+        }
+    mkdir(dir, 0700);
+    snprintf(buf, n, "%s", dir);
+    return 0;
+}
+
+void cm_storectl_setup(cm_session *s, const char *uri, const char *cell, int format)
+{
+    struct cm_storectl *c = ctl(s);
+    if (!c)
+        return;
+    snprintf(c->uri, sizeof c->uri, "%s", uri ? uri : "");
+    if (cell)
+        snprintf(c->cell, sizeof c->cell, "%s", cell);
+    else if (!c->cell[0] && gethostname(c->cell, sizeof c->cell - 1) != 0)
+        snprintf(c->cell, sizeof c->cell, "cell");
+    c->format = format;
+}
+
+static void news(void *ctx, const char *line)
+{
+    cm_note(ctx, "%s", line);
+}
+
+int cm_storectl_open(cm_session *s, int asked)
+{
+    struct cm_storectl *c = ctl(s);
+    if (!c || !c->uri[0])
+        return 0;
+    char dir[4096] = ".", err[700];
+    cm_storectl_datadir(dir, sizeof dir);
+    cm_store *st = cm_store_open(c->uri, &s->engine, c->cell, dir, err, sizeof err);
+    if (!st) {
+        if (asked) {
+            fprintf(stderr, "crankmon: %s: cannot open the store: %s\n", c->uri, err);
+            return EX_UNAVAILABLE;
+        }
+        cm_note(s, "%s: no store (%s)", c->uri, err);
+        c->uri[0] = '\0';
+        return 0;
+    }
+    cm_store_close(c->st);
+    c->st = st;
+    c->failed = 0;
+    cm_store_on_news(st, news, s);
+    return 0;
+}
+
+int cm_storectl_window(cm_session *s, const cm_result *r)
+{
+    struct cm_storectl *c = s->store;
+    if (!c || !c->st || c->failed)
+        return 0;
+    if (!cm_store_in_run(c->st)) {
+        char rec[PATH_MAX];
+        if (strcmp(s->recpath, "-") == 0 || !realpath(s->recpath, rec))
+            snprintf(rec, sizeof rec, "%s", s->recpath);
+        cm_store_run ru = {rec,
+                           s->engine_name,
+                           s->engine_path,
+                           c->files[0][0] ? c->files[0] : NULL,
+                           c->files[1][0] ? c->files[1] : NULL,
+                           c->files[2][0] ? c->files[2] : NULL,
+                           s->settings.average,
+                           cm_est_name(s->settings.ident.estimator)};
+        if (cm_store_begin_run(c->st, &ru)) {
+            cm_diag(c->uri, 0, "store: the run not begun: %s", cm_store_error(c->st));
+            c->failed = 1;
+            return -1;
+        }
+    }
+    if (cm_store_window(c->st, r)) {
+        cm_diag(c->uri, 0, "store: cycle %ld not stored: %s", r->cycle, cm_store_error(c->st));
+        c->failed = 1;
+        return -1;
+    }
+    return 0;
+}
+
+void cm_storectl_end(cm_session *s)
+{
+    struct cm_storectl *c = s->store;
+    if (c && c->st && cm_store_end_run(c->st))
+        cm_diag(c->uri, 0, "store: the run's end not stored: %s", cm_store_error(c->st));
+}
+
+void cm_storectl_close(cm_session *s)
+{
+    struct cm_storectl *c = s->store;
+    if (!c)
+        return;
+    cm_storectl_end(s);
+    cm_store_close(c->st);
+    free(c);
+    s->store = NULL;
+}
+
+void cm_storectl_using(cm_session *s, const char *kind, const char *path)
+{
+    struct cm_storectl *c = ctl(s);
+    for (int i = 0; c && i < 3; i++)
+        if (strcmp(kind, kinds[i]) == 0 && !realpath(path, c->files[i]))
+            snprintf(c->files[i], sizeof c->files[i], "%s", path);
+}
+
+void cm_storectl_saved(cm_session *s, const char *kind, const char *path)
+{
+    cm_storectl_using(s, kind, path);
+    struct cm_storectl *c = s->store;
+    if (c && c->st && cm_store_product(c->st, kind, path, NULL))
+        cm_diag(c->uri, 0, "store: %s not stored: %s", path, cm_store_error(c->st));
+}
+
+void cm_storectl_command(cm_session *s, int argc, char **argv)
+{
+    if (argc < 3)
+        return;
+    const char *kind = strcmp(argv[0], "calibrate") == 0 ? "calibration" : argv[0];
+    int k = -1;
+    for (int i = 0; i < 3; i++)
+        if (strcmp(kind, kinds[i]) == 0)
+            k = i;
+    if (k < 0)
+        return;
+    if (strcmp(argv[1], "load") == 0)
+        cm_storectl_using(s, kind, argv[2]);
+    else if ((strcmp(argv[1], "save") == 0 || strcmp(argv[1], "learn") == 0) &&
+             !(k == 2 && s->baseline_save[0])) /* a baseline saved once learned: later */
+        cm_storectl_saved(s, kind, argv[2]);
+}
+
+int cm_storectl_cmd_store(cm_session *s, int argc, char **argv, const char *where, long line)
+{
+    struct cm_storectl *c = ctl(s);
+    if (!c || argc > 2) {
+        cm_diag(where, line, "usage: store [URI|off]");
+        return -1;
+    }
+    if (argc == 1) {
+        const char *state = c->st ? cm_store_state(c->st) : NULL;
+        cm_say(s, "store: %s (cell %s)%s%s", c->st ? c->uri : "none", c->cell, state ? ": " : "",
+               state ? state : "");
+        return 0;
+    }
+    if (strcmp(argv[1], "off") == 0) {
+        cm_storectl_end(s);
+        cm_store_close(c->st);
+        c->st = NULL;
+        c->uri[0] = '\0';
+        cm_say(s, "store: off");
+        return 0;
+    }
+    char err[700], dir[4096] = ".";
+    cm_storectl_datadir(dir, sizeof dir);
+    cm_store *st = cm_store_open(argv[1], &s->engine, c->cell, dir, err, sizeof err);
+    if (!st) {
+        cm_diag(where, line, "store: %s: %s", argv[1], err);
+        return -1;
+    }
+    cm_storectl_end(s);
+    cm_store_close(c->st);
+    c->st = st;
+    c->failed = 0;
+    cm_store_on_news(st, news, s);
+    snprintf(c->uri, sizeof c->uri, "%s", argv[1]);
+    cm_say(s, "store: %s (cell %s)", c->uri, c->cell);
+    return 0;
+}
+
+static void say_line(void *ctx, const char *line)
+{
+    cm_say(ctx, "%s", line);
+}
+
+int cm_storectl_cmd_history(cm_session *s, int argc, char **argv, const char *where, long line)
+{
+    struct cm_storectl *c = s->store;
+    if (argc > 2) {
+        cm_diag(where, line, "usage: history [CYLINDER]");
+        return -1;
+    }
+    if (!c || !c->st) {
+        cm_diag(where, line, "history: no store (--store URI, or store URI)");
+        return -1;
+    }
+    if (cm_store_history(c->st, argc == 2 ? argv[1] : NULL, s->console ? CM_FMT_TEXT : c->format,
+                         say_line, s)) {
+        cm_diag(where, line, "%s", cm_store_error(c->st));
+        return -1;
+    }
+    s->reported = 1;
+    return 0;
+}
+
+const char *cm_storectl_state(cm_session *s)
+{
+    struct cm_storectl *c = s->store;
+    return c && c->st ? cm_store_state(c->st) : NULL;
+}

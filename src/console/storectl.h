@@ -1,0 +1,36 @@
+/* storectl.h — the session's side of the results store (io/store.h): which store, which
+ * cell, the run of the recording being analysed, and the commands store and history. The
+ * session, the console and the batch mode call these few hooks, and nothing else of the
+ * store. */
+#ifndef CM_STORECTL_H
+#define CM_STORECTL_H
+
+#include "console/session.h"
+
+/* --store URI, the console's default, --no-store, --cell NAME: set before cm_storectl_open. */
+void cm_storectl_setup(cm_session *s, const char *uri, const char *cell, int format);
+/* Open the store set up (none: nothing to do). A store the user asked for that does not
+ * open: one line on standard error and EX_UNAVAILABLE; the console's default that does not:
+ * a note, and the console runs without one. */
+int cm_storectl_open(cm_session *s, int asked);
+/* After each window of the session's main analysis: the run begins with its first window.
+ * 0, or -1 after reporting (the window could not be stored). */
+int cm_storectl_window(cm_session *s, const cm_result *r);
+/* The recording ends or another is opened: its run ends. */
+void cm_storectl_end(cm_session *s);
+void cm_storectl_close(cm_session *s);
+/* A file in use (kind wheel, calibration, baseline; --wheel, ... load), and one saved (a
+ * commissioning product, stored at once). */
+void cm_storectl_using(cm_session *s, const char *kind, const char *path);
+void cm_storectl_saved(cm_session *s, const char *kind, const char *path);
+/* After a command that succeeded: note the files it loaded or saved. */
+void cm_storectl_command(cm_session *s, int argc, char **argv);
+/* The commands; 0, or -1 after reporting through cm_diag(where, line, ...). */
+int cm_storectl_cmd_store(cm_session *s, int argc, char **argv, const char *where, long line);
+int cm_storectl_cmd_history(cm_session *s, int argc, char **argv, const char *where, long line);
+/* For the status line: NULL, or "STORE AWAY: N spooled". */
+const char *cm_storectl_state(cm_session *s);
+/* $XDG_DATA_HOME/crankmon (made if missing) into buf; -1 when there is no home. */
+int cm_storectl_datadir(char *buf, size_t n);
+
+#endif

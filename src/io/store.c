@@ -1,0 +1,1136 @@
+/* store.c — the results store on SQLite or PostgreSQL (store_db.h): the schema, its version
+ * and migrations, one transaction per window, the spool while a server is away, history. */
+#include <config.h>
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "io/results.h"
+#include "io/sha256.h"
+#include "io/store.h"
+#include "io/store_db.h"
+
+#define MAXP 64 /* parameters of one statement */
+
+/* The schema, version 1. {ID} is the key that numbers itself, {REAL} a double, {WOR} what
+ * makes an SQLite table keep its rows in its primary key. The result columns of windows and
+ * cylinders are added from results.c's table (add_columns), so new ones follow. */
+static const char *const schema_v1[] = {
+    "CREATE TABLE cells (cell_id {ID}, name TEXT NOT NULL UNIQUE, host TEXT, "
+    "created_utc TEXT NOT NULL)",
+    "CREATE TABLE products (product_id {ID}, kind TEXT NOT NULL, sha256 TEXT NOT NULL, "
+    "name TEXT, bytes BIGINT, content TEXT, stored_utc TEXT NOT NULL, UNIQUE (kind, sha256))",
+    "CREATE TABLE runs (run_id {ID}, cell_id BIGINT NOT NULL REFERENCES cells, "
+    "recording TEXT, engine TEXT NOT NULL, engine_sha256 TEXT, ncyl INTEGER NOT NULL, "
+    "labels TEXT, started_utc TEXT NOT NULL, ended_utc TEXT, average INTEGER, estimator TEXT, "
+    "rpm {REAL}, load_nm {REAL}, windows BIGINT, wheel_sha256 TEXT, calibration_sha256 TEXT, "
+    "baseline_sha256 TEXT, crankmon_version TEXT)",
+    "CREATE INDEX runs_cell ON runs (cell_id, run_id)",
+    "CREATE TABLE windows (run_id BIGINT NOT NULL REFERENCES runs, win BIGINT NOT NULL, "
+    "utc TEXT, PRIMARY KEY (run_id, win)) {WOR}",
+    "CREATE TABLE cylinders (run_id BIGINT NOT NULL, win BIGINT NOT NULL, cyl INTEGER NOT NULL, "
+    "label TEXT NOT NULL, PRIMARY KEY (run_id, win, cyl), "
+    "FOREIGN KEY (run_id, win) REFERENCES windows) {WOR}",
+    "CREATE TABLE events (event_id {ID}, run_id BIGINT NOT NULL REFERENCES runs, cycle BIGINT, "
+    "utc TEXT NOT NULL, kind TEXT NOT NULL, text TEXT)",
+    "CREATE INDEX events_run ON events (run_id, cycle)",
+    NULL};
+/* migrations[v]: from version v to v + 1 (none yet: version 1 is the first) */
+static const char *const *const migrations[CM_STORE_SCHEMA] = {NULL};
+
+enum { Q_WINDOW, Q_CYL, Q_END, Q_EVENT, Q_PRODUCT, Q_RUN, NQ };
+static const int q_has_run[NQ] = {1, 1, 1, 1, 0, 0}; /* $1 is the run */
+
+struct stmt {
+    int q, n;
+    db_val v[MAXP];
+    char txt[MAXP][40]; /* room for numbers read back from the spool */
+};
+
+struct cm_store {
+    db *d;
+    const cm_engine *e;
+    char cell[256];
+    long long cell_id;
+    char *sql[NQ];
+    int wcol[MAXP], nw; /* the fixed result columns (not cycle: it has its own) */
+    int ccol[MAXP], nc; /* the per-cylinder ones */
+    /* the run */
+    long long run;
+    int in_run;
+    long long win;
+    double rpm_sum, load_sum;
+    long rpm_n, load_n;
+    long long next_local; /* runs begun while the server was away: -1, -2, ... */
+    /* the spool */
+    db *spool;
+    char spool_dir[2048], spool_path[2400];
+    long spooled;
+    int away;
+    time_t next_try;
+    char state[256];
+    char err[600];
+    void (*news)(void *, const char *);
+    void *news_ctx;
+};
+
+static int ferr(cm_store *st, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static int ferr(cm_store *st, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(st->err, sizeof st->err, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+const char *cm_store_error(const cm_store *st)
+{
+    return st->err;
+}
+
+static void say_news(cm_store *st, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void say_news(cm_store *st, const char *fmt, ...)
+{
+    char m[700];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(m, sizeof m, fmt, ap);
+    va_end(ap);
+    if (st->news)
+        st->news(st->news_ctx, m);
+    else
+        fprintf(stderr, "crankmon: %s\n", m);
+}
+
+void cm_store_on_news(cm_store *st, void (*fn)(void *, const char *), void *ctx)
+{
+    st->news = fn;
+    st->news_ctx = ctx;
+}
+
+static void utc_now(char *buf, size_t n)
+{
+    time_t t = time(NULL);
+    struct tm tm;
+    gmtime_r(&t, &tm);
+    strftime(buf, n, "%Y-%m-%dT%H:%M:%SZ", &tm);
+}
+
+static db_val V_NULL(void)
+{
+    return (db_val){DB_NULL, 0, 0, NULL};
+}
+static db_val V_INT(long long i)
+{
+    return (db_val){DB_INT, 0, i, NULL};
+}
+static db_val V_TEXT(const char *s)
+{
+    return (db_val){s ? DB_TEXT : DB_NULL, 0, 0, s};
+}
+
+/* The DDL with its tokens for this database. */
+static char *ddl(const cm_store *st, const char *sql)
+{
+    const char *id = st->d->pg ? "BIGSERIAL PRIMARY KEY" : "INTEGER PRIMARY KEY";
+    const char *real = st->d->pg ? "DOUBLE PRECISION" : "REAL";
+    const char *wor = st->d->pg ? "" : "WITHOUT ROWID";
+    size_t n = strlen(sql) * 2 + 64;
+    char *o = malloc(n), *q = o;
+    if (!o)
+        return NULL;
+    for (const char *p = sql; *p;) {
+        const char *rep = NULL;
+        size_t skip = 0;
+        if (strncmp(p, "{ID}", 4) == 0)
+            rep = id, skip = 4;
+        else if (strncmp(p, "{REAL}", 6) == 0)
+            rep = real, skip = 6;
+        else if (strncmp(p, "{WOR}", 5) == 0)
+            rep = wor, skip = 5;
+        if (rep) {
+            q += sprintf(q, "%s", rep);
+            p += skip;
+        } else
+            *q++ = *p++;
+    }
+    *q = '\0';
+    return o;
+}
+
+static int run_ddl(cm_store *st, const char *sql)
+{
+    char *s = ddl(st, sql);
+    if (!s)
+        return ferr(st, "out of memory");
+    int rc = st->d->ops->exec(st->d, s, 0, NULL, NULL, NULL);
+    free(s);
+    return rc ? ferr(st, "%s", st->d->err) : 0;
+}
+
+static int one_value(void *ctx, int n, const char *const *v)
+{
+    if (n > 0 && v[0])
+        snprintf(ctx, 256, "%s", v[0]);
+    return 1;
+}
+
+/* A column's name in the database: the result column's, in lower case ("JE_kgm2" ->
+ * "je_kgm2"; "imep" N "_MPa" -> "imep_mpa"), so that it needs no quotes in SQL. */
+static void db_name(int i, char *buf, size_t n)
+{
+    cm_col_desc d;
+    cm_result_col(i, &d);
+    snprintf(buf, n, "%s%s", d.name, d.per_cyl ? d.suffix : "");
+    for (char *p = buf; *p; p++)
+        *p = (char)tolower((unsigned char)*p);
+}
+
+struct colset {
+    char names[128][64];
+    int n;
+};
+
+static int add_name(void *ctx, int n, const char *const *v)
+{
+    struct colset *c = ctx;
+    if (n > 0 && v[0] && c->n < 128)
+        snprintf(c->names[c->n++], 64, "%s", v[0]);
+    return 0;
+}
+
+/* Add to windows and cylinders the result columns they lack (new columns of a newer
+ * crankmon): the migration that the column list makes by itself. */
+static int add_columns(cm_store *st)
+{
+    static const char *const tables[2] = {"windows", "cylinders"};
+    for (int t = 0; t < 2; t++) {
+        struct colset have = {.n = 0};
+        if (st->d->ops->columns(st->d, tables[t], add_name, &have))
+            return ferr(st, "%s", st->d->err);
+        for (int i = 0; i < cm_result_ncols(); i++) {
+            cm_col_desc d;
+            cm_result_col(i, &d);
+            char name[64];
+            db_name(i, name, sizeof name);
+            if (d.per_cyl != t)
+                continue;
+            int found = 0;
+            for (int k = 0; k < have.n && !found; k++)
+                found = strcmp(have.names[k], name) == 0;
+            if (found)
+                continue;
+            char sql[256];
+            snprintf(sql, sizeof sql, "ALTER TABLE %s ADD COLUMN %s %s", tables[t], name,
+                     d.type == CM_COLT_REAL  ? "{REAL}"
+                     : d.type == CM_COLT_INT ? "BIGINT"
+                                             : "TEXT");
+            if (run_ddl(st, sql))
+                return -1;
+        }
+    }
+    return 0;
+}
+
+static int exec0(cm_store *st, const char *sql)
+{
+    return st->d->ops->exec(st->d, sql, 0, NULL, NULL, NULL) ? ferr(st, "%s", st->d->err) : 0;
+}
+
+/* Create the schema or bring it to this version, in one transaction. */
+static int schema(cm_store *st)
+{
+    if (exec0(st, st->d->pg ? "BEGIN" : "BEGIN IMMEDIATE"))
+        return -1;
+    if (st->d->pg && exec0(st, "SELECT pg_advisory_xact_lock(1400014)"))
+        goto fail;
+    if (exec0(st, "CREATE TABLE IF NOT EXISTS crankmon_schema (version INTEGER NOT NULL, "
+                  "applied_utc TEXT NOT NULL)"))
+        goto fail;
+    char v[256] = "";
+    if (st->d->ops->exec(st->d, "SELECT MAX(version) FROM crankmon_schema", 0, NULL, one_value,
+                         v)) {
+        ferr(st, "%s", st->d->err);
+        goto fail;
+    }
+    int have = v[0] ? atoi(v) : 0;
+    if (have > CM_STORE_SCHEMA) {
+        ferr(st, "the store's schema is version %d, newer than this crankmon's (%d)", have,
+             CM_STORE_SCHEMA);
+        goto fail;
+    }
+    if (have == 0) {
+        for (int i = 0; schema_v1[i]; i++)
+            if (run_ddl(st, schema_v1[i]))
+                goto fail;
+        have = 1;
+    } else {
+        for (int k = have; k < CM_STORE_SCHEMA; k++)
+            for (int i = 0; migrations[k] && migrations[k][i]; i++)
+                if (run_ddl(st, migrations[k][i]))
+                    goto fail;
+    }
+    if (add_columns(st))
+        goto fail;
+    if (have != CM_STORE_SCHEMA || !v[0]) {
+        char now[32];
+        utc_now(now, sizeof now);
+        db_val p[2] = {V_INT(CM_STORE_SCHEMA), V_TEXT(now)};
+        if (st->d->ops->exec(st->d, "INSERT INTO crankmon_schema VALUES ($1, $2)", 2, p, NULL,
+                             NULL)) {
+            ferr(st, "%s", st->d->err);
+            goto fail;
+        }
+    }
+    if (exec0(st, "COMMIT"))
+        goto fail;
+    return 0;
+fail:
+    st->d->ops->exec(st->d, "ROLLBACK", 0, NULL, NULL, NULL);
+    return -1;
+}
+
+static char *build_insert(const char *table, const char *first, int nfirst, const int *cols,
+                          int n)
+{
+    size_t len = 256 + (size_t)n * 80;
+    char *s = malloc(len);
+    if (!s)
+        return NULL;
+    int k = snprintf(s, len, "INSERT INTO %s (%s", table, first);
+    for (int i = 0; i < n; i++) {
+        char name[64];
+        db_name(cols[i], name, sizeof name);
+        k += snprintf(s + k, len - (size_t)k, ", %s", name);
+    }
+    k += snprintf(s + k, len - (size_t)k, ") VALUES (");
+    for (int i = 0; i < nfirst + n; i++)
+        k += snprintf(s + k, len - (size_t)k, "%s$%d", i ? ", " : "", i + 1);
+    snprintf(s + k, len - (size_t)k, ") ON CONFLICT DO NOTHING");
+    return s;
+}
+
+static int prepare_sql(cm_store *st)
+{
+    st->nw = st->nc = 0;
+    for (int i = 0; i < cm_result_ncols(); i++) {
+        cm_col_desc d;
+        cm_result_col(i, &d);
+        if (d.per_cyl) {
+            if (st->nc < MAXP - 4)
+                st->ccol[st->nc++] = i;
+        } else if (st->nw < MAXP - 3)
+            st->wcol[st->nw++] = i;
+    }
+    st->sql[Q_WINDOW] = build_insert("windows", "run_id, win, utc", 3, st->wcol, st->nw);
+    st->sql[Q_CYL] = build_insert("cylinders", "run_id, win, cyl, label", 4, st->ccol, st->nc);
+    st->sql[Q_END] = strdup("UPDATE runs SET ended_utc = $2, windows = $3, rpm = $4, "
+                            "load_nm = $5 WHERE run_id = $1");
+    st->sql[Q_EVENT] =
+        strdup("INSERT INTO events (run_id, cycle, utc, kind, text) VALUES ($1, $2, $3, $4, $5)");
+    st->sql[Q_PRODUCT] = strdup("INSERT INTO products (kind, sha256, name, bytes, content, "
+                                "stored_utc) VALUES ($1, $2, $3, $4, $5, $6) "
+                                "ON CONFLICT DO NOTHING");
+    st->sql[Q_RUN] = strdup(
+        "INSERT INTO runs (cell_id, recording, engine, engine_sha256, ncyl, labels, "
+        "started_utc, average, estimator, wheel_sha256, calibration_sha256, baseline_sha256, "
+        "crankmon_version) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) "
+        "RETURNING run_id");
+    for (int q = 0; q < NQ; q++)
+        if (!st->sql[q])
+            return ferr(st, "out of memory");
+    return 0;
+}
+
+static int cell(cm_store *st, const char *name)
+{
+    char host[256] = "", now[32], id[256] = "";
+    gethostname(host, sizeof host - 1);
+    utc_now(now, sizeof now);
+    db_val p[3] = {V_TEXT(name), V_TEXT(host), V_TEXT(now)};
+    if (st->d->ops->exec(st->d,
+                         "INSERT INTO cells (name, host, created_utc) VALUES ($1, $2, $3) "
+                         "ON CONFLICT DO NOTHING",
+                         3, p, NULL, NULL) ||
+        st->d->ops->exec(st->d, "SELECT cell_id FROM cells WHERE name = $1", 1, p, one_value,
+                         id))
+        return ferr(st, "%s", st->d->err);
+    st->cell_id = atoll(id);
+    return id[0] ? 0 : ferr(st, "cell '%s' not found after adding it", name);
+}
+
+cm_store *cm_store_open(const char *uri, const cm_engine *e, const char *cellname,
+                        const char *spool_dir, char *err, size_t n)
+{
+    cm_store *st = calloc(1, sizeof *st);
+    if (!st) {
+        snprintf(err, n, "out of memory");
+        return NULL;
+    }
+    st->e = e;
+    st->next_local = -1;
+    snprintf(st->cell, sizeof st->cell, "%s", cellname);
+    snprintf(st->spool_dir, sizeof st->spool_dir, "%s", spool_dir ? spool_dir : ".");
+    char why[512] = "";
+    if (strncmp(uri, "postgresql://", 13) == 0 || strncmp(uri, "postgres://", 11) == 0)
+        st->d = db_pg_open(uri, why, sizeof why);
+    else {
+        const char *path = strncmp(uri, "sqlite:", 7) == 0 ? uri + 7 : uri;
+        if (!*path)
+            snprintf(why, sizeof why, "no file name");
+        else
+            st->d = db_sqlite_open(path, why, sizeof why);
+    }
+    if (!st->d) {
+        snprintf(err, n, "%s", why);
+        free(st);
+        return NULL;
+    }
+    if (schema(st) || prepare_sql(st) || cell(st, cellname)) {
+        snprintf(err, n, "%s", st->err);
+        cm_store_close(st);
+        return NULL;
+    }
+    return st;
+}
+
+/* --- statements, the transaction of a window, the spool ------------------------------ */
+
+static void put(struct stmt *s, db_val v)
+{
+    if (s->n < MAXP)
+        s->v[s->n++] = v;
+}
+
+/* One group of statements in one transaction. DB_OK, DB_ERR or DB_LOST. */
+static int apply(cm_store *st, db *d, struct stmt *g, int n, long long *returned)
+{
+    int rc = d->ops->exec(d, d->pg ? "BEGIN" : "BEGIN IMMEDIATE", 0, NULL, NULL, NULL);
+    for (int i = 0; i < n && rc == DB_OK; i++) {
+        char id[256] = "";
+        rc = d->ops->exec(d, st->sql[g[i].q], g[i].n, g[i].v, g[i].q == Q_RUN ? one_value : NULL,
+                          id);
+        if (rc == DB_OK && g[i].q == Q_RUN && returned)
+            *returned = atoll(id);
+    }
+    if (rc == DB_OK)
+        rc = d->ops->exec(d, "COMMIT", 0, NULL, NULL, NULL);
+    if (rc != DB_OK) {
+        snprintf(st->err, sizeof st->err, "%s", d->err);
+        if (rc != DB_LOST)
+            d->ops->exec(d, "ROLLBACK", 0, NULL, NULL, NULL);
+    }
+    return rc;
+}
+
+static int open_spool(cm_store *st)
+{
+    if (st->spool)
+        return 0;
+    snprintf(st->spool_path, sizeof st->spool_path, "%s/spool-%s-%ld.sqlite", st->spool_dir,
+             st->cell, (long)getpid());
+    char why[512];
+    st->spool = db_sqlite_open(st->spool_path, why, sizeof why);
+    if (!st->spool)
+        return ferr(st, "%s: %s", st->spool_path, why);
+    if (st->spool->ops->exec(st->spool,
+                             "CREATE TABLE IF NOT EXISTS spool (seq INTEGER PRIMARY KEY, "
+                             "grp INTEGER NOT NULL, q INTEGER NOT NULL, run INTEGER, "
+                             "params TEXT NOT NULL)",
+                             0, NULL, NULL, NULL))
+        return ferr(st, "%s: %s", st->spool_path, st->spool->err);
+    return 0;
+}
+
+/* A value as spool text: its type letter, the value, a unit separator. */
+static void enc(char **o, size_t *left, const db_val *v)
+{
+    int k;
+    switch (v->t) {
+    case DB_REAL:
+        k = snprintf(*o, *left, "R%.17g\x1f", v->d);
+        break;
+    case DB_INT:
+        k = snprintf(*o, *left, "I%lld\x1f", v->i);
+        break;
+    case DB_TEXT:
+        k = snprintf(*o, *left, "T%s\x1f", v->s);
+        break;
+    default:
+        k = snprintf(*o, *left, "N\x1f");
+    }
+    if (k < 0 || (size_t)k >= *left)
+        k = (int)*left - 1;
+    *o += k;
+    *left -= (size_t)k;
+}
+
+/* Keep a group in the spool, as one transaction there. */
+static int spool_group(cm_store *st, struct stmt *g, int n, long long run)
+{
+    if (open_spool(st))
+        return -1;
+    db *s = st->spool;
+    if (s->ops->exec(s, "BEGIN IMMEDIATE", 0, NULL, NULL, NULL))
+        return ferr(st, "%s", s->err);
+    char grp[256] = "";
+    int rc = s->ops->exec(s, "SELECT COALESCE(MAX(grp), 0) + 1 FROM spool", 0, NULL, one_value,
+                          grp);
+    for (int i = 0; i < n && rc == DB_OK; i++) {
+        size_t cap = 256;
+        for (int k = 0; k < g[i].n; k++)
+            cap += 32 + (g[i].v[k].t == DB_TEXT ? strlen(g[i].v[k].s) : 0);
+        char *buf = malloc(cap), *o = buf;
+        if (!buf) {
+            rc = DB_ERR;
+            break;
+        }
+        size_t left = cap;
+        *o = '\0';
+        for (int k = q_has_run[g[i].q] ? 1 : 0; k < g[i].n; k++)
+            enc(&o, &left, &g[i].v[k]);
+        db_val p[4] = {V_INT(atoll(grp)), V_INT(g[i].q), V_INT(run), V_TEXT(buf)};
+        rc = s->ops->exec(s, "INSERT INTO spool (grp, q, run, params) VALUES ($1, $2, $3, $4)", 4,
+                          p, NULL, NULL);
+        free(buf);
+    }
+    if (rc == DB_OK)
+        rc = s->ops->exec(s, "COMMIT", 0, NULL, NULL, NULL);
+    if (rc != DB_OK) {
+        ferr(st, "%s: %s", st->spool_path, s->err);
+        s->ops->exec(s, "ROLLBACK", 0, NULL, NULL, NULL);
+        return -1;
+    }
+    st->spooled++;
+    return 0;
+}
+
+struct reading {
+    struct stmt g[CM_MAX_CYL + 4];
+    char *keep[CM_MAX_CYL + 4]; /* the params texts the values point into */
+    int n;
+    long long grp, run;
+};
+
+static int read_row(void *ctx, int n, const char *const *v)
+{
+    struct reading *r = ctx;
+    if (n < 4 || !v[0] || !v[1] || !v[3])
+        return 0;
+    long long grp = atoll(v[0]);
+    if (r->n && grp != r->grp)
+        return 1; /* the next group: another time */
+    if (r->n == CM_MAX_CYL + 4)
+        return 1;
+    r->grp = grp;
+    r->run = v[2] ? atoll(v[2]) : 0;
+    struct stmt *s = &r->g[r->n];
+    s->q = atoi(v[1]);
+    s->n = 0;
+    char *t = strdup(v[3]);
+    r->keep[r->n++] = t;
+    if (q_has_run[s->q])
+        put(s, V_INT(r->run));
+    for (char *p = t; t && *p;) {
+        char *end = strchr(p, '\x1f');
+        if (!end)
+            break;
+        *end = '\0';
+        db_val x = V_NULL();
+        if (*p == 'R')
+            x = (db_val){DB_REAL, strtod(p + 1, NULL), 0, NULL};
+        else if (*p == 'I')
+            x = V_INT(atoll(p + 1));
+        else if (*p == 'T')
+            x = V_TEXT(p + 1);
+        put(s, x);
+        p = end + 1;
+    }
+    return 0;
+}
+
+/* Send the spool to the server, group by group, oldest first. DB_OK when it is empty. */
+static int drain(cm_store *st)
+{
+    db *s = st->spool;
+    long sent = 0;
+    int rc = DB_OK;
+    while (s && rc == DB_OK) {
+        struct reading r;
+        r.n = 0;
+        if (s->ops->exec(s,
+                         "SELECT grp, q, run, params FROM spool WHERE grp = "
+                         "(SELECT MIN(grp) FROM spool) ORDER BY seq",
+                         0, NULL, read_row, &r)) {
+            rc = ferr(st, "%s: %s", st->spool_path, s->err);
+            break;
+        }
+        if (r.n == 0)
+            break;
+        long long newrun = 0;
+        rc = apply(st, st->d, r.g, r.n, &newrun);
+        if (rc == DB_ERR) /* refused by the server: it would be refused again */
+            say_news(st, "store: a spooled window was refused: %s", st->err);
+        if (rc != DB_LOST) {
+            db_val g = V_INT(r.grp);
+            s->ops->exec(s, "DELETE FROM spool WHERE grp = $1", 1, &g, NULL, NULL);
+            if (r.g[0].q == Q_RUN && rc == DB_OK) {
+                db_val p[2] = {V_INT(newrun), V_INT(r.run)};
+                s->ops->exec(s, "UPDATE spool SET run = $1 WHERE run = $2", 2, p, NULL, NULL);
+                if (st->run == r.run)
+                    st->run = newrun;
+            }
+            sent++;
+            rc = DB_OK;
+        }
+        for (int i = 0; i < r.n; i++)
+            free(r.keep[i]);
+    }
+    if (rc == DB_OK && sent)
+        st->spooled = 0;
+    return rc;
+}
+
+/* Write a group: to the server, or, while it is away, to the spool. */
+static int submit(cm_store *st, struct stmt *g, int n, long long *returned)
+{
+    if (st->away) {
+        time_t now = time(NULL);
+        if (now >= st->next_try) {
+            st->next_try = now + 1;
+            if (st->d->ops->reconnect(st->d) == 0) {
+                long was = st->spooled;
+                if (drain(st) == DB_OK) {
+                    st->away = 0;
+                    st->state[0] = '\0';
+                    say_news(st, "store: server back, %ld spooled windows sent", was);
+                }
+            }
+        }
+    }
+    if (!st->away) {
+        int rc = apply(st, st->d, g, n, returned);
+        if (rc == DB_OK)
+            return 0;
+        if (rc == DB_ERR)
+            return -1;
+        st->away = 1;
+        st->next_try = time(NULL) + 1;
+        if (open_spool(st))
+            return -1;
+        say_news(st, "store: server away (%s): windows wait in %s", st->err, st->spool_path);
+    }
+    long long run = n > 0 && q_has_run[g[0].q] ? g[0].v[0].i : 0;
+    if (n > 0 && g[0].q == Q_RUN) {
+        run = st->next_local--;
+        if (returned)
+            *returned = run;
+    }
+    if (spool_group(st, g, n, run))
+        return -1;
+    snprintf(st->state, sizeof st->state, "STORE AWAY: %ld spooled", st->spooled);
+    return 0;
+}
+
+const char *cm_store_state(cm_store *st)
+{
+    return st->state[0] ? st->state : NULL;
+}
+
+/* --- runs, windows, events, products ----------------------------------------------- */
+
+static char *slurp(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    size_t cap = 4096, n = 0;
+    char *b = malloc(cap + 1);
+    size_t k;
+    while (b && (k = fread(b + n, 1, cap - n, f)) > 0) {
+        n += k;
+        if (n == cap) {
+            char *nb = realloc(b, cap * 2 + 1);
+            if (!nb) {
+                free(b);
+                b = NULL;
+                break;
+            }
+            b = nb;
+            cap *= 2;
+        }
+    }
+    fclose(f);
+    if (b)
+        b[n] = '\0';
+    *len = n;
+    return b;
+}
+
+int cm_store_product(cm_store *st, const char *kind, const char *path, char *sha)
+{
+    size_t len;
+    char *b = slurp(path, &len), hex[65], now[32];
+    if (!b)
+        return ferr(st, "%s: %s", path, strerror(errno));
+    cm_sha256_hex(b, len, hex);
+    if (sha)
+        memcpy(sha, hex, 65);
+    utc_now(now, sizeof now);
+    const char *base = strrchr(path, '/');
+    struct stmt g;
+    g.q = Q_PRODUCT;
+    g.n = 0;
+    put(&g, V_TEXT(kind));
+    put(&g, V_TEXT(hex));
+    put(&g, V_TEXT(base ? base + 1 : path));
+    put(&g, V_INT((long long)len));
+    put(&g, V_TEXT(memchr(b, '\0', len) ? NULL : b)); /* text products only */
+    put(&g, V_TEXT(now));
+    int rc = submit(st, &g, 1, NULL);
+    free(b);
+    return rc;
+}
+
+int cm_store_in_run(const cm_store *st)
+{
+    return st->in_run;
+}
+
+int cm_store_begin_run(cm_store *st, const cm_store_run *ru)
+{
+    if (st->in_run && cm_store_end_run(st))
+        return -1;
+    char sha[4][65] = {"", "", "", ""}, now[32], labels[CM_MAX_CYL * CM_LABEL_MAX + 1] = "";
+    const char *files[4] = {ru->engine_path, ru->wheel, ru->calibration, ru->baseline};
+    static const char *const kinds[4] = {"engine", "wheel", "calibration", "baseline"};
+    for (int i = 0; i < 4; i++)
+        if (files[i] && files[i][0] && cm_store_product(st, kinds[i], files[i], sha[i]))
+            return -1;
+    for (int i = 0; i < st->e->ncyl; i++) {
+        strcat(labels, i ? " " : "");
+        strcat(labels, st->e->label[i]);
+    }
+    utc_now(now, sizeof now);
+    struct stmt g;
+    g.q = Q_RUN;
+    g.n = 0;
+    put(&g, V_INT(st->cell_id));
+    put(&g, V_TEXT(ru->recording));
+    put(&g, V_TEXT(ru->engine_name));
+    put(&g, V_TEXT(sha[0][0] ? sha[0] : NULL));
+    put(&g, V_INT(st->e->ncyl));
+    put(&g, V_TEXT(labels));
+    put(&g, V_TEXT(now));
+    put(&g, V_INT(ru->average));
+    put(&g, V_TEXT(ru->estimator));
+    for (int i = 1; i < 4; i++)
+        put(&g, V_TEXT(sha[i][0] ? sha[i] : NULL));
+    put(&g, V_TEXT(PACKAGE_VERSION));
+    long long id = 0;
+    if (submit(st, &g, 1, &id))
+        return -1;
+    st->run = id;
+    st->in_run = 1;
+    st->win = 0;
+    st->rpm_sum = st->load_sum = 0;
+    st->rpm_n = st->load_n = 0;
+    return 0;
+}
+
+static db_val value(const cm_result *r, const cm_engine *e, int col, int cyl)
+{
+    double v;
+    const char *s;
+    int k = cm_result_value(r, e, col, cyl, &v, &s);
+    cm_col_desc d;
+    cm_result_col(col, &d);
+    if (k == 0)
+        return V_NULL();
+    if (k == 2)
+        return V_TEXT(s);
+    return d.type == CM_COLT_INT ? V_INT((long long)v) : (db_val){DB_REAL, v, 0, NULL};
+}
+
+int cm_store_window(cm_store *st, const cm_result *r)
+{
+    if (!st->in_run)
+        return ferr(st, "a window outside a run");
+    static struct stmt g[CM_MAX_CYL + 1];
+    char now[32];
+    utc_now(now, sizeof now);
+    int n = 0;
+    g[0].q = Q_WINDOW;
+    g[0].n = 0;
+    put(&g[0], V_INT(st->run));
+    put(&g[0], V_INT(st->win));
+    put(&g[0], V_TEXT(now));
+    for (int i = 0; i < st->nw; i++)
+        put(&g[0], value(r, st->e, st->wcol[i], 0));
+    n = 1;
+    for (int c = 0; c < st->e->ncyl; c++) {
+        struct stmt *s = &g[n];
+        s->q = Q_CYL;
+        s->n = 0;
+        put(s, V_INT(st->run));
+        put(s, V_INT(st->win));
+        put(s, V_INT(c + 1));
+        put(s, V_TEXT(st->e->label[c]));
+        int any = 0;
+        for (int i = 0; i < st->nc; i++) {
+            put(s, value(r, st->e, st->ccol[i], c));
+            any |= s->v[s->n - 1].t != DB_NULL;
+        }
+        if (any) /* a window without reconstruction has no cylinder rows */
+            n++;
+    }
+    if (submit(st, g, n, NULL))
+        return -1;
+    st->win++;
+    if (isfinite(r->rpm))
+        st->rpm_sum += r->rpm, st->rpm_n++;
+    if (isfinite(r->load_Nm))
+        st->load_sum += r->load_Nm, st->load_n++;
+    return 0;
+}
+
+int cm_store_event(cm_store *st, long cycle, const char *kind, const char *text)
+{
+    if (!st->in_run)
+        return ferr(st, "an event outside a run");
+    char now[32];
+    utc_now(now, sizeof now);
+    struct stmt g;
+    g.q = Q_EVENT;
+    g.n = 0;
+    put(&g, V_INT(st->run));
+    put(&g, V_INT(cycle));
+    put(&g, V_TEXT(now));
+    put(&g, V_TEXT(kind));
+    put(&g, V_TEXT(text));
+    return submit(st, &g, 1, NULL);
+}
+
+int cm_store_end_run(cm_store *st)
+{
+    if (!st->in_run)
+        return 0;
+    st->in_run = 0;
+    char now[32];
+    utc_now(now, sizeof now);
+    struct stmt g;
+    g.q = Q_END;
+    g.n = 0;
+    put(&g, V_INT(st->run));
+    put(&g, V_TEXT(now));
+    put(&g, V_INT(st->win));
+    put(&g, st->rpm_n ? (db_val){DB_REAL, st->rpm_sum / st->rpm_n, 0, NULL} : V_NULL());
+    put(&g, st->load_n ? (db_val){DB_REAL, st->load_sum / st->load_n, 0, NULL} : V_NULL());
+    return submit(st, &g, 1, NULL);
+}
+
+void cm_store_close(cm_store *st)
+{
+    if (!st)
+        return;
+    if (st->d && st->in_run && cm_store_end_run(st))
+        say_news(st, "store: %s", st->err);
+    if (st->away && st->d) { /* a last try to send the spool */
+        if (st->d->ops->reconnect(st->d) == 0 && drain(st) == DB_OK) {
+            st->away = 0;
+            say_news(st, "store: server back, spooled windows sent");
+        }
+    }
+    if (st->spool) {
+        st->spool->ops->close(st->spool);
+        if (!st->away) {
+            char p[2500];
+            unlink(st->spool_path);
+            snprintf(p, sizeof p, "%s-wal", st->spool_path);
+            unlink(p);
+            snprintf(p, sizeof p, "%s-shm", st->spool_path);
+            unlink(p);
+        } else
+            say_news(st, "store: server still away: %ld windows kept in %s", st->spooled,
+                     st->spool_path);
+    }
+    if (st->d)
+        st->d->ops->close(st->d);
+    for (int q = 0; q < NQ; q++)
+        free(st->sql[q]);
+    free(st);
+}
+
+/* --- history ------------------------------------------------------------------------- */
+
+struct hrun {
+    long long id;
+    char cell[128], started[32], recording[512], engine[128];
+    double windows, rpm, load, faults;
+};
+struct hcyl {
+    long long run;
+    int cyl;
+    char label[CM_LABEL_MAX];
+    double imep, dp, faults, imep2, n;
+};
+struct hist {
+    struct hrun *r;
+    struct hcyl *c;
+    int nr, nc, cap_r, cap_c;
+    int oom;
+};
+
+static double num(const char *v)
+{
+    return v ? strtod(v, NULL) : NAN;
+}
+
+static int take_run(void *ctx, int n, const char *const *v)
+{
+    struct hist *h = ctx;
+    if (n < 9)
+        return 0;
+    if (h->nr == h->cap_r) {
+        int cap = h->cap_r ? 2 * h->cap_r : 64;
+        struct hrun *p = realloc(h->r, (size_t)cap * sizeof *p);
+        if (!p)
+            return h->oom = 1;
+        h->r = p;
+        h->cap_r = cap;
+    }
+    struct hrun *r = &h->r[h->nr++];
+    r->id = atoll(v[0]);
+    snprintf(r->cell, sizeof r->cell, "%s", v[1] ? v[1] : "");
+    snprintf(r->started, sizeof r->started, "%s", v[2] ? v[2] : "");
+    snprintf(r->recording, sizeof r->recording, "%s", v[3] ? v[3] : "");
+    snprintf(r->engine, sizeof r->engine, "%s", v[4] ? v[4] : "");
+    r->windows = num(v[5]);
+    r->rpm = num(v[6]);
+    r->load = num(v[7]);
+    r->faults = num(v[8]);
+    return 0;
+}
+
+static int take_cyl(void *ctx, int n, const char *const *v)
+{
+    struct hist *h = ctx;
+    if (n < 8)
+        return 0;
+    if (h->nc == h->cap_c) {
+        int cap = h->cap_c ? 2 * h->cap_c : 256;
+        struct hcyl *p = realloc(h->c, (size_t)cap * sizeof *p);
+        if (!p)
+            return h->oom = 1;
+        h->c = p;
+        h->cap_c = cap;
+    }
+    struct hcyl *c = &h->c[h->nc++];
+    c->run = atoll(v[0]);
+    c->cyl = atoi(v[1]);
+    snprintf(c->label, sizeof c->label, "%s", v[2] ? v[2] : "");
+    c->imep = num(v[3]);
+    c->dp = num(v[4]);
+    c->faults = num(v[5]);
+    c->imep2 = num(v[6]);
+    c->n = num(v[7]);
+    return 0;
+}
+
+/* A number for a CSV or JSON field or the text, with prec digits; empty/null if none. */
+static const char *fnum(char *buf, double v, int prec, int format)
+{
+    if (!isfinite(v))
+        snprintf(buf, 40, "%s", format == CM_FMT_JSON ? "null" : format == CM_FMT_TEXT ? "-" : "");
+    else
+        snprintf(buf, 40, "%.*f", prec, v);
+    return buf;
+}
+
+/* A text field: quoted in JSON (our texts have no quotes or backslashes to escape but
+ * paths might: they are replaced), as it is in CSV. */
+static const char *ftext(char *buf, size_t n, const char *s, int format)
+{
+    if (format != CM_FMT_JSON) {
+        snprintf(buf, n, "%s", s);
+        for (char *p = buf; *p; p++)
+            if (format == CM_FMT_CSV && (*p == ',' || *p == '\n'))
+                *p = ' ';
+        return buf;
+    }
+    size_t k = 0;
+    buf[k++] = '"';
+    for (const char *p = s; *p && k + 3 < n; p++)
+        buf[k++] = *p == '"' || *p == '\\' || (unsigned char)*p < 0x20 ? '_' : *p;
+    buf[k++] = '"';
+    buf[k] = '\0';
+    return buf;
+}
+
+static const char *const RUN_SQL =
+    "SELECT r.run_id, c.name, r.started_utc, r.recording, r.engine, "
+    "(SELECT COUNT(*) FROM windows w WHERE w.run_id = r.run_id), "
+    "(SELECT AVG(w.rpm) FROM windows w WHERE w.run_id = r.run_id), "
+    "(SELECT AVG(w.load_nm) FROM windows w WHERE w.run_id = r.run_id), "
+    "(SELECT COUNT(*) FROM windows w WHERE w.run_id = r.run_id AND w.fault > 0) "
+    "FROM runs r JOIN cells c ON c.cell_id = r.cell_id WHERE c.name = $1 ORDER BY r.run_id";
+static const char *const CYL_SQL =
+    "SELECT y.run_id, y.cyl, y.label, AVG(y.imep_mpa), AVG(y.dp), "
+    "SUM(CASE WHEN w.fault = y.cyl THEN 1 ELSE 0 END), AVG(y.imep_mpa * y.imep_mpa), "
+    "COUNT(y.imep_mpa) FROM cylinders y JOIN windows w ON w.run_id = y.run_id AND w.win = y.win "
+    "WHERE y.run_id IN (SELECT r.run_id FROM runs r JOIN cells c ON c.cell_id = r.cell_id "
+    "WHERE c.name = $1) AND ($2 = '' OR y.label = $2) "
+    "GROUP BY y.run_id, y.cyl, y.label ORDER BY y.run_id, y.cyl";
+
+int cm_store_history(cm_store *st, const char *cyl, int format,
+                     void (*fn)(void *ctx, const char *line), void *ctx)
+{
+    const char *label = "";
+    if (cyl) {
+        int k = -1;
+        for (int i = 0; i < st->e->ncyl; i++)
+            if (strcasecmp(cyl, st->e->label[i]) == 0)
+                k = i;
+        char *end;
+        long v = strtol(cyl, &end, 10);
+        if (k < 0 && *cyl && !*end && v >= 1 && v <= st->e->ncyl)
+            k = (int)v - 1;
+        if (k < 0)
+            return ferr(st, "history: '%s' is not a cylinder of this engine", cyl);
+        label = st->e->label[k];
+    }
+    struct hist h;
+    memset(&h, 0, sizeof h);
+    db_val p[2] = {V_TEXT(st->cell), V_TEXT(label)};
+    int rc = 0;
+    if (st->away)
+        rc = ferr(st, "history: the server is away");
+    else if (st->d->ops->exec(st->d, RUN_SQL, 1, p, take_run, &h) ||
+             st->d->ops->exec(st->d, CYL_SQL, 2, p, take_cyl, &h))
+        rc = ferr(st, "history: %s", st->d->err);
+    else if (h.oom)
+        rc = ferr(st, "history: out of memory");
+    char line[4096], a[8][40], t[4][600];
+    if (rc == 0 && format == CM_FMT_CSV)
+        fn(ctx, cyl ? "run,started_utc,recording,windows,rpm,load_Nm,cyl,label,imep_MPa,"
+                      "imep_sd_MPa,dP,fault_windows"
+                    : "run,cell,started_utc,recording,engine,windows,rpm,load_Nm,fault_windows,"
+                      "cyl,label,imep_MPa,dP,cyl_fault_windows");
+    if (rc == 0 && h.nr == 0 && format == CM_FMT_TEXT)
+        fn(ctx, "history: no runs of this cell in the store yet");
+    double top = 0; /* the largest mean IMEP: the trend bars' full length */
+    for (int k = 0; k < h.nc; k++)
+        if (isfinite(h.c[k].imep) && h.c[k].imep > top)
+            top = h.c[k].imep;
+    for (int i = 0; rc == 0 && i < h.nr; i++) {
+        const struct hrun *r = &h.r[i];
+        int c0 = 0, c1;
+        while (c0 < h.nc && h.c[c0].run != r->id)
+            c0++;
+        for (c1 = c0; c1 < h.nc && h.c[c1].run == r->id; c1++)
+            ;
+        const char *rec = strrchr(r->recording, '/');
+        rec = rec && rec[1] ? rec + 1 : r->recording;
+        if (cyl) {
+            const struct hcyl *c = c0 < c1 ? &h.c[c0] : NULL;
+            double sd = NAN;
+            if (c && c->n > 1)
+                sd = sqrt(fmax(0, (c->imep2 - c->imep * c->imep) * c->n / (c->n - 1)));
+            if (format == CM_FMT_TEXT) {
+                char bar[41] = "";
+                int len = c && top > 0 && isfinite(c->imep) ? (int)lround(30 * c->imep / top) : 0;
+                for (int k = 0; k < len && k < 40; k++)
+                    bar[k] = '#';
+                bar[len < 40 ? (len > 0 ? len : 0) : 40] = '\0';
+                snprintf(line, sizeof line,
+                         "run %lld  %s  %-12.12s %5.0f rpm  %s IMEP %s MPa sd %s  dP %s  "
+                         "faults %s  |%s",
+                         r->id, r->started, rec, isfinite(r->rpm) ? r->rpm : 0.0, label,
+                         fnum(a[0], c ? c->imep : NAN, 4, format),
+                         fnum(a[1], sd, 4, format), fnum(a[2], c ? c->dp : NAN, 3, format),
+                         fnum(a[3], c ? c->faults : NAN, 0, format), bar);
+            } else if (format == CM_FMT_CSV)
+                snprintf(line, sizeof line, "%lld,%s,%s,%.0f,%s,%s,%s,%s,%s,%s,%s,%s", r->id,
+                         r->started, ftext(t[0], sizeof t[0], r->recording, format), r->windows,
+                         fnum(a[0], r->rpm, 2, format), fnum(a[1], r->load, 1, format),
+                         c ? (snprintf(a[7], 40, "%d", c->cyl), a[7]) : "", label,
+                         fnum(a[2], c ? c->imep : NAN, 4, format), fnum(a[3], sd, 4, format),
+                         fnum(a[4], c ? c->dp : NAN, 4, format),
+                         fnum(a[5], c ? c->faults : NAN, 0, format));
+            else
+                snprintf(line, sizeof line,
+                         "{\"run\":%lld,\"started_utc\":\"%s\",\"recording\":%s,\"windows\":%.0f,"
+                         "\"rpm\":%s,\"load_Nm\":%s,\"cyl\":%s,\"label\":\"%s\",\"imep_MPa\":%s,"
+                         "\"imep_sd_MPa\":%s,\"dP\":%s,\"fault_windows\":%s}",
+                         r->id, r->started, ftext(t[0], sizeof t[0], r->recording, format),
+                         r->windows, fnum(a[0], r->rpm, 2, format), fnum(a[1], r->load, 1, format),
+                         c ? (snprintf(a[7], 40, "%d", c->cyl), a[7]) : "null", label,
+                         fnum(a[2], c ? c->imep : NAN, 4, format), fnum(a[3], sd, 4, format),
+                         fnum(a[4], c ? c->dp : NAN, 4, format),
+                         fnum(a[5], c ? c->faults : NAN, 0, format));
+            fn(ctx, line);
+            continue;
+        }
+        if (format == CM_FMT_TEXT) {
+            snprintf(line, sizeof line,
+                     "run %lld  %s  %s  %s  %.0f windows  %s rpm  %s N m  %s fault windows",
+                     r->id, r->started, rec, r->engine, r->windows, fnum(a[0], r->rpm, 0, format),
+                     fnum(a[1], r->load, 0, format), fnum(a[2], r->faults, 0, format));
+            fn(ctx, line);
+            static const char *const what[3] = {"  IMEP [MPa]   ", "  dP           ",
+                                                "  fault windows"};
+            for (int w = 0; w < 3 && c0 < c1; w++) {
+                int k = snprintf(line, sizeof line, "%s", what[w]);
+                for (int j = c0; j < c1 && k < (int)sizeof line - 64; j++) {
+                    double v = w == 0 ? h.c[j].imep : w == 1 ? h.c[j].dp : h.c[j].faults;
+                    k += snprintf(line + k, sizeof line - (size_t)k, "  %s %s", h.c[j].label,
+                                  fnum(a[0], v, w == 2 ? 0 : w == 1 ? 3 : 4, format));
+                }
+                fn(ctx, line);
+            }
+            continue;
+        }
+        for (int j = c0; j < c1 || (j == c0 && c0 == c1); j++) {
+            const struct hcyl *c = j < c1 ? &h.c[j] : NULL;
+            char cn[16];
+            snprintf(cn, sizeof cn, "%d", c ? c->cyl : 0);
+            if (format == CM_FMT_CSV)
+                snprintf(line, sizeof line, "%lld,%s,%s,%s,%s,%.0f,%s,%s,%s,%s,%s,%s,%s,%s", r->id,
+                         ftext(t[0], sizeof t[0], r->cell, format), r->started,
+                         ftext(t[1], sizeof t[1], r->recording, format),
+                         ftext(t[2], sizeof t[2], r->engine, format), r->windows,
+                         fnum(a[0], r->rpm, 2, format), fnum(a[1], r->load, 1, format),
+                         fnum(a[2], r->faults, 0, format), c ? cn : "", c ? c->label : "",
+                         fnum(a[3], c ? c->imep : NAN, 4, format),
+                         fnum(a[4], c ? c->dp : NAN, 4, format),
+                         fnum(a[5], c ? c->faults : NAN, 0, format));
+            else
+                snprintf(line, sizeof line,
+                         "{\"run\":%lld,\"cell\":%s,\"started_utc\":\"%s\",\"recording\":%s,"
+                         "\"engine\":%s,\"windows\":%.0f,\"rpm\":%s,\"load_Nm\":%s,"
+                         "\"fault_windows\":%s,\"cyl\":%s,\"label\":%s%s%s,\"imep_MPa\":%s,"
+                         "\"dP\":%s,\"cyl_fault_windows\":%s}",
+                         r->id, ftext(t[0], sizeof t[0], r->cell, format), r->started,
+                         ftext(t[1], sizeof t[1], r->recording, format),
+                         ftext(t[2], sizeof t[2], r->engine, format), r->windows,
+                         fnum(a[0], r->rpm, 2, format), fnum(a[1], r->load, 1, format),
+                         fnum(a[2], r->faults, 0, format), c ? cn : "null", c ? "\"" : "",
+                         c ? c->label : "null", c ? "\"" : "",
+                         fnum(a[3], c ? c->imep : NAN, 4, format),
+                         fnum(a[4], c ? c->dp : NAN, 4, format),
+                         fnum(a[5], c ? c->faults : NAN, 0, format));
+            fn(ctx, line);
+        }
+    }
+    free(h.r);
+    free(h.c);
+    return rc;
+}

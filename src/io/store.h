@@ -1,0 +1,49 @@
+/* store.h — the results store: every window of every run in a database, SQLite (a file) or
+ * PostgreSQL (a site's server), one schema in both (crankmon(1), THE STORE). Each window is
+ * one transaction. When the PostgreSQL server goes away, windows wait in a local SQLite
+ * spool and are sent when it is back. */
+#ifndef CM_STORE_H
+#define CM_STORE_H
+
+#include "lib/analysis.h"
+
+#define CM_STORE_SCHEMA 1 /* the schema's version */
+#define CM_FMT_TEXT (-1)  /* history for people (the console) */
+
+typedef struct cm_store cm_store;
+
+/* uri: PATH or sqlite:PATH, postgresql://... or postgres://...; cell: the test cell's name.
+ * spool_dir: where a PostgreSQL store keeps its spool. NULL with a one-line reason in err. */
+cm_store *cm_store_open(const char *uri, const cm_engine *e, const char *cell,
+                        const char *spool_dir, char *err, size_t n);
+void cm_store_close(cm_store *st); /* ends a run still open */
+
+typedef struct cm_store_run {
+    const char *recording, *engine_name, *engine_path;
+    const char *wheel, *calibration, *baseline; /* the files in use, or NULL */
+    int average;
+    const char *estimator;
+} cm_store_run;
+
+/* 0, or -1 with the reason in cm_store_error. A window outside a run begins none. */
+int cm_store_begin_run(cm_store *st, const cm_store_run *run);
+int cm_store_in_run(const cm_store *st);
+int cm_store_window(cm_store *st, const cm_result *r);
+int cm_store_event(cm_store *st, long cycle, const char *kind, const char *text);
+int cm_store_end_run(cm_store *st);
+/* A commissioning product (kind: wheel, calibration, baseline, engine) by its content;
+ * sha (65 bytes, or NULL) gets its SHA-256. */
+int cm_store_product(cm_store *st, const char *kind, const char *path, char *sha);
+const char *cm_store_error(const cm_store *st);
+/* NULL while all is well; else what the status line shows ("server away, N spooled"). */
+const char *cm_store_state(cm_store *st);
+/* News (server away, back) go to fn. */
+void cm_store_on_news(cm_store *st, void (*fn)(void *ctx, const char *line), void *ctx);
+
+/* The runs of the store's cell, per cylinder (cyl NULL), or one cylinder's trend over the
+ * runs (cyl: a label or a number); format CM_FMT_TEXT, CM_FMT_CSV or CM_FMT_JSON; one line
+ * at a time to fn. 0, or -1 (an unknown cylinder, a database error). */
+int cm_store_history(cm_store *st, const char *cyl, int format,
+                     void (*fn)(void *ctx, const char *line), void *ctx);
+
+#endif

@@ -1,0 +1,41 @@
+/* store_db.h — the two databases behind the store (store.c), as one small interface: run a
+ * statement with parameters, read its rows as text. Statements are written with $1, $2 ...
+ * (SQLite reads them as ?1, ?2 ...). */
+#ifndef CM_STORE_DB_H
+#define CM_STORE_DB_H
+
+#include <stddef.h>
+
+enum { DB_NULL, DB_REAL, DB_INT, DB_TEXT };
+typedef struct db_val {
+    int t;
+    double d;      /* DB_REAL */
+    long long i;   /* DB_INT */
+    const char *s; /* DB_TEXT */
+} db_val;
+
+/* One row of a query's answer, every value as text (NULL for SQL NULL); nonzero stops. */
+typedef int (*db_row_fn)(void *ctx, int n, const char *const *v);
+
+enum { DB_OK = 0, DB_ERR = -1, DB_LOST = -2 }; /* DB_LOST: the server went away */
+
+typedef struct db db;
+struct db_ops {
+    int (*exec)(db *d, const char *sql, int n, const db_val *p, db_row_fn fn, void *ctx);
+    /* the column names of a table, one row each */
+    int (*columns)(db *d, const char *table, db_row_fn fn, void *ctx);
+    /* after DB_LOST: try to connect again (0 when back) */
+    int (*reconnect)(db *d);
+    void (*close)(db *d);
+};
+struct db {
+    const struct db_ops *ops;
+    int pg;         /* PostgreSQL (else SQLite) */
+    char err[512];  /* the last error */
+};
+
+/* NULL with the reason in err. */
+db *db_sqlite_open(const char *path, char *err, size_t n);
+db *db_pg_open(const char *conninfo, char *err, size_t n);
+
+#endif

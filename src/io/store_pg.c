@@ -1,0 +1,141 @@
+/* store_pg.c — the store's PostgreSQL side, through libpq. Parameters go as text; a lost
+ * connection is told apart from a refused statement, so that the store can spool. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <libpq-fe.h>
+
+#include "store_db.h"
+
+struct pdb {
+    db d;
+    PGconn *c;
+    char *conninfo;
+};
+
+static void set_err(struct pdb *p, const char *m)
+{
+    snprintf(p->d.err, sizeof p->d.err, "%s", m ? m : "unknown error");
+    char *nl = strchr(p->d.err, '\n'); /* one line */
+    if (nl)
+        *nl = '\0';
+}
+
+static int lost(struct pdb *p)
+{
+    return PQstatus(p->c) != CONNECTION_OK;
+}
+
+static void quiet(void *arg, const char *m)
+{
+    (void)arg;
+    (void)m; /* NOTICEs (a table that exists already) are not news */
+}
+
+static int p_exec(db *d, const char *sql, int n, const db_val *v, db_row_fn fn, void *ctx)
+{
+    struct pdb *p = (struct pdb *)d;
+    char buf[64][32];
+    const char *vals[64];
+    if (n > 64) {
+        set_err(p, "too many parameters");
+        return DB_ERR;
+    }
+    for (int i = 0; i < n; i++) {
+        switch (v[i].t) {
+        case DB_REAL:
+            snprintf(buf[i], sizeof buf[i], "%.17g", v[i].d);
+            vals[i] = buf[i];
+            break;
+        case DB_INT:
+            snprintf(buf[i], sizeof buf[i], "%lld", v[i].i);
+            vals[i] = buf[i];
+            break;
+        case DB_TEXT:
+            vals[i] = v[i].s;
+            break;
+        default:
+            vals[i] = NULL;
+        }
+    }
+    PGresult *r = PQexecParams(p->c, sql, n, NULL, vals, NULL, NULL, 0);
+    ExecStatusType st = PQresultStatus(r);
+    if (st != PGRES_COMMAND_OK && st != PGRES_TUPLES_OK) {
+        set_err(p, r ? PQresultErrorMessage(r) : PQerrorMessage(p->c));
+        if (!p->d.err[0])
+            set_err(p, PQerrorMessage(p->c));
+        PQclear(r);
+        return lost(p) ? DB_LOST : DB_ERR;
+    }
+    if (fn && st == PGRES_TUPLES_OK) {
+        int nc = PQnfields(r) < 64 ? PQnfields(r) : 64;
+        for (int row = 0; row < PQntuples(r); row++) {
+            const char *cv[64];
+            for (int i = 0; i < nc; i++)
+                cv[i] = PQgetisnull(r, row, i) ? NULL : PQgetvalue(r, row, i);
+            if (fn(ctx, nc, cv))
+                break;
+        }
+    }
+    PQclear(r);
+    return DB_OK;
+}
+
+static int p_columns(db *d, const char *table, db_row_fn fn, void *ctx)
+{
+    db_val t = {DB_TEXT, 0, 0, table};
+    return p_exec(d,
+                  "SELECT column_name FROM information_schema.columns WHERE table_name = $1 "
+                  "AND table_schema = current_schema()",
+                  1, &t, fn, ctx);
+}
+
+static int connect(struct pdb *p)
+{
+    if (p->c)
+        PQfinish(p->c);
+    p->c = PQconnectdb(p->conninfo);
+    if (!p->c || PQstatus(p->c) != CONNECTION_OK) {
+        set_err(p, p->c ? PQerrorMessage(p->c) : "out of memory");
+        return -1;
+    }
+    PQsetNoticeProcessor(p->c, quiet, NULL);
+    return 0;
+}
+
+static int p_reconnect(db *d)
+{
+    return connect((struct pdb *)d);
+}
+
+static void p_close(db *d)
+{
+    struct pdb *p = (struct pdb *)d;
+    if (!p)
+        return;
+    if (p->c)
+        PQfinish(p->c);
+    free(p->conninfo);
+    free(p);
+}
+
+static const struct db_ops ops = {p_exec, p_columns, p_reconnect, p_close};
+
+db *db_pg_open(const char *conninfo, char *err, size_t n)
+{
+    struct pdb *p = calloc(1, sizeof *p);
+    if (!p || !(p->conninfo = strdup(conninfo))) {
+        free(p);
+        snprintf(err, n, "out of memory");
+        return NULL;
+    }
+    p->d.ops = &ops;
+    p->d.pg = 1;
+    if (connect(p)) {
+        snprintf(err, n, "%s", p->d.err);
+        p_close(&p->d);
+        return NULL;
+    }
+    return &p->d;
+}

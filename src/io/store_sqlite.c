@@ -1,0 +1,169 @@
+/* store_sqlite.c — the store's SQLite side: WAL, a busy timeout, prepared statements kept. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <sqlite3.h>
+
+#include "store_db.h"
+
+#define NSTMT 32
+
+struct sdb {
+    db d;
+    sqlite3 *h;
+    struct {
+        const char *sql; /* the caller's text (its address first, then its content) */
+        char *text;
+        sqlite3_stmt *st;
+    } cache[NSTMT];
+    int n;
+};
+
+static int fail(struct sdb *s, const char *what)
+{
+    snprintf(s->d.err, sizeof s->d.err, "%s: %s", what, sqlite3_errmsg(s->h));
+    return DB_ERR;
+}
+
+static sqlite3_stmt *prepare(struct sdb *s, const char *sql)
+{
+    for (int i = 0; i < s->n; i++)
+        if (s->cache[i].sql == sql && strcmp(s->cache[i].text, sql) == 0)
+            return s->cache[i].st;
+    for (int i = 0; i < s->n; i++)
+        if (strcmp(s->cache[i].text, sql) == 0)
+            return s->cache[i].st;
+    /* $N -> ?N */
+    char *t = strdup(sql);
+    if (!t)
+        return NULL;
+    for (char *p = t; *p; p++)
+        if (*p == '$' && p[1] >= '0' && p[1] <= '9')
+            *p = '?';
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(s->h, t, -1, &st, NULL) != SQLITE_OK) {
+        fail(s, "prepare");
+        free(t);
+        return NULL;
+    }
+    free(t);
+    if (s->n == NSTMT) { /* full: the oldest goes */
+        sqlite3_finalize(s->cache[0].st);
+        free(s->cache[0].text);
+        memmove(s->cache, s->cache + 1, (NSTMT - 1) * sizeof s->cache[0]);
+        s->n--;
+    }
+    s->cache[s->n].sql = sql;
+    s->cache[s->n].text = strdup(sql);
+    s->cache[s->n].st = st;
+    if (!s->cache[s->n].text) {
+        sqlite3_finalize(st);
+        return NULL;
+    }
+    s->n++;
+    return st;
+}
+
+static int s_exec(db *d, const char *sql, int n, const db_val *p, db_row_fn fn, void *ctx)
+{
+    struct sdb *s = (struct sdb *)d;
+    sqlite3_stmt *st = prepare(s, sql);
+    if (!st)
+        return DB_ERR;
+    int rc = SQLITE_OK;
+    for (int i = 0; i < n && rc == SQLITE_OK; i++) {
+        switch (p[i].t) {
+        case DB_REAL:
+            rc = sqlite3_bind_double(st, i + 1, p[i].d);
+            break;
+        case DB_INT:
+            rc = sqlite3_bind_int64(st, i + 1, p[i].i);
+            break;
+        case DB_TEXT:
+            rc = sqlite3_bind_text(st, i + 1, p[i].s, -1, SQLITE_TRANSIENT);
+            break;
+        default:
+            rc = sqlite3_bind_null(st, i + 1);
+        }
+    }
+    if (rc != SQLITE_OK) {
+        fail(s, "bind");
+        sqlite3_reset(st);
+        return DB_ERR;
+    }
+    int stop = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (!fn || stop)
+            continue;
+        int nc = sqlite3_column_count(st);
+        const char *v[64];
+        if (nc > 64)
+            nc = 64;
+        for (int i = 0; i < nc; i++)
+            v[i] = (const char *)sqlite3_column_text(st, i);
+        stop = fn(ctx, nc, v);
+    }
+    int ok = rc == SQLITE_DONE;
+    if (!ok)
+        fail(s, "step");
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    return ok ? DB_OK : DB_ERR;
+}
+
+static int s_columns(db *d, const char *table, db_row_fn fn, void *ctx)
+{
+    char sql[256];
+    snprintf(sql, sizeof sql, "SELECT name FROM pragma_table_info('%s')", table);
+    return s_exec(d, sql, 0, NULL, fn, ctx);
+}
+
+static int s_reconnect(db *d)
+{
+    (void)d;
+    return 0;
+}
+
+static void s_close(db *d)
+{
+    struct sdb *s = (struct sdb *)d;
+    if (!s)
+        return;
+    for (int i = 0; i < s->n; i++) {
+        sqlite3_finalize(s->cache[i].st);
+        free(s->cache[i].text);
+    }
+    sqlite3_close(s->h);
+    free(s);
+}
+
+static const struct db_ops ops = {s_exec, s_columns, s_reconnect, s_close};
+
+db *db_sqlite_open(const char *path, char *err, size_t n)
+{
+    struct sdb *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(err, n, "out of memory");
+        return NULL;
+    }
+    s->d.ops = &ops;
+    if (sqlite3_open_v2(path, &s->h, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) !=
+        SQLITE_OK) {
+        snprintf(err, n, "%s", s->h ? sqlite3_errmsg(s->h) : "cannot open");
+        s_close(&s->d);
+        return NULL;
+    }
+    sqlite3_busy_timeout(s->h, 10000);
+    /* WAL: a reader does not block the writer; NORMAL: a committed window survives a
+     * crash of the program (not of the machine's power, which FULL would add, at a cost) */
+    char *e = NULL;
+    if (sqlite3_exec(s->h, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;", NULL, NULL,
+                     &e) != SQLITE_OK) {
+        snprintf(err, n, "%s", e ? e : sqlite3_errmsg(s->h));
+        sqlite3_free(e);
+        s_close(&s->d);
+        return NULL;
+    }
+    return &s->d;
+}
