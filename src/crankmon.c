@@ -103,13 +103,16 @@ static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *l
     (void)which;
     (void)last;
     struct batch *b = ctx;
+    /* the store first: a window in the results file is in the store too */
+    if (cm_session_after_window(b->s, b->an, r))
+        return EX_IOERR;
     if (cm_out_row(b->out, r))
         return EX_IOERR;
     if (b->pexp_open && r->recon_ok &&
         cm_pressure_rows(b->pexp.fp, &b->s->engine, r->cycle,
                          cm_recon_pressure(cm_analysis_recon(b->an))))
         return EX_IOERR;
-    return cm_session_after_window(b->s, b->an, r) ? EX_IOERR : 0;
+    return 0;
 }
 
 static int run(int argc, char **argv)

@@ -17,5 +17,9 @@ $vg "$CRANKMON" -b -c "average 2" -c "calibrate save $T/cal.ini" -c "baseline le
 check "calibrate, baseline, export: valgrind clean ($(head -c 300 "$T/vg2"))" test $? -eq 0
 $vg "$CRANKMON" -b -c report "$T/r" >/dev/null 2>"$T/vg3"
 check "report: valgrind clean ($(head -c 300 "$T/vg3"))" test $? -eq 0
+$vg "$CRANKMON" -b --store "$T/h.sqlite" -c "average 2" -c "calibrate save $T/cal2.ini" \
+    -c "baseline learn 2" -c "baseline save $T/b2.ini" -o /dev/null "$T/r" 2>"$T/vg4" &&
+    $vg "$CRANKMON" -b --store "$T/h.sqlite" -c history -c "history 3L" >/dev/null 2>>"$T/vg4"
+check "the store, history: valgrind clean ($(head -c 300 "$T/vg4"))" test $? -eq 0
 check "results were written" test "$(rows "$T/out.csv")" -eq 5
 summary

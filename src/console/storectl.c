@@ -171,7 +171,7 @@ void cm_storectl_command(cm_session *s, int argc, char **argv)
         return;
     if (strcmp(argv[1], "load") == 0)
         cm_storectl_using(s, kind, argv[2]);
-    else if ((strcmp(argv[1], "save") == 0 || strcmp(argv[1], "learn") == 0) &&
+    else if ((k == 0 ? strcmp(argv[1], "learn") == 0 : strcmp(argv[1], "save") == 0) &&
              !(k == 2 && s->baseline_save[0])) /* a baseline saved once learned: later */
         cm_storectl_saved(s, kind, argv[2]);
 }

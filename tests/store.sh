@@ -1,0 +1,148 @@
+#!/bin/sh
+# store.sh — the results store on SQLite: two batch runs into one file match their CSV, a
+# kill -9 mid-run leaves a sound file with every window the CSV shows, history gives the
+# known means, a store that does not open stops the run before it starts (exit 69), and an
+# older store gains the columns a newer crankmon has. (PostgreSQL: store_pg.sh.)
+. "$srcdir/tests/lib.sh"
+command -v sqlite3 >/dev/null || { echo "store.sh: sqlite3 (the Debian package) is needed" >&2; exit 99; }
+XDG_DATA_HOME=$T/xdg; export XDG_DATA_HOME
+DB=$T/h.sqlite
+q() { sqlite3 "$DB" "$1"; }
+"$MKREC" "$T/rec" "$ENGINE" 40 ticks 1e7 >/dev/null || exit 99
+
+# --- two batch runs into one file ----------------------------------------------------------
+run_cm -b --cell bench1 --store "$DB" -o "$T/a.csv" "$srcdir/data/underfuel-3L"
+expect_status 0 "first run into the store"
+run_cm -b --cell bench1 --store "sqlite:$DB" -c "average 2" -o "$T/b.csv" "$T/rec"
+expect_status 0 "second run, sqlite:PATH"
+check "two runs" test "$(q 'SELECT COUNT(*) FROM runs')" -eq 2
+na=$(rows "$T/a.csv") nb=$(rows "$T/b.csv")
+check "the CSVs have windows (30 and 20)" test "$na" -eq 30 -a "$nb" -eq 20
+check "run 1: as many windows as its CSV" test "$(q 'SELECT COUNT(*) FROM windows WHERE run_id = 1')" -eq "$na"
+check "run 2: as many windows as its CSV" test "$(q 'SELECT COUNT(*) FROM windows WHERE run_id = 2')" -eq "$nb"
+check "runs.windows at the end of each run" test "$(q 'SELECT SUM(windows) FROM runs')" -eq $((na + nb))
+check "the cell's name" test "$(q 'SELECT name FROM cells')" = bench1
+check "the run's average" test "$(q 'SELECT average FROM runs WHERE run_id = 2')" -eq 2
+# cylinder 3L (the third) window by window: the CSV's imep3_MPa (4 digits) within 5e-5 MPa
+q "SELECT w.cycle, y.imep_mpa FROM windows w JOIN cylinders y USING (run_id, win)
+   WHERE w.run_id = 1 AND y.label = '3L' ORDER BY w.win" | tr '|' , >"$T/db3L"
+awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "imep3_MPa") c = i; next } { print $1 "," $c }' \
+    "$T/a.csv" >"$T/csv3L"
+check "3L's IMEP: every window of run 1 as in its CSV (5e-5 MPa)" \
+    awk -F, 'NR == FNR { v[$1] = $2; n++; next } { m++; d = $2 - v[$1]; if (d < 0) d = -d; if (!($1 in v) || d > 5e-5) bad++ }
+             END { exit !(n == 30 && m == 30 && !bad) }' "$T/db3L" "$T/csv3L"
+mean3L=$(awk -F, '{ s += $2 } END { printf "%.6f", s / NR }' "$T/csv3L")
+check "a fixed column: J_E of the last window as in the CSV" \
+    within "$(q 'SELECT je_kgm2 FROM windows WHERE run_id = 1 AND win = 29')" \
+    "$(awk -v v="$(col "$T/a.csv" JE_kgm2 30)" 'BEGIN { print v - 5e-5 }')" \
+    "$(awk -v v="$(col "$T/a.csv" JE_kgm2 30)" 'BEGIN { print v + 5e-5 }')"
+check "the engine file by content (SHA-256, as sha256sum)" \
+    test "$(q 'SELECT engine_sha256 FROM runs WHERE run_id = 1')" = "$(sha256sum <"$ENGINE" | cut -c1-64)"
+check "the engine file among the products" test "$(q "SELECT COUNT(*) FROM products WHERE kind = 'engine'")" -eq 1
+check "integrity_check ok" test "$(q 'PRAGMA integrity_check')" = ok
+check "WAL" test "$(q 'PRAGMA journal_mode')" = wal
+
+# --- history against the known values --------------------------------------------------------
+run_cm -b --cell bench1 --store "$DB" -c "history 3L"
+expect_status 0 "history 3L"
+check "history 3L: a header and two runs" test "$(wc -l <"$T/out")" -eq 3
+check "history 3L: run 1's mean IMEP is the CSV's mean (1e-4 MPa)" \
+    within "$(col "$T/out" imep_MPa 1)" "$(awk -v m="$mean3L" 'BEGIN { print m - 1e-4 }')" \
+    "$(awk -v m="$mean3L" 'BEGIN { print m + 1e-4 }')"
+check "history 3L: run 1 has 30 windows, run 2 20" test "$(col "$T/out" windows 1),$(col "$T/out" windows 2)" = 30,20
+check "history 3L: label and number" test "$(col "$T/out" label 1),$(col "$T/out" cyl 1)" = 3L,3
+rpm_a=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "rpm") c = i; next } { s += $c } END { printf "%.2f", s / (NR - 1) }' "$T/a.csv")
+check "history 3L: run 1's mean speed is the CSV's (0.01 rpm)" \
+    within "$(col "$T/out" rpm 1)" "$(awk -v m="$rpm_a" 'BEGIN { print m - 0.011 }')" "$(awk -v m="$rpm_a" 'BEGIN { print m + 0.011 }')"
+run_cm -b --cell bench1 --store "$DB" -c history
+check "history: a row per run and cylinder (header + 2 x 6)" test "$(wc -l <"$T/out")" -eq 13
+check "history: run 1's 3L row has the same mean" test "$(awk -F, '$1 == 1 && $11 == "3L" { print $12 }' "$T/out")" = "$(col "$T/out" imep_MPa 3)"
+run_cm -b --cell bench1 --store "$DB" --format json -c "history 3"
+check "history --format json: two objects with imep_MPa" test "$(grep -c '^{"run":[12],.*"imep_MPa":0\.[0-9]*,' "$T/out")" -eq 2
+run_cm -b --cell other --store "$DB" -c history
+check "history of another cell: only the header" test "$(wc -l <"$T/out")" -eq 1
+run_cm -b --cell bench1 --store "$DB" -c "history 9Q"
+expect_status 65 "history of a cylinder the engine lacks"
+expect_err "history: '9Q' is not a cylinder" "history 9Q"
+run_cm -b -c history
+expect_status 65 "history without a store"
+expect_err "history: no store" "history without a store"
+
+# --- kill -9 in the middle of a run -----------------------------------------------------------
+mkdir -p "$T/live"
+head -n 5 "$T/rec/speed.csv" >"$T/live/speed.csv"
+tail -n +6 "$T/rec/speed.csv" >"$T/body"
+"$CRANKMON" -b --follow --store "$T/k.sqlite" -o "$T/k.csv" "$T/live" 2>"$T/kerr" &
+pid=$!
+# the writer: the 40 cycles again and again, numbered on
+( i=0; while [ $i -lt 400 ]; do
+    awk -F, -v o=$((40 * i)) -v OFS=, '{ $1 += o; print }' "$T/body" >>"$T/live/speed.csv"
+    sleep 0.05; i=$((i + 1)); done ) 2>/dev/null &
+wpid=$!
+i=0
+while [ $i -lt 300 ] && { [ ! -f "$T/k.csv" ] || [ "$(rows "$T/k.csv")" -lt 300 ]; }; do sleep 0.05; i=$((i + 1)); done
+check "kill -9 while it runs" kill -9 $pid
+wait $pid 2>/dev/null
+kill $wpid 2>/dev/null
+wait $wpid 2>/dev/null
+DB=$T/k.sqlite
+nk=$(rows "$T/k.csv")
+check "killed after 300 windows or more ($nk)" test "$nk" -ge 300
+check "after kill -9: integrity_check ok" test "$(q 'PRAGMA integrity_check')" = ok
+check "after kill -9: the run has no end" test -z "$(q 'SELECT ended_utc FROM runs')"
+# every cycle of the CSV is a window in the store (the store is written first)
+tail -n +2 "$T/k.csv" | cut -d, -f1 | sort -n >"$T/kc"
+q "SELECT cycle FROM windows ORDER BY cycle" >"$T/kd"
+check "after kill -9: every window the CSV shows is in the store" \
+    test -z "$(comm -23 "$T/kc" "$T/kd" | head -1)"
+check "after kill -9: at most one window more than the CSV" test "$(wc -l <"$T/kd")" -le $((nk + 1))
+check "after kill -9: the store opens again and takes a run" \
+    "$CRANKMON" -b --store "$DB" -o /dev/null "$T/rec"
+check "after kill -9: a second run with its 40 windows" test "$(q 'SELECT windows FROM runs WHERE run_id = 2')" -eq 40
+
+# --- stores that do not open: one line, 69, no analysis -----------------------------------
+run_cm -b --store "$T/no/such/dir/h.sqlite" -o "$T/x.csv" "$T/rec"
+expect_status 69 "a store in a directory that is not there"
+expect_err "cannot open the store" "a store that does not open"
+check "one line on stderr" test "$(wc -l <"$T/err")" -eq 1
+check "no analysis started" test ! -e "$T/x.csv"
+echo "not a database, but long enough to look like a header of one" >"$T/text.sqlite"
+run_cm -b --store "$T/text.sqlite" -o "$T/x.csv" "$T/rec"
+expect_status 69 "a store that is a text file"
+check "no analysis started (text file)" test ! -e "$T/x.csv"
+run_cm -b --store "postgresql:///x?host=$T/nosocket" -o "$T/x.csv" "$T/rec"
+expect_status 69 "a PostgreSQL server that is not there"
+check "one line on stderr (PostgreSQL)" test "$(wc -l <"$T/err")" -eq 1
+DB=$T/h.sqlite
+q "INSERT INTO crankmon_schema VALUES (99, 'x')"
+run_cm -b --store "$DB" -o /dev/null "$T/rec"
+expect_status 69 "a store of a newer schema"
+expect_err "schema is version 99, newer than this crankmon's (1)" "a newer schema"
+q "DELETE FROM crankmon_schema WHERE version = 99"
+
+# --- the migration: an older store gains the result columns it lacks -----------------------
+q "ALTER TABLE cylinders DROP COLUMN thpk_deg"
+run_cm -b --store "$DB" -o /dev/null "$T/rec"
+expect_status 0 "a store without thpk_deg"
+check "thpk_deg added again and filled" test "$(q 'SELECT COUNT(thpk_deg) FROM cylinders WHERE run_id = 3')" -gt 0
+check "schema version 1" test "$(q 'SELECT MAX(version) FROM crankmon_schema')" -eq 1
+
+# --- the commissioning products, and the runs that use them, by content ----------------------
+DB=$T/p.sqlite
+run_cm -b --store "$DB" -c "calibrate save $T/cal.ini" -c "baseline learn 3" \
+    -c "baseline save $T/base.ini" -o /dev/null "$srcdir/data/healthy"
+expect_status 0 "calibrate and baseline save with a store"
+check "the calibration among the products, by content" \
+    test "$(q "SELECT sha256 FROM products WHERE kind = 'calibration'")" = "$(sha256sum <"$T/cal.ini" | cut -c1-64)"
+check "the baseline among the products, whole" \
+    test "$(q "SELECT content FROM products WHERE kind = 'baseline'")" = "$(cat "$T/base.ini")"
+run_cm -b --store "$DB" --calibration "$T/cal.ini" --baseline "$T/base.ini" -o /dev/null "$T/rec"
+expect_status 0 "a run with --calibration and --baseline"
+check "the run names its calibration and baseline by content" \
+    test "$(q 'SELECT calibration_sha256 || baseline_sha256 FROM runs ORDER BY run_id DESC LIMIT 1')" = \
+    "$(sha256sum <"$T/cal.ini" | cut -c1-64)$(sha256sum <"$T/base.ini" | cut -c1-64)"
+
+# --- the batch mode stores only when asked ---------------------------------------------------
+XDG_DATA_HOME=$T/xdg run_cm -b -o /dev/null "$T/rec"
+check "batch without --store: no default store" test ! -e "$T/xdg/crankmon/history.sqlite"
+summary

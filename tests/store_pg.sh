@@ -1,0 +1,102 @@
+#!/bin/sh
+# store_pg.sh — the results store on a real PostgreSQL server of the test's own (initdb in a
+# temporary directory, a Unix socket there, no TCP): four batch runs at once, every window
+# present; the server stopped for a few seconds mid-run and started again, no window lost.
+. "$srcdir/tests/lib.sh"
+PGBIN=$(ls -d /usr/lib/postgresql/*/bin 2>/dev/null | sort -V | tail -n 1)
+[ -n "$PGBIN" ] || PGBIN=$(dirname "$(command -v initdb 2>/dev/null || echo /none/initdb)")
+if [ ! -x "$PGBIN/initdb" ] || [ ! -x "$PGBIN/pg_ctl" ]; then
+    echo "store_pg.sh: SKIP: no PostgreSQL server binaries (Debian package postgresql)"
+    exit 77
+fi
+command -v psql >/dev/null || { echo "store_pg.sh: psql is needed" >&2; exit 99; }
+
+# initdb refuses root: as root the server runs as postgres (the package's user) or nobody
+P=$(mktemp -d "${TMPDIR:-/tmp}/crankmon-pg.XXXXXX")
+as_pg() { "$@"; }
+if [ "$(id -u)" -eq 0 ]; then
+    U=postgres
+    getent passwd postgres >/dev/null || U=nobody
+    chown "$U" "$P"
+    chmod 755 "$P"
+    as_pg() { setpriv --reuid="$U" --regid="$(id -g "$U")" --clear-groups env HOME="$P" "$@"; }
+fi
+pg_stop() { as_pg "$PGBIN/pg_ctl" -D "$P/data" -m fast -w stop >/dev/null 2>&1; }
+pg_start() { as_pg "$PGBIN/pg_ctl" -D "$P/data" -l "$P/log" -w -t 30 \
+    -o "-c listen_addresses='' -k $P -c fsync=off" start >/dev/null; }
+trap 'pg_stop; rm -rf "$P" "$T"' EXIT
+as_pg "$PGBIN/initdb" -D "$P/data" -U crankmon --auth=trust -E UTF8 --no-sync >"$P/initdb.log" 2>&1 ||
+    { cat "$P/initdb.log" >&2; exit 99; }
+pg_start || { cat "$P/log" >&2; exit 99; }
+XDG_DATA_HOME=$T/xdg; export XDG_DATA_HOME # the spool's place
+URI="postgresql:///postgres?host=$P&user=crankmon"
+q() { psql -X -A -t -q "host=$P user=crankmon dbname=postgres" -c "$1"; }
+
+"$MKREC" "$T/rec" "$ENGINE" 60 ticks 1e7 >/dev/null || exit 99
+
+# --- four batch runs at once into one server (a fresh one: the schema made by one of them) --
+for c in 1 2 3 4; do
+    "$CRANKMON" -b --cell "cell$c" --store "$URI" -o "$T/c$c.csv" "$T/rec" 2>"$T/c$c.err" &
+    eval "pid$c=\$!"
+done
+for c in 1 2 3 4; do
+    eval "wait \$pid$c"
+    check "concurrent run $c: status 0 ($(head -c 200 "$T/c$c.err"))" test $? -eq 0
+done
+check "four cells" test "$(q 'SELECT COUNT(*) FROM cells')" -eq 4
+check "four runs" test "$(q 'SELECT COUNT(*) FROM runs')" -eq 4
+for c in 1 2 3 4; do
+    n=$(q "SELECT COUNT(*) FROM windows JOIN runs USING (run_id) JOIN cells USING (cell_id) WHERE name = 'cell$c'")
+    check "cell$c: every window of its CSV ($n of $(rows "$T/c$c.csv"))" test "$n" -eq "$(rows "$T/c$c.csv")" -a "$n" -eq 60
+done
+check "every window's six cylinders" test "$(q 'SELECT COUNT(*) FROM cylinders')" -eq $((4 * 60 * 6))
+check "one engine file among the products, by content" test "$(q "SELECT COUNT(*) FROM products WHERE kind = 'engine'")" -eq 1
+# the same numbers as the CSV: cylinder 3L's IMEP of cell 2's last window
+v=$(q "SELECT round(y.imep_mpa::numeric, 4) FROM cylinders y JOIN runs USING (run_id) JOIN cells USING (cell_id)
+       WHERE name = 'cell2' AND y.label = '3L' AND y.win = 59")
+check "cell2's last 3L IMEP as in its CSV ($v)" test "$v" = "$(col "$T/c2.csv" imep3_MPa 60)"
+run_cm -b --cell cell3 --store "$URI" -c "history 3L"
+expect_status 0 "history from PostgreSQL"
+check "history 3L of cell3: one run of 60 windows" test "$(wc -l <"$T/out"),$(col "$T/out" windows 1)" = "2,60"
+
+# --- the server stopped mid-run and started again ----------------------------------------------
+mkdir -p "$T/live"
+head -n 5 "$T/rec/speed.csv" >"$T/live/speed.csv"
+tail -n +6 "$T/rec/speed.csv" >"$T/body"
+ROWS=118 # teeth a cycle
+# append CYCLES from FIRST: the recording's cycles again, renumbered, one every 0.1 s
+feed() { awk -F, -v OFS=, -v f="$1" -v n="$2" -v r=$ROWS \
+    '{ c = $1 + 0; if (c >= n) exit; $1 = c + f; print }' "$T/body" >"$T/chunk"
+    i=0; while [ $i -lt "$2" ]; do
+        sed -n "$((i * ROWS + 1)),$(((i + 1) * ROWS))p" "$T/chunk" >>"$T/live/speed.csv"
+        sleep 0.1; i=$((i + 1)); done; }
+wait_rows() { i=0; while [ $i -lt 200 ]; do
+    [ -f "$T/live.csv" ] && [ "$(rows "$T/live.csv")" -ge "$1" ] && return 0; sleep 0.1; i=$((i + 1)); done; return 1; }
+"$CRANKMON" -b --follow --cell live --store "$URI" -o "$T/live.csv" "$T/live" 2>"$T/live.err" &
+pid=$!
+feed 0 20
+check "20 windows before the server stops" wait_rows 20
+pg_stop
+check "the server is down" test -n "$(q 'SELECT 1' 2>&1 >/dev/null)"
+feed 20 30     # 3 s with the server away
+check "the analysis goes on while it is away (50 windows)" wait_rows 50
+check "the news: server away" grep -q "store: server away" "$T/live.err"
+check "the spool on disk" test -n "$(ls "$XDG_DATA_HOME"/crankmon/spool-live-*.sqlite 2>/dev/null)"
+pg_start
+feed 50 10
+check "60 windows" wait_rows 60
+kill -TERM $pid
+wait $pid
+check "the run ends with status 0 ($(tail -n 3 "$T/live.err"))" test $? -eq 0
+check "the news: server back" grep -q "store: server back" "$T/live.err"
+n=$(q "SELECT COUNT(*) FROM windows JOIN runs USING (run_id) JOIN cells USING (cell_id) WHERE name = 'live'")
+check "no window missing after the outage ($n of $(rows "$T/live.csv"))" test "$n" -eq "$(rows "$T/live.csv")" -a "$n" -eq 60
+check "each window once: 60 different cycles" test "$(q "SELECT COUNT(DISTINCT cycle) FROM windows JOIN runs USING (run_id) JOIN cells USING (cell_id) WHERE name = 'live'")" -eq 60
+check "the run's end reached the server" test "$(q "SELECT windows FROM runs JOIN cells USING (cell_id) WHERE name = 'live'")" = 60
+check "the spool removed once sent" test -z "$(ls "$XDG_DATA_HOME"/crankmon/spool-live-*.sqlite 2>/dev/null)"
+
+# --- a wrong database name: one line, 69 -------------------------------------------------
+run_cm -b --store "postgresql:///nosuchdb?host=$P&user=crankmon" -o "$T/x.csv" "$T/rec"
+expect_status 69 "a database that is not there"
+check "no analysis started" test ! -e "$T/x.csv"
+summary
