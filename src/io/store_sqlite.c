@@ -156,10 +156,14 @@ db *db_sqlite_open(const char *path, char *err, size_t n)
     }
     sqlite3_busy_timeout(s->h, 10000);
     /* WAL: a reader does not block the writer; NORMAL: a committed window survives a
-     * crash of the program (not of the machine's power, which FULL would add, at a cost) */
+     * crash of the program (not of the machine's power, which FULL would add, at a cost);
+     * a checkpoint (two fdatasync) every 10000 pages (40 MB) rather than every 1000: a
+     * window's commit writes about four pages, and the syncs were half of its cost */
     char *e = NULL;
-    if (sqlite3_exec(s->h, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;", NULL, NULL,
-                     &e) != SQLITE_OK) {
+    if (sqlite3_exec(s->h,
+                     "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; "
+                     "PRAGMA wal_autocheckpoint=10000;",
+                     NULL, NULL, &e) != SQLITE_OK) {
         snprintf(err, n, "%s", e ? e : sqlite3_errmsg(s->h));
         sqlite3_free(e);
         s_close(&s->d);
