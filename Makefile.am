@@ -163,7 +163,7 @@ SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh t
 	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
 SH_TESTS += tests/pickup.sh
 SH_TESTS += tests/integrity.sh tests/live.sh
-SH_TESTS += tests/store.sh tests/store_pg.sh
+SH_TESTS += tests/store.sh tests/store_pg.sh tests/store_console.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

@@ -5,6 +5,9 @@ MKREC=${MKREC:-$(dirname "$CRANKMON")/../tests/mkrec}
 ENGINE=$srcdir/share/engines/ddc-6v92ta.ini
 T=$(mktemp -d "${TMPDIR:-/tmp}/crankmon-test.XXXXXX")
 trap 'rm -rf "$T"' EXIT
+# the console's default store and the spools go here, not into the home directory
+XDG_DATA_HOME=$T/xdg-data
+export XDG_DATA_HOME
 passed=0 failed=0
 
 ok() { passed=$((passed + 1)); }

@@ -5,7 +5,6 @@
 # older store gains the columns a newer crankmon has. (PostgreSQL: store_pg.sh.)
 . "$srcdir/tests/lib.sh"
 command -v sqlite3 >/dev/null || { echo "store.sh: sqlite3 (the Debian package) is needed" >&2; exit 99; }
-XDG_DATA_HOME=$T/xdg; export XDG_DATA_HOME
 DB=$T/h.sqlite
 q() { sqlite3 "$DB" "$1"; }
 "$MKREC" "$T/rec" "$ENGINE" 40 ticks 1e7 >/dev/null || exit 99

@@ -28,7 +28,6 @@ trap 'pg_stop; rm -rf "$P" "$T"' EXIT
 as_pg "$PGBIN/initdb" -D "$P/data" -U crankmon --auth=trust -E UTF8 --no-sync >"$P/initdb.log" 2>&1 ||
     { cat "$P/initdb.log" >&2; exit 99; }
 pg_start || { cat "$P/log" >&2; exit 99; }
-XDG_DATA_HOME=$T/xdg; export XDG_DATA_HOME # the spool's place
 URI="postgresql:///postgres?host=$P&user=crankmon"
 q() { psql -X -A -t -q "host=$P user=crankmon dbname=postgres" -c "$1"; }
 
@@ -94,6 +93,36 @@ check "no window missing after the outage ($n of $(rows "$T/live.csv"))" test "$
 check "each window once: 60 different cycles" test "$(q "SELECT COUNT(DISTINCT cycle) FROM windows JOIN runs USING (run_id) JOIN cells USING (cell_id) WHERE name = 'live'")" -eq 60
 check "the run's end reached the server" test "$(q "SELECT windows FROM runs JOIN cells USING (cell_id) WHERE name = 'live'")" = 60
 check "the spool removed once sent" test -z "$(ls "$XDG_DATA_HOME"/crankmon/spool-live-*.sqlite 2>/dev/null)"
+
+# --- the console: the status line says when the server is away, and when it is back -------
+if command -v tmux >/dev/null 2>&1; then
+    TM="tmux -L crankmon-pg-$$ -f /dev/null"
+    screen() { $TM capture-pane -p -t cm; }
+    status_wait() { i=0; while [ $i -lt 300 ]; do screen | head -n 1 | grep -q "$@" && return 0; sleep 0.1; i=$((i + 1)); done; return 1; }
+    head -n 5 "$T/rec/speed.csv" >"$T/live/speed.csv"
+    $TM new-session -d -s cm -x 120 -y 30 \
+        "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$srcdir/share' XDG_STATE_HOME='$T/state' \
+         XDG_DATA_HOME='$XDG_DATA_HOME' '$CRANKMON' --cell tui --store '$URI' --follow '$T/live'; sleep 60"
+    feed 0 5
+    check "console: LIVE, the store well (no STORE in the status line)" status_wait -v "STORE AWAY"
+    pg_stop
+    feed 5 10
+    check "console: the status line says STORE AWAY while the server is away" status_wait "STORE AWAY: [0-9]* spooled"
+    pg_start
+    feed 15 20
+    check "console: the status line clears when it is back" status_wait -v "STORE AWAY"
+    sleep 1
+    shown=$(screen | head -n 1 | sed -n 's/.* cycle \([0-9][0-9]*\) .*/\1/p')
+    $TM send-keys -t cm "quit" Enter
+    sleep 1
+    $TM kill-server 2>/dev/null
+    n=$(q "SELECT COUNT(*) FROM windows JOIN runs USING (run_id) JOIN cells USING (cell_id) WHERE name = 'tui'")
+    # the last cycle waits for the next one to begin: 34 or 35 windows, as many as shown
+    check "console: every window it showed reached the server ($n, the last cycle $shown)" \
+        test "$n" -ge 34 -a "$n" -eq $((shown + 1))
+else
+    echo "store_pg.sh: tmux missing: the console's status line not checked"
+fi
 
 # --- a wrong database name: one line, 69 -------------------------------------------------
 run_cm -b --store "postgresql:///nosuchdb?host=$P&user=crankmon" -o "$T/x.csv" "$T/rec"
