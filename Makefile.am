@@ -181,7 +181,8 @@ EXTRA_DIST = $(SH_TESTS) tests/lib.sh README.md .clang-format .ci/run tests/bad 
 FUZZ_SECONDS = 600
 fuzz:
 	$(SHELL) $(srcdir)/tests/fuzz/run-fuzz.sh '$(srcdir)' '$(abs_top_builddir)/fuzz-build' \
-	  $(FUZZ_SECONDS) '$(GSL_CFLAGS) $(INIH_CFLAGS) $(SNDFILE_CFLAGS)' '$(GSL_LIBS) $(INIH_LIBS) $(SNDFILE_LIBS) -lm'
+	  $(FUZZ_SECONDS) '$(GSL_CFLAGS) $(INIH_CFLAGS) $(SNDFILE_CFLAGS) $(SQLITE_CFLAGS) $(LIBPQ_CFLAGS)' \
+	  '$(GSL_LIBS) $(INIH_LIBS) $(SNDFILE_LIBS) $(SQLITE_LIBS) $(LIBPQ_LIBS) -lm'
 .PHONY: fuzz
 
 # --- the whole suite again, built with AddressSanitizer and UBSan (CI runs it) -------------
