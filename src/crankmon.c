@@ -311,16 +311,16 @@ static int run(int argc, char **argv)
     if (wheelfile && cm_session_load_wheel(&s, wheelfile))
         return access(wheelfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
     /* the store: asked for, or the console's default */
+    char defstore[4200] = "";
+    if (!store && !batch && !no_store && cm_storectl_datadir(defstore, 4096) == 0)
+        strcat(defstore, "/history.sqlite");
+    cm_storectl_setup(&s, no_store ? NULL : store ? store : defstore, cell, format);
     if (basefile)
         cm_storectl_using(&s, "baseline", basefile);
     if (calfile)
         cm_storectl_using(&s, "calibration", calfile);
     if (wheelfile)
         cm_storectl_using(&s, "wheel", wheelfile);
-    char defstore[4200] = "";
-    if (!store && !batch && !no_store && cm_storectl_datadir(defstore, 4096) == 0)
-        strcat(defstore, "/history.sqlite");
-    cm_storectl_setup(&s, no_store ? NULL : store ? store : defstore, cell, format);
     g_session = &s;
     atexit(close_store); /* the run ended and a spool sent, however main returns */
     int st = cm_storectl_open(&s, store && !no_store);

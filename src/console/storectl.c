@@ -144,7 +144,7 @@ void cm_storectl_close(cm_session *s)
 
 void cm_storectl_using(cm_session *s, const char *kind, const char *path)
 {
-    struct cm_storectl *c = ctl(s);
+    struct cm_storectl *c = s->store; /* none set up: nothing to note for */
     for (int i = 0; c && i < 3; i++)
         if (strcmp(kind, kinds[i]) == 0 && !realpath(path, c->files[i]))
             snprintf(c->files[i], sizeof c->files[i], "%s", path);

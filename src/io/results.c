@@ -201,7 +201,7 @@ void cm_result_col(int i, cm_col_desc *d)
     d->name = c->name;
     d->suffix = c->suffix;
     d->per_cyl = c->type == T_CYL;
-    d->type = c->type == T_DBL || c->type == T_CYL            ? CM_COLT_REAL
+    d->type = c->type == T_DBL || c->type == T_CYL     ? CM_COLT_REAL
               : c->type == T_LONG || c->type == T_FLAG ? CM_COLT_INT
                                                        : CM_COLT_TEXT;
 }

@@ -298,8 +298,7 @@ fail:
     return -1;
 }
 
-static char *build_insert(const char *table, const char *first, int nfirst, const int *cols,
-                          int n)
+static char *build_insert(const char *table, const char *first, int nfirst, const int *cols, int n)
 {
     size_t len = 256 + (size_t)n * 80;
     char *s = malloc(len);
@@ -360,8 +359,7 @@ static int cell(cm_store *st, const char *name)
                          "INSERT INTO cells (name, host, created_utc) VALUES ($1, $2, $3) "
                          "ON CONFLICT DO NOTHING",
                          3, p, NULL, NULL) ||
-        st->d->ops->exec(st->d, "SELECT cell_id FROM cells WHERE name = $1", 1, p, one_value,
-                         id))
+        st->d->ops->exec(st->d, "SELECT cell_id FROM cells WHERE name = $1", 1, p, one_value, id))
         return ferr(st, "%s", st->d->err);
     st->cell_id = atoll(id);
     return id[0] ? 0 : ferr(st, "cell '%s' not found after adding it", name);
@@ -482,8 +480,8 @@ static int spool_group(cm_store *st, struct stmt *g, int n, long long run)
     if (s->ops->exec(s, "BEGIN IMMEDIATE", 0, NULL, NULL, NULL))
         return ferr(st, "%s", s->err);
     char grp[256] = "";
-    int rc = s->ops->exec(s, "SELECT COALESCE(MAX(grp), 0) + 1 FROM spool", 0, NULL, one_value,
-                          grp);
+    int rc =
+        s->ops->exec(s, "SELECT COALESCE(MAX(grp), 0) + 1 FROM spool", 0, NULL, one_value, grp);
     for (int i = 0; i < n && rc == DB_OK; i++) {
         size_t cap = 256;
         for (int k = 0; k < g[i].n; k++)
@@ -1054,8 +1052,8 @@ int cm_store_history(cm_store *st, const char *cyl, int format,
                          "run %lld  %s  %-12.12s %5.0f rpm  %s IMEP %s MPa sd %s  dP %s  "
                          "faults %s  |%s",
                          r->id, r->started, rec, isfinite(r->rpm) ? r->rpm : 0.0, label,
-                         fnum(a[0], c ? c->imep : NAN, 4, format),
-                         fnum(a[1], sd, 4, format), fnum(a[2], c ? c->dp : NAN, 3, format),
+                         fnum(a[0], c ? c->imep : NAN, 4, format), fnum(a[1], sd, 4, format),
+                         fnum(a[2], c ? c->dp : NAN, 3, format),
                          fnum(a[3], c ? c->faults : NAN, 0, format), bar);
             } else if (format == CM_FMT_CSV)
                 snprintf(line, sizeof line, "%lld,%s,%s,%.0f,%s,%s,%s,%s,%s,%s,%s,%s", r->id,
@@ -1081,8 +1079,8 @@ int cm_store_history(cm_store *st, const char *cyl, int format,
         }
         if (format == CM_FMT_TEXT) {
             snprintf(line, sizeof line,
-                     "run %lld  %s  %s  %s  %.0f windows  %s rpm  %s N m  %s fault windows",
-                     r->id, r->started, rec, r->engine, r->windows, fnum(a[0], r->rpm, 0, format),
+                     "run %lld  %s  %s  %s  %.0f windows  %s rpm  %s N m  %s fault windows", r->id,
+                     r->started, rec, r->engine, r->windows, fnum(a[0], r->rpm, 0, format),
                      fnum(a[1], r->load, 0, format), fnum(a[2], r->faults, 0, format));
             fn(ctx, line);
             static const char *const what[3] = {"  IMEP [MPa]   ", "  dP           ",
@@ -1092,7 +1090,11 @@ int cm_store_history(cm_store *st, const char *cyl, int format,
                 for (int j = c0; j < c1 && k < (int)sizeof line - 64; j++) {
                     double v = w == 0 ? h.c[j].imep : w == 1 ? h.c[j].dp : h.c[j].faults;
                     k += snprintf(line + k, sizeof line - (size_t)k, "  %s %s", h.c[j].label,
-                                  fnum(a[0], v, w == 2 ? 0 : w == 1 ? 3 : 4, format));
+                                  fnum(a[0], v,
+                                       w == 2   ? 0
+                                       : w == 1 ? 3
+                                                : 4,
+                                       format));
                 }
                 fn(ctx, line);
             }

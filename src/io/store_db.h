@@ -30,8 +30,8 @@ struct db_ops {
 };
 struct db {
     const struct db_ops *ops;
-    int pg;         /* PostgreSQL (else SQLite) */
-    char err[512];  /* the last error */
+    int pg;        /* PostgreSQL (else SQLite) */
+    char err[512]; /* the last error */
 };
 
 /* NULL with the reason in err. */

@@ -7,6 +7,7 @@
 #include <gsl/gsl_errno.h>
 
 #include "console/commands.h"
+#include "console/storectl.h"
 #include "fuzz.h"
 #include "io/diag.h"
 
@@ -40,8 +41,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (i == size || data[i] == '\n' || n == sizeof line - 1) {
             line[n] = '\0';
             n = 0;
-            if (strstr(line, "save"))
-                continue;
+            if (strstr(line, "save") || strstr(line, "store"))
+                continue; /* no files written, no database made */
             cm_settings before = s.settings;
             if (cm_cmd_exec(&s, line, "fuzz", 1) != 0 &&
                 memcmp(&before, &s.settings, sizeof before) != 0)
@@ -57,5 +58,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             continue;
         line[n++] = (char)data[i];
     }
+    cm_storectl_close(&s); /* the files a command loaded, noted for a store */
     return 0;
 }

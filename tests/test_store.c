@@ -1,0 +1,128 @@
+/* test_store.c — the store on SQLite from its interface: SHA-256 against FIPS 180-4's
+ * examples; windows of known values in, history's means, standard deviation and fault
+ * counts out; a window outside a run refused; an unknown cylinder refused. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "io/results.h"
+#include "io/sha256.h"
+#include "io/store.h"
+
+static char lines[64][4096];
+static int nlines;
+
+static void grab(void *ctx, const char *line)
+{
+    (void)ctx;
+    if (nlines < 64)
+        snprintf(lines[nlines++], sizeof lines[0], "%s", line);
+}
+
+/* field k (from 0) of CSV line s */
+static double field(const char *s, int k)
+{
+    for (int i = 0; i < k && s; i++) {
+        s = strchr(s, ',');
+        if (s)
+            s++;
+    }
+    return s ? strtod(s, NULL) : NAN;
+}
+
+int main(void)
+{
+    char hex[65];
+    cm_sha256_hex("abc", 3, hex);
+    CHECK(strcmp(hex, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad") == 0,
+          "sha256(abc) = %s", hex);
+    const char *two = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
+    cm_sha256_hex(two, strlen(two), hex);
+    CHECK(strcmp(hex, "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1") == 0,
+          "sha256(two blocks) = %s", hex);
+    cm_sha256_hex("", 0, hex);
+    CHECK(strcmp(hex, "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855") == 0,
+          "sha256('') = %s", hex);
+
+    cm_engine e;
+    check_load_engine("ddc-6v92ta", &e);
+    char dir[] = "/tmp/crankmon-test_store.XXXXXX", path[256], err[512];
+    if (!mkdtemp(dir))
+        return 99;
+    snprintf(path, sizeof path, "sqlite:%s/h.sqlite", dir);
+    cm_store *st = cm_store_open(path, &e, "unit", dir, err, sizeof err);
+    CHECK(st != NULL, "open: %s", err);
+    if (!st)
+        return check_summary("test_store");
+    cm_result r;
+    memset(&r, 0, sizeof r);
+    CHECK(cm_store_window(st, &r) == -1, "a window outside a run is refused");
+    cm_store_run ru = {"rec", "ddc-6v92ta", NULL, NULL, NULL, NULL, 1, "sls"};
+    /* run 1: three windows, cylinder 3L's IMEP 0.5, 0.6, 0.7 MPa (mean 0.6, sd 0.1), dP 1;
+     * the second window names 3L faulty */
+    CHECK(cm_store_begin_run(st, &ru) == 0, "begin run: %s", cm_store_error(st));
+    for (int w = 0; w < 3; w++) {
+        r.cycle = w;
+        r.rpm = 1200 + w;
+        r.estimator = 0;
+        r.je = 4.0;
+        r.load_Nm = 990;
+        r.ident_flag = 0;
+        r.recon_ok = 1;
+        for (int c = 0; c < e.ncyl; c++) {
+            r.dp[c] = 1;
+            r.pmax[c] = 10e6;
+            r.thpk[c] = 0.1;
+            r.imep[c] = 0.8e6;
+        }
+        r.imep[2] = (0.5 + 0.1 * w) * 1e6;
+        r.fault = w == 1 ? 3 : 0;
+        CHECK(cm_store_window(st, &r) == 0, "window %d: %s", w, cm_store_error(st));
+    }
+    CHECK(cm_store_end_run(st) == 0, "end run");
+    /* run 2: one window without a reconstruction (no cylinder rows) */
+    CHECK(cm_store_begin_run(st, &ru) == 0, "begin run 2");
+    r.recon_ok = 0;
+    for (int c = 0; c < e.ncyl; c++)
+        r.dp[c] = r.pmax[c] = r.thpk[c] = r.imep[c] = NAN;
+    r.fault = -1;
+    CHECK(cm_store_window(st, &r) == 0, "window of run 2");
+    CHECK(cm_store_event(st, 3, "test", "an event") == 0, "an event");
+
+    nlines = 0;
+    CHECK(cm_store_history(st, "3L", CM_FMT_CSV, grab, NULL) == 0, "history 3L");
+    CHECK(nlines == 3, "history 3L: header and two runs, got %d lines", nlines);
+    if (nlines == 3) {
+        /* run,started_utc,recording,windows,rpm,load_Nm,cyl,label,imep_MPa,imep_sd_MPa,dP,
+         * fault_windows */
+        CHECK_NEAR(field(lines[1], 3), 3, 0, "run 1: windows");
+        CHECK_NEAR(field(lines[1], 4), 1201, 0.005, "run 1: mean rpm");
+        CHECK_NEAR(field(lines[1], 6), 3, 0, "run 1: cylinder number of 3L");
+        CHECK_NEAR(field(lines[1], 8), 0.6, 5e-5, "run 1: mean IMEP of 3L [MPa]");
+        CHECK_NEAR(field(lines[1], 9), 0.1, 5e-5, "run 1: IMEP sd of 3L [MPa]");
+        CHECK_NEAR(field(lines[1], 10), 1.0, 5e-5, "run 1: mean dP of 3L");
+        CHECK_NEAR(field(lines[1], 11), 1, 0, "run 1: fault windows of 3L");
+        CHECK_NEAR(field(lines[2], 3), 1, 0, "run 2: one window");
+        CHECK(strstr(lines[2], ",,3L,,,,") != NULL, "run 2: no cylinder values: %s", lines[2]);
+    }
+    nlines = 0;
+    CHECK(cm_store_history(st, NULL, CM_FMT_CSV, grab, NULL) == 0, "history");
+    CHECK(nlines == 1 + 6 + 1, "history: header, six cylinders of run 1, run 2: %d", nlines);
+    if (nlines == 8)
+        CHECK_NEAR(field(lines[1], 8), 1, 0, "run 1: one fault window");
+    nlines = 0;
+    CHECK(cm_store_history(st, "7", CM_FMT_CSV, grab, NULL) == -1, "history of cylinder 7");
+    CHECK(strstr(cm_store_error(st), "'7' is not a cylinder") != NULL, "its reason: %s",
+          cm_store_error(st));
+    CHECK(cm_store_state(st) == NULL, "no trouble to show");
+    cm_store_close(st);
+
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", dir);
+    return check_summary("test_store");
+}
