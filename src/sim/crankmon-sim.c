@@ -33,6 +33,7 @@ typedef struct own_cycle {
     long k;
     double fuel[CM_MAX_CYL], soc[CM_MAX_CYL];
     double pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL]; /* MPa, deg, MPa */
+    double ca50[CM_MAX_CYL];                                      /* deg */
     double *p; /* [ncyl * np] gauge [Pa], psi from -Theta/2 */
 } own_cycle;
 
@@ -75,6 +76,7 @@ static void ensure(sim *s, long k)
             }
             o->fuel[i] = f;
             o->soc[i] = soc;
+            o->ca50[i] = f > 0 ? cm_cyl_ca50(&s->cp, soc) : NAN;
             o->pmax[i] = p[jm] / 1e6;
             o->thpk[i] = (-s->cyc / 2 + jm * s->step) * 180 / M_PI;
         }
@@ -162,6 +164,14 @@ static void usage(FILE *fp)
             "      --pressure-noise MPA   std of transducer noise (default 0.01)\n"
             "      --fuel-cov X           cycle-to-cycle std of fuel, relative (default 0.01)\n"
             "      --soc-jitter DEG       cycle-to-cycle std of start of combustion (0.2)\n"
+            "      --soc-advance DEG      start of combustion earlier per 100 rpm above\n"
+            "                             1200 rpm (default 0.5)\n"
+            "      --delay-load DEG       start of combustion later at no load than at\n"
+            "                             990 N m, in proportion (default 2)\n"
+            "      --burn-load F          share of the diffusion burn's duration that\n"
+            "                             follows load (default 0.5)\n"
+            "      --boost-load F         share of the boost that follows load, the rest\n"
+            "                             follows speed (default 0.6)\n"
             "      --shaft-hz HZ          first mode of flywheel-dynamometer shaft (default 12)\n"
             "      --crank-hz HZ          first mode of crank-flywheel coupling (default 800)\n"
             "      --dyno-inertia KGM2    dynamometer rotor inertia (default 0.3 J_E)\n"
@@ -239,7 +249,11 @@ int main(int argc, char **argv)
         O_PKHUM,
         O_MAINS,
         O_PKGLITCH,
-        O_PKCAM
+        O_PKCAM,
+        O_ADV,
+        O_DELAY,
+        O_BURN,
+        O_BOOST
     };
     static const struct option opts[] = {{"engine", required_argument, NULL, 'e'},
                                          {"rpm", required_argument, NULL, O_RPM},
@@ -255,6 +269,10 @@ int main(int argc, char **argv)
                                          {"pressure-noise", required_argument, NULL, O_PNOISE},
                                          {"fuel-cov", required_argument, NULL, O_COV},
                                          {"soc-jitter", required_argument, NULL, O_SOC},
+                                         {"soc-advance", required_argument, NULL, O_ADV},
+                                         {"delay-load", required_argument, NULL, O_DELAY},
+                                         {"burn-load", required_argument, NULL, O_BURN},
+                                         {"boost-load", required_argument, NULL, O_BOOST},
                                          {"shaft-hz", required_argument, NULL, O_SHAFT},
                                          {"crank-hz", required_argument, NULL, O_CRANK},
                                          {"dyno-inertia", required_argument, NULL, O_JD},
@@ -281,6 +299,8 @@ int main(int argc, char **argv)
     const char *pkout = NULL;
     cm_pu_opts po = {192000, 0.3, 0, 0.002, 0.003, 50, 0, 0, 0};
     double pkglitch = 0;
+    cm_cyl_point pt;
+    cm_cyl_point_defaults(&pt);
 
     gsl_set_error_handler_off();
     opterr = 0;
@@ -363,6 +383,18 @@ int main(int argc, char **argv)
         case O_SOC:
             dst = &socj, lo = 0, hi = 20;
             break;
+        case O_ADV:
+            dst = &pt.advance, lo = -10, hi = 10;
+            break;
+        case O_DELAY:
+            dst = &pt.delay, lo = -20, hi = 20;
+            break;
+        case O_BURN:
+            dst = &pt.burn, lo = 0, hi = 1;
+            break;
+        case O_BOOST:
+            dst = &pt.boost, lo = 0, hi = 1;
+            break;
         case O_SHAFT:
             dst = &shaft_hz, lo = 0.1, hi = 1e4;
             break;
@@ -435,6 +467,7 @@ int main(int argc, char **argv)
     s->np = cm_engine_cycle_points(e);
     s->step = e->pstep;
     cm_cyl_defaults(e, &s->cp);
+    cm_cyl_at_point(&pt, rpm, load, &s->cp);
     double wset = rpm * M_PI / 30;
     s->cp.q_nom = calibrate_heat(s, load, wset);
     s->rng = gsl_rng_alloc(gsl_rng_mt19937);
@@ -527,7 +560,9 @@ int main(int argc, char **argv)
         -w2 * dp.jf - dp.k1 * dp.k1 / dk1 + dp.k1 + dp.k2 - dp.k2 * dp.k2 / (dp.k2 - w2 * dp.jd);
     fprintf(ft, "# JE_firing_kgm2: %.6g\n", -dyn * dk1 / (dp.k1 * w2) - jrec);
     fprintf(ft, "# heat_J: %.2f\n", s->cp.q_nom);
-    fprintf(ft, "cycle,cylinder,label,fuel,soc_deg,pmax_MPa,thpk_deg,imep_MPa\n");
+    fprintf(ft, "# start_of_combustion_deg: %.3f\n# trapping_MPa: %.4f\n# diffusion_burn_deg: %.2f\n",
+            s->cp.soc_deg, s->cp.p_trap / 1e6, s->cp.dur2_deg);
+    fprintf(ft, "cycle,cylinder,label,fuel,soc_deg,pmax_MPa,thpk_deg,imep_MPa,ca50_deg\n");
 
     int nt = cm_engine_cycle_teeth(e);
     double pitch_rad = 2 * M_PI / e->teeth;
@@ -629,8 +664,8 @@ int main(int argc, char **argv)
         ensure(s, sc);
         own_cycle *o = own(s, sc);
         for (int i = 0; i < e->ncyl; i++)
-            fprintf(ft, "%ld,%d,%s,%.5f,%.3f,%.4f,%.2f,%.5f\n", rc, i + 1, e->label[i], o->fuel[i],
-                    o->soc[i], o->pmax[i], o->thpk[i], o->imep[i]);
+            fprintf(ft, "%ld,%d,%s,%.5f,%.3f,%.4f,%.2f,%.5f,%.2f\n", rc, i + 1, e->label[i],
+                    o->fuel[i], o->soc[i], o->pmax[i], o->thpk[i], o->imep[i], o->ca50[i]);
     }
     if (fclose(fs) == EOF || (fp && fclose(fp) == EOF) || fclose(ft) == EOF) {
         fprintf(stderr, "crankmon-sim: write error in %s: %s\n", dir, strerror(errno));

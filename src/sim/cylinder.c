@@ -32,6 +32,52 @@ void cm_cyl_defaults(const cm_engine *e, cm_cyl_params *c)
     c->q_nom = 2600.0; /* replaced by the calibration to the load in crankmon-sim */
 }
 
+void cm_cyl_point_defaults(cm_cyl_point *pt)
+{
+    pt->ref_rpm = 1200.0;
+    pt->ref_load = 990.0;
+    pt->advance = 0.5;
+    pt->delay = 2.0;
+    pt->burn = 0.5;
+    pt->boost = 0.6;
+}
+
+void cm_cyl_at_point(const cm_cyl_point *pt, double rpm, double load, cm_cyl_params *c)
+{
+    const double p_atm = 101325.0;
+    double x = load / pt->ref_load, s = rpm / pt->ref_rpm;
+    c->soc_deg += -pt->advance * (rpm - pt->ref_rpm) / 100.0 + pt->delay * (1.0 - x);
+    c->beta = fmin(fmax(c->beta + 0.15 * (1.0 - x), 0.0), 1.0);
+    c->dur2_deg *= fmax(1.0 - pt->burn + pt->burn * x, 0.2);
+    double f = fmax((1.0 - pt->boost) * s + pt->boost * x, 0.0);
+    c->p_trap = p_atm + (c->p_trap - p_atm) * f;
+    c->p_exh = p_atm + (c->p_exh - p_atm) * f;
+}
+
+/* burnt fraction of the double Wiebe function x after the start [rad] */
+static double wiebe_burnt(const cm_cyl_params *c, double x)
+{
+    const double a = 6.908;
+    if (x <= 0)
+        return 0.0;
+    double u1 = x / (c->dur1_deg * DEG), u2 = x / (c->dur2_deg * DEG);
+    return c->beta * (1 - exp(-a * pow(u1, c->m1 + 1))) +
+           (1 - c->beta) * (1 - exp(-a * pow(u2, c->m2 + 1)));
+}
+
+double cm_cyl_ca50(const cm_cyl_params *c, double soc_deg)
+{
+    double lo = 0, hi = fmax(c->dur1_deg, c->dur2_deg) * 2 * DEG;
+    for (int it = 0; it < 60; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (wiebe_burnt(c, mid) < 0.5)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return soc_deg + 0.5 * (lo + hi) / DEG;
+}
+
 static double volume(const cm_engine *e, double psi)
 {
     double vd = cm_engine_swept_volume(e);

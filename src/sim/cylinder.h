@@ -24,6 +24,33 @@ typedef struct cm_cyl_params {
     double q_nom;              /* heat released with fuel factor 1 [J] */
 } cm_cyl_params;
 
+/* How the combustion moves with the operating point, as a diesel's does (crankmon-sim(1)).
+ * At the reference point (ref_rpm, ref_load) the defaults hold as they are; elsewhere, with
+ * x = load / ref_load:
+ *   start of combustion  soc = soc_ref - advance (rpm - ref_rpm) / 100 + delay (1 - x)
+ *                        (injection advanced with speed; a cooler, leaner cylinder ignites
+ *                        later at part load);
+ *   premixed fraction    beta = beta_ref + 0.15 (1 - x) (a longer delay premixes more);
+ *   diffusion duration   dur2 = dur2_ref (1 - burn + burn x) (less fuel burns in less time);
+ *   trapping pressure    p_trap - p_atm = (p_trap,ref - p_atm) ((1 - boost) rpm / ref_rpm
+ *                        + boost x), the same for the exhaust (a gear-driven blower that
+ *                        follows speed, a turbocharger that follows load). */
+typedef struct cm_cyl_point {
+    double ref_rpm, ref_load; /* [rpm], [N m] */
+    double advance;           /* [deg per 100 rpm] */
+    double delay;             /* [deg at zero load] */
+    double burn;              /* share of the diffusion duration that scales with load */
+    double boost;             /* share of the boost that follows load */
+} cm_cyl_point;
+
+/* Defaults for the 6V-92TA: reference 1200 rpm, 990 N m; 0.5 deg / 100 rpm, 2 deg, 0.5, 0.6. */
+void cm_cyl_point_defaults(cm_cyl_point *pt);
+/* Move the reference parameters c to the operating point (rpm, load). */
+void cm_cyl_at_point(const cm_cyl_point *pt, double rpm, double load, cm_cyl_params *c);
+/* Crank angle after TDC [deg] at which half the heat of a cycle with start soc_deg is
+ * released (CA50). */
+double cm_cyl_ca50(const cm_cyl_params *c, double soc_deg);
+
 /* Defaults for an engine (calibrated for the 6V-92TA at 1200 rpm, 990 N m: see data/README). */
 void cm_cyl_defaults(const cm_engine *e, cm_cyl_params *c);
 
