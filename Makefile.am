@@ -19,6 +19,7 @@ src_libcmmath_a_SOURCES = \
 	src/lib/ident.c src/lib/ident.h \
 	src/lib/recon.c src/lib/recon.h \
 	src/lib/calib.c src/lib/calib.h \
+	src/lib/combust.c src/lib/combust.h \
 	src/lib/fdi.c src/lib/fdi.h \
 	src/lib/wheel.c src/lib/wheel.h
 LIBMATH = src/libcmmath.a $(GSL_LIBS) -lm

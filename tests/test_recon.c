@@ -16,7 +16,7 @@ static void make(const cm_engine *e, const cm_deriv *d, const double *scale, con
                  const double *pk, double *p, double *omega)
 {
     int np = cm_engine_cycle_points(e), nt = cm_engine_cycle_teeth(e);
-    cm_tpl t = {0, e->tpl.pmax, e->tpl.p0, 0, 0, 0};
+    cm_tpl t = {0, e->tpl.pmax, e->tpl.p0, 0, 0, 0, CM_MODEL_THESIS};
     for (int i = 0; i < e->ncyl; i++) {
         t.w = w[i];
         for (int j = 0; j < np; j++)
@@ -54,7 +54,7 @@ int main(void)
     for (int i = 0; i < 6; i++)
         w[i] = 5.5, pk[i] = 9.0 * deg;
     make(&e, d, sc, w, pk, p, omega);
-    cm_tpl t = {5.5, e.tpl.pmax, e.tpl.p0, 6.5 * deg, 1, 0};
+    cm_tpl t = {5.5, e.tpl.pmax, e.tpl.p0, 6.5 * deg, 1, 0, CM_MODEL_THESIS};
     CHECK(cm_recon_window(rc, d, &t, omega, NAN, NULL, p, &res) == 0, "reconstruction");
     CHECK_NEAR(res.peak / deg, 9.0, 0.1, "peak angle found [deg]");
     for (int i = 0; i < 6; i++) {

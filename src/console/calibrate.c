@@ -29,12 +29,13 @@ static int learn_window(void *ctx, int which, const cm_result *r, const cm_cycle
 int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
 {
     const cm_engine *e = &s->engine;
-    cm_calib_learn L, A;
+    cm_calib_learn L, A, B;
     int okL = cm_calib_learn_init(&L, e) == 0, okA = cm_calib_learn_init(&A, e) == 0;
+    int okB = cm_calib_learn_init(&B, e) == 0;
     cm_analysis *an = cm_analysis_alloc(e);
     int status = -1;
     cm_rec_counts k;
-    if (!okL || !okA || !an) {
+    if (!okL || !okA || !okB || !an) {
         cm_diag(where, line, "calibrate: out of memory");
         goto out;
     }
@@ -65,14 +66,42 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
         cm_diag(where, line, "calibrate: the template does not fit the measured pressures");
         goto out;
     }
+    /* the combustion model, from the same pressures: too few cycles carry too much of
+     * their own cycle-to-cycle variation to stand for the engine */
+    if (L.ncyc < CM_COMB_MIN_CYCLES) {
+        cm_diag(where, line,
+                "calibrate: %ld cycles with pressures: the combustion model needs %d at least",
+                L.ncyc, CM_COMB_MIN_CYCLES);
+        goto out;
+    }
+    cal.comb.rpm = cal.rpm;
+    cal.comb.tq_sd = 1.0; /* measured below */
+    if (cm_comb_learn(e, L.psum, &cal.comb, &why)) {
+        cm_diag(where, line, "calibrate: combustion model: %s", why);
+        goto out;
+    }
     /* what it changes, on the same recording */
     cm_session after = base;
     after.settings = ns;
     after.calib = cal;
+    after.settings.tpl.model = CM_MODEL_THESIS; /* the template's IMEP gain */
     struct learn wa = {e, an, &A};
     if (cm_session_prepare(&after, an) || cm_session_run(&after, &an, 1, learn_window, &wa, &k))
         A.nw = 0;
     cal.imep_gain = cm_calib_imep_gain(&A);
+    /* the combustion model from speed on the same run: how far its torque stays from the
+     * speed's, the noise its priors are weighed against */
+    cm_session comb = after;
+    comb.settings = ns;
+    comb.settings.tpl.model = CM_MODEL_COMBUSTION;
+    comb.calib.comb.tq_sd = 1e-3; /* all but no prior while measuring */
+    struct learn wb = {e, an, &B};
+    if (cm_session_prepare(&comb, an) || cm_session_run(&comb, &an, 1, learn_window, &wb, &k) ||
+        B.nw == 0 || !(B.rows > 0)) {
+        cm_diag(where, line, "calibrate: combustion model: no estimate from speed on this run");
+        goto out;
+    }
+    cal.comb.tq_sd = B.rows / B.nw;
     if (cm_calib_save(path, s->engine_name, &cal, &ns.tpl))
         goto out;
     s->calib = cal;
@@ -101,11 +130,20 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
         cm_say(s, "  IMEP: measured %.3f MPa, template %.3f MPa: IMEP gain %.3f",
                A.imep_meas / 1e6 / A.nw / e->ncyl, A.imep_tpl / 1e6 / A.nw / e->ncyl,
                cal.imep_gain);
+    cm_say(s,
+           "  combustion: n %.3f, closing %.1f deg, opening %.1f deg, manifold %.3f MPa, "
+           "premixed %.0f %% over %.1f deg, diffusion over %.1f deg (fit RSR %.1f %%)",
+           cal.comb.n, cal.comb.ivc * 180 / M_PI, cal.comb.evo * 180 / M_PI,
+           cal.comb.pman / 1e6, 100 * cal.comb.beta, cal.comb.d1 * 180 / M_PI,
+           cal.comb.d2 * 180 / M_PI, cal.comb.fit_rsr);
+    cm_say(s, "  combustion from speed on this run: IMEP off by %.1f %% (mean), torque noise %.2f N m",
+           100 * B.imep_err / B.nw, cal.comb.tq_sd);
     status = 0;
 out:
     cm_analysis_free(an);
     cm_calib_learn_free(&L);
     cm_calib_learn_free(&A);
+    cm_calib_learn_free(&B);
     return status;
 }
 

@@ -163,6 +163,14 @@ static int c_form(struct ctx *c, int argc, char **argv)
     return apply(c, "form", &ns);
 }
 
+static double mean_deg(const double *v, int n)
+{
+    double m = 0;
+    for (int i = 0; i < n; i++)
+        m += v[i] / n;
+    return m * 180 / M_PI;
+}
+
 static void show_params(cm_session *s)
 {
     const cm_settings *st = &s->settings;
@@ -181,6 +189,17 @@ static void show_params(cm_session *s)
            st->tpl.pmax / 1e6, st->tpl.p0 / 1e6, st->tpl.estimate_peak ? "estimated from " : "",
            st->tpl.peak * 180 / M_PI);
     cm_say(s, "refine     %s (w and peak per cylinder)", st->tpl.refine ? "on" : "off");
+    if (st->tpl.model == CM_MODEL_THESIS)
+        cm_say(s, "model      thesis (the symmetric template)");
+    else if (s->calib.comb.ok)
+        cm_say(s,
+               "model      combustion, commissioned at %.0f rpm: n %.3f, manifold %.3f MPa, "
+               "start %.1f deg (mean), prior %.1f deg",
+               s->calib.comb.rpm, s->calib.comb.n, s->calib.comb.pman / 1e6,
+               mean_deg(s->calib.comb.soc, s->engine.ncyl), s->calib.comb.soc_sd * 180 / M_PI);
+    else
+        cm_say(s, "model      combustion, not commissioned (calibrate save): the thesis "
+                  "template serves");
     cm_say(s, "threshold  %g", st->k);
     cm_say(s, "calibration %s", s->calib.m ? "loaded" : "none");
     if (s->wheel)
@@ -412,6 +431,20 @@ static int c_template(struct ctx *c, int argc, char **argv)
     return apply(c, "template", &ns);
 }
 
+static int c_model(struct ctx *c, int argc, char **argv)
+{
+    cm_settings ns = c->s->settings;
+    if (want(c, argc, 1, 1, "model thesis|combustion"))
+        return -1;
+    if (strcmp(argv[1], "thesis") == 0)
+        ns.tpl.model = CM_MODEL_THESIS;
+    else if (strcmp(argv[1], "combustion") == 0)
+        ns.tpl.model = CM_MODEL_COMBUSTION;
+    else
+        return fail(c, "model: '%s' is not thesis or combustion", argv[1]);
+    return apply(c, "model", &ns);
+}
+
 static int c_export(struct ctx *c, int argc, char **argv)
 {
     const char *usage = "export results|pressure FILE";
@@ -507,6 +540,7 @@ static const char *const wheel_args[] = {"learn", "load", "off", NULL};
 static const char *const template_args[] = {"w", "pmax", "p0", "peak", "refine", NULL};
 static const char *const export_args[] = {"results", "pressure", NULL};
 static const char *const store_args[] = {"off", "sqlite:", "postgresql://", NULL};
+static const char *const model_args[] = {"thesis", "combustion", NULL};
 
 static const struct cmd cmds[] = {
     {"estimator", "estimator sls | ge [normalised|plain] | lsef [discrete|bounded]",
@@ -519,6 +553,9 @@ static const struct cmd cmds[] = {
     {"form", "form speed|energy|torque", "regression of the identification", c_form, form_args},
     {"template", "template w X | pmax MPA | p0 MPA | peak DEG|auto | refine on|off",
      "the pressure template; peak auto estimates its angle", c_template, template_args},
+    {"model", "model thesis|combustion",
+     "the pressure model: the thesis's template, or motored + heat release (default)", c_model,
+     model_args},
     {"baseline", "baseline learn N | set MU SIGMA | floor X | save FILE | load FILE",
      "the healthy baseline of the fault decision", c_baseline, baseline_args},
     {"calibrate", "calibrate save FILE | load FILE",

@@ -69,6 +69,7 @@ int cm_report(cm_session *s, const char *where, long line)
     for (int i = 0; i < 3; i++) {
         cm_session one = *s; /* the session's calibration and baseline, another estimator */
         one.settings.ident.estimator = i; /* CM_EST_SLS, CM_EST_GE, CM_EST_LSEF */
+        one.settings.tpl.model = CM_MODEL_THESIS; /* Table 5.1 is the thesis's template */
         one.learn_pending = 0;
         an[i] = cm_analysis_alloc(&s->engine);
         if (!an[i] || cm_session_prepare(&one, an[i])) {

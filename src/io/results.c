@@ -10,7 +10,7 @@
 #include "inputs.h"
 #include "results.h"
 
-enum { T_DBL, T_LONG, T_EST, T_FLAG, T_CYL, T_LABEL };
+enum { T_DBL, T_LONG, T_EST, T_FLAG, T_CYL, T_LABEL, T_MODEL };
 
 struct col {
     const char *name; /* for T_CYL: the part before the cylinder number */
@@ -47,6 +47,10 @@ static const struct col cols[] = {
     {"pmax", C(pmax), T_CYL, 3, 1e-6, "_MPa"},
     {"thpk", C(thpk), T_CYL, 2, DEGREES, "_deg"},
     {"imep", C(imep), T_CYL, 4, 1e-6, "_MPa"},
+    {"ca50", C(ca50), T_CYL, 2, DEGREES, "_deg"},
+    {"model", C(model), T_MODEL, 0, 1, ""},
+    {"timing_flag", C(timing_flag), T_FLAG, 0, 1, ""},
+    {"pman_MPa", C(pman), T_DBL, 4, 1e-6, ""},
     {"fault", C(fault), T_FLAG, 0, 1, ""},
     {"fault_label", C(fault), T_LABEL, 0, 1, ""},
 };
@@ -149,6 +153,15 @@ int cm_out_row(cm_out *o, const cm_result *r)
             rc = fprintf(o->fp, "%s", sep);
         if (rc < 0)
             break;
+        if (c->type == T_MODEL) {
+            int v = *(const int *)p;
+            if (v >= 0)
+                rc = fprintf(o->fp, "%s%s%s", json ? "\"" : "",
+                             v == CM_MODEL_COMBUSTION ? "combustion" : "thesis", json ? "\"" : "");
+            else if (json)
+                rc = fputs("null", o->fp);
+            continue;
+        }
         if (c->type == T_LABEL) {
             int f = *(const int *)p;
             if (f > 0 && f <= o->e->ncyl)

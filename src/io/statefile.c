@@ -2,6 +2,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -132,11 +133,13 @@ int cm_baseline_save(const char *path, const cm_engine *e, const char *engine_na
     cm_atomic a;
     if (cm_atomic_open(&a, path))
         return -1;
-    fprintf(a.fp, "# crankmon healthy baseline: dP of each cylinder over the median of its\n"
-                  "# window (mu), and its spread over the windows learned from (sd)\n");
+    fprintf(a.fp, "# crankmon healthy baseline: each cylinder's statistic (its IMEP under the\n"
+                  "# combustion model, its template dP under the thesis's) over the median of\n"
+                  "# its window (mu), and its spread over the windows learned from (sd)\n");
     fprintf(a.fp, "[baseline]\nengine = %s\ncylinders = %d\nwindows = %ld\naverage = %d\n",
             engine_name, e->ncyl, b->windows, average);
-    fprintf(a.fp, "rpm = %.2f\nfloor = %.6f\n", b->rpm, b->floor);
+    fprintf(a.fp, "rpm = %.2f\nfloor = %.6f\nstatistic = %s\n", b->rpm, b->floor,
+            b->stat == CM_STAT_IMEP ? "imep" : "dP");
     put_list(a.fp, "mu", b->mu, e->ncyl);
     put_list(a.fp, "sd", b->sd, e->ncyl);
     return cm_atomic_commit(&a);
@@ -162,6 +165,7 @@ struct rd {
     cm_calib *c;
     cm_tpl *t;
     int have_tpl[4];
+    unsigned ncomb; /* [combustion] keys given, a bit each */
     const cm_engine *e;
     const char *engine_name;
     long engine_line;
@@ -260,6 +264,73 @@ static int list(struct rd *r, const char *key, const char *v, double *out, int m
     return n;
 }
 
+/* The combustion model's keys: [name] = value x scale, within [lo, hi] (file units). */
+static const struct comb_key {
+    const char *name;
+    size_t off;
+    double scale, lo, hi;
+} comb_keys[] = {
+    {"n", offsetof(cm_comb, n), 1, 1.05, 1.6},
+    {"ivc_deg", offsetof(cm_comb, ivc), M_PI / 180, -360, -30},
+    {"evo_deg", offsetof(cm_comb, evo), M_PI / 180, 30, 360},
+    {"blowdown_deg", offsetof(cm_comb, bd), M_PI / 180, 1, 90},
+    {"premixed", offsetof(cm_comb, beta), 1, 0, 1},
+    {"premixed_m", offsetof(cm_comb, m1), 1, 0.05, 6},
+    {"premixed_deg", offsetof(cm_comb, d1), M_PI / 180, 1, 60},
+    {"diffusion_m", offsetof(cm_comb, m2), 1, 0.05, 6},
+    {"diffusion_deg", offsetof(cm_comb, d2), M_PI / 180, 4, 160},
+    {"manifold_MPa", offsetof(cm_comb, pman), 1e6, -0.1, 10},
+    {"soc_prior_deg", offsetof(cm_comb, soc_sd), M_PI / 180, 0.1, 30},
+    {"manifold_prior_MPa", offsetof(cm_comb, pman_sd), 1e6, 0.001, 10},
+    {"torque_noise_Nm", offsetof(cm_comb, tq_sd), 1, 1e-6, 1e6},
+    {"fit_rsr", offsetof(cm_comb, fit_rsr), 1, 0, 100},
+    {"rpm", offsetof(cm_comb, rpm), 1, 0, 1e5},
+};
+#define NCOMB (sizeof comb_keys / sizeof comb_keys[0])
+
+static int comb_key(struct rd *r, const char *name, const char *value)
+{
+    double v;
+    cm_comb *c = &r->c->comb;
+    for (size_t k = 0; k < NCOMB; k++) {
+        const struct comb_key *ck = &comb_keys[k];
+        if (strcmp(name, ck->name) != 0)
+            continue;
+        if (num(r, name, value, &v) == 0) {
+            if (v < ck->lo || v > ck->hi) {
+                char m[96];
+                snprintf(m, sizeof m, "out of range (%g to %g)", ck->lo, ck->hi);
+                rd_err(r, name, m);
+            }
+            *(double *)((char *)c + ck->off) = v * ck->scale;
+            r->ncomb |= 1u << k;
+        }
+        return 1;
+    }
+    int is_soc = strcmp(name, "soc_deg") == 0;
+    if (is_soc || strcmp(name, "heat_J") == 0) {
+        double tmp[CM_MAX_CYL];
+        int n = list(r, name, value, tmp, CM_MAX_CYL);
+        if (n < 0)
+            return 1;
+        if (n != r->e->ncyl) {
+            rd_err(r, name, "needs one value a cylinder");
+            return 1;
+        }
+        for (int i = 0; i < n; i++) {
+            if (is_soc ? fabs(tmp[i]) > 90 : !(tmp[i] > 0 && tmp[i] < 1e7)) {
+                rd_err(r, name, is_soc ? "out of range (-90 to 90)" : "out of range (0 to 1e7)");
+                return 1;
+            }
+            (is_soc ? c->soc : c->q)[i] = is_soc ? tmp[i] * M_PI / 180 : tmp[i];
+        }
+        r->ncomb |= 1u << (is_soc ? NCOMB : NCOMB + 1);
+        return 1;
+    }
+    rd_err(r, name, "not a key of [combustion]");
+    return 1;
+}
+
 static int rd_handler(void *user, const char *section, const char *name, const char *value)
 {
     struct rd *r = user;
@@ -291,7 +362,14 @@ static int rd_handler(void *user, const char *section, const char *name, const c
             count(r, name, value, &r->b->windows);
         else if (strcmp(name, "rpm") == 0 && num(r, name, value, &v) == 0)
             r->b->rpm = v;
-        else if (strcmp(name, "floor") == 0 && num(r, name, value, &v) == 0) {
+        else if (strcmp(name, "statistic") == 0) {
+            if (strcmp(value, "imep") == 0)
+                r->b->stat = CM_STAT_IMEP;
+            else if (strcmp(value, "dP") == 0)
+                r->b->stat = CM_STAT_DP;
+            else
+                rd_err(r, name, "not imep or dP");
+        } else if (strcmp(name, "floor") == 0 && num(r, name, value, &v) == 0) {
             if (v < 0 || v > 1)
                 rd_err(r, name, "out of range (0 to 1)");
             r->b->floor = v;
@@ -314,6 +392,8 @@ static int rd_handler(void *user, const char *section, const char *name, const c
             }
         return 1;
     }
+    if (r->c && strcmp(section, "combustion") == 0)
+        return comb_key(r, name, value);
     if (r->c && strcmp(section, "calibration") == 0) {
         if (strcmp(name, "rpm") == 0 && num(r, name, value, &v) == 0)
             r->c->rpm = v;
@@ -466,6 +546,19 @@ int cm_calib_save(const char *path, const char *engine_name, const cm_calib *c, 
     fprintf(a.fp, "[gain]\n");
     for (int h = 1; h <= c->m; h++)
         fprintf(a.fp, "h%d = %.6f, %.6f\n", h, c->re[h], c->im[h]);
+    if (c->comb.ok) {
+        const cm_comb *m = &c->comb;
+        fprintf(a.fp, "# the combustion model (crankmon-model(7)) fitted to the run's pressures\n"
+                      "[combustion]\n");
+        for (size_t k = 0; k < NCOMB; k++)
+            fprintf(a.fp, "%s = %.6g\n", comb_keys[k].name,
+                    *(const double *)((const char *)m + comb_keys[k].off) / comb_keys[k].scale);
+        double deg[CM_MAX_CYL];
+        for (int i = 0; i < c->comb.ncyl; i++)
+            deg[i] = m->soc[i] * 180 / M_PI;
+        put_list(a.fp, "soc_deg", deg, c->comb.ncyl);
+        put_list(a.fp, "heat_J", m->q, c->comb.ncyl);
+    }
     return cm_atomic_commit(&a);
 }
 
@@ -492,6 +585,17 @@ int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name,
         cm_diag(path, r.line, "[gain]: no harmonic");
         return -1;
     }
+    if (r.ncomb && r.ncomb != (1u << (NCOMB + 2)) - 1) {
+        for (size_t k = 0; k < NCOMB + 2; k++)
+            if (!(r.ncomb & (1u << k))) {
+                cm_diag(path, r.line, "[combustion] %s: missing",
+                        k < NCOMB ? comb_keys[k].name : k == NCOMB ? "soc_deg" : "heat_J");
+                break;
+            }
+        return -1;
+    }
+    nc.comb.ok = r.ncomb != 0;
+    nc.comb.ncyl = e->ncyl;
     if (!(nt.w > 0 && nt.w <= 100 && nt.pmax > 0 && nt.p0 >= 0 && nt.p0 < nt.pmax &&
           fabs(nt.peak) <= M_PI / 2)) {
         cm_diag(path, r.line, "[template]: out of range");

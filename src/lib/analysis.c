@@ -54,6 +54,7 @@ void cm_settings_defaults(const cm_engine *e, cm_settings *s)
     s->tpl.peak = e->tpl.peak;
     s->tpl.estimate_peak = 1;
     s->tpl.refine = 0;
+    s->tpl.model = CM_MODEL_COMBUSTION;
     s->k = e->base.k;
 }
 
@@ -316,8 +317,12 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     res->fault = -1;
     res->baseline_done = 0;
     res->tp_rms = res->tp_rsr = res->p_rms = res->p_rsr = res->peak = NAN;
+    res->model = -1;
+    res->model_note = NULL;
+    res->timing_flag = -1;
+    res->pman = NAN;
     for (int i = 0; i < n; i++)
-        res->dp[i] = res->pmax[i] = res->thpk[i] = res->imep[i] = res->z[i] = NAN;
+        res->dp[i] = res->pmax[i] = res->thpk[i] = res->imep[i] = res->z[i] = res->ca50[i] = NAN;
     if (flat(a->wavg, a->nteeth)) {
         res->recon_ok = 0;
         res->recon_why = "no torque fluctuation in the speed";
@@ -326,6 +331,9 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     res->recon_ok = cm_recon_window(a->rc, a->deriv, &a->s.tpl, a->wavg, NAN,
                                     a->cal.m ? &a->cal : NULL, p, &rr) == 0;
     res->recon_why = rr.why;
+    res->model = rr.model;
+    res->model_note = rr.note;
+    res->timing_flag = rr.timing_flag;
     if (!res->recon_ok)
         return;
     res->tp_rms = rr.tp_rms;
@@ -333,14 +341,20 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     res->p_rms = rr.p_rms;
     res->p_rsr = rr.p_rsr;
     res->peak = rr.peak;
+    res->pman = rr.pman;
     for (int i = 0; i < n; i++) {
         res->dp[i] = rr.dp[i];
         res->pmax[i] = rr.pmax[i];
         res->thpk[i] = rr.thpk[i];
         res->imep[i] = rr.imep[i];
+        res->ca50[i] = rr.ca50[i];
     }
-    res->baseline_done = cm_baseline_feed(&a->base, rr.dp, res->rpm);
-    res->fault = a->base.learn_left > 0 ? -1 : cm_fdi_decide(&a->base, a->s.k, rr.dp, res->z);
+    /* the decision's statistic: the work each cylinder does under the combustion model,
+     * the template's amplitude under the thesis's */
+    int stat = rr.model == CM_MODEL_COMBUSTION ? CM_STAT_IMEP : CM_STAT_DP;
+    const double *v = stat == CM_STAT_IMEP ? rr.imep : rr.dp;
+    res->baseline_done = cm_baseline_feed(&a->base, v, res->rpm, stat);
+    res->fault = a->base.learn_left > 0 ? -1 : cm_fdi_decide(&a->base, a->s.k, v, stat, res->z);
 }
 
 cm_baseline *cm_analysis_baseline(cm_analysis *a)

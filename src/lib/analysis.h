@@ -47,6 +47,12 @@ typedef struct cm_result {
     double p_rms, p_rsr;   /* pressure, mean over cylinders [Pa, %] */
     double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL]; /* Pa, rad */
     double peak;          /* theta_pk [rad] */
+    double ca50[CM_MAX_CYL]; /* combustion model: 50 % of the heat released [rad after TDC] */
+    double pman;             /* combustion model: manifold pressure, gauge [Pa] */
+    int model;               /* CM_MODEL_* of the reconstruction, -1 none */
+    const char *model_note;  /* why the combustion model did not serve, or NULL */
+    int timing_flag;         /* 1: the timing fit failed, the last good estimate held; 0 ok;
+                              * -1 not the combustion model */
     int fault;            /* 0 healthy, else firing index; -1 no decision */
     double z[CM_MAX_CYL]; /* decision statistic per cylinder */
     int baseline_done;    /* the baseline learning ended with this window */

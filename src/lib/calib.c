@@ -59,6 +59,14 @@ int cm_calib_learn_window(cm_calib_learn *L, const cm_engine *e, cm_analysis *a,
     }
     L->tp += r->tp_rsr;
     L->pr += r->p_rsr;
+    L->ncyc += cm_analysis_settings(a)->average;
+    if (r->model == CM_MODEL_COMBUSTION) {
+        L->rows += cm_recon_rows_rms(cm_analysis_recon(a));
+        for (int i = 0; i < L->ncyl; i++) {
+            double meas = cm_cylinder_work(e, i, p + (size_t)i * L->np, L->np) / vd;
+            L->imep_err += fabs(r->imep[i] / meas - 1) / L->ncyl;
+        }
+    }
     return 1;
 }
 

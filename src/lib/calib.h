@@ -31,6 +31,10 @@ typedef struct cm_calib_learn {
     long nw, nrec;              /* windows; of them with a load recorded */
     double rpm, load, tp, pr;   /* sums of speed [rpm], load [N m], torque and pressure RSR [%] */
     double imep_meas, imep_tpl; /* sums over windows and cylinders [Pa] */
+    long ncyc;                  /* cycles with pressures */
+    double rows, imep_err;      /* combustion model from speed: sums over the windows of the
+                                 * torque residual per row [N m] and of the cylinders' mean
+                                 * relative IMEP error against the measured pressures' */
 } cm_calib_learn;
 
 /* Empty sums for engine e (the pressure sum allocated): 0, or -1 out of memory. */

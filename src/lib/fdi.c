@@ -52,9 +52,13 @@ void cm_fdi_relative(const double *dp, int n, double *q)
         q[i] = dp[i] / med;
 }
 
-int cm_baseline_feed(cm_baseline *b, const double *dp, double rpm)
+int cm_baseline_feed(cm_baseline *b, const double *dp, double rpm, int stat)
 {
     if (b->learn_left <= 0)
+        return 0;
+    if (b->nl == 0)
+        b->learn_stat = stat;
+    else if (stat != b->learn_stat)
         return 0;
     double q[CM_MAX_CYL];
     cm_fdi_relative(dp, b->n, q);
@@ -74,11 +78,18 @@ int cm_baseline_feed(cm_baseline *b, const double *dp, double rpm)
     }
     b->windows = n;
     b->rpm = b->srpm / n;
+    b->stat = b->learn_stat;
     return 1;
 }
 
-int cm_fdi_decide(const cm_baseline *b, double k, const double *dp, double *z)
+int cm_fdi_decide(const cm_baseline *b, double k, const double *dp, int stat, double *z)
 {
+    if (b->windows > 0 && b->stat != stat) {
+        if (z)
+            for (int i = 0; i < b->n; i++)
+                z[i] = NAN;
+        return -1;
+    }
     double q[CM_MAX_CYL], zz[CM_MAX_CYL];
     cm_fdi_relative(dp, b->n, q);
     int fault = 0;

@@ -16,14 +16,20 @@
 
 #include "engine.h"
 
+/* The decision's statistic: each cylinder's IMEP (combustion model) or its template
+ * amplitude dP (thesis model), relative to the window's median. */
+enum { CM_STAT_DP, CM_STAT_IMEP };
+
 typedef struct cm_baseline {
     int n;
+    int stat;     /* CM_STAT_* it was learned on (the defaults serve either) */
     long windows; /* learned from this many windows; 0: engine-file defaults */
     double mu[CM_MAX_CYL], sd[CM_MAX_CYL];
     double rpm;   /* mean speed where it was learned */
     double floor; /* added to the spread (relative) */
     /* learning in progress */
     long learn_left, nl;
+    int learn_stat;
     double s1[CM_MAX_CYL], s2[CM_MAX_CYL], srpm;
 } cm_baseline;
 
@@ -31,8 +37,9 @@ typedef struct cm_baseline {
 void cm_baseline_defaults(const cm_engine *e, cm_baseline *b);
 /* Learn from the next n windows (replacing the baseline when done). */
 void cm_baseline_learn(cm_baseline *b, long n);
-/* Feed one window's dP (during learning); returns 1 when learning just finished. */
-int cm_baseline_feed(cm_baseline *b, const double *dp, double rpm);
+/* Feed one window's statistic v (CM_STAT_*) during learning; returns 1 when learning
+ * just finished. A window of another statistic than the first one's is not learned from. */
+int cm_baseline_feed(cm_baseline *b, const double *v, double rpm, int stat);
 
 /* The spread cylinder i is judged by, s_i = sqrt(sd_i^2 + floor^2), and its fault limit
  * in relative pressure, mu_i - k s_i: a cylinder is faulty when q_i is below it. */
@@ -41,8 +48,9 @@ double cm_fdi_limit(const cm_baseline *b, double k, int i);
 
 /* Relative pressures q[n] of one window. */
 void cm_fdi_relative(const double *dp, int n, double *q);
-/* The decision: 0 healthy, else the firing index (1-based) of the faulty cylinder; z[i]
- * (may be NULL) gets (q_i - mu_i) / sd_i. */
-int cm_fdi_decide(const cm_baseline *b, double k, const double *dp, double *z);
+/* The decision on statistic v (CM_STAT_*): 0 healthy, else the firing index (1-based) of
+ * the faulty cylinder, -1 when the baseline was learned on another statistic (no
+ * decision); z[i] (may be NULL) gets (q_i - mu_i) / sd_i. */
+int cm_fdi_decide(const cm_baseline *b, double k, const double *v, int stat, double *z);
 
 #endif

@@ -48,6 +48,10 @@ struct cm_recon {
     int have_h;
     double s_re[CM_CAL_MAXH + 1], s_im[CM_CAL_MAXH + 1];
     double p_re[CM_CAL_MAXH + 1], p_im[CM_CAL_MAXH + 1];
+    /* the combustion model's estimator, and whether the last fit was its */
+    cm_comb_fit *cf;
+    int last_comb;
+    double rows_rms;
 };
 
 static int rows_of(int m)
@@ -76,7 +80,8 @@ cm_recon *cm_recon_alloc(const cm_engine *e)
     r->wv = malloc(nt * sizeof(double));
     r->wd = malloc(nt * sizeof(double));
     r->last_best = -1;
-    if (!r->tmid || !r->gJ || !r->gK || !r->grid || !r->prec || !r->tq || !r->tqm || !r->wv ||
+    r->cf = cm_comb_fit_alloc(e);
+    if (!r->cf || !r->tmid || !r->gJ || !r->gK || !r->grid || !r->prec || !r->tq || !r->tqm || !r->wv ||
         !r->wd) {
         cm_recon_free(r);
         return NULL;
@@ -124,6 +129,7 @@ void cm_recon_free(cm_recon *r)
     if (!r)
         return;
     free_cache(r);
+    cm_comb_fit_free(r->cf);
     free(r->tmid);
     free(r->gJ);
     free(r->gK);
@@ -336,12 +342,86 @@ out:
         gsl_vector_free(x);
 }
 
+/* Errors against the measured pressures p (or nothing without them): the torque (5.8)
+ * and each pressure, and the harmonics of the pressures' torque for learning a calibration. */
+static void measured_errors(cm_recon *r, const cm_deriv *d, const double *p, cm_recon_result *res)
+{
+    const cm_engine *e = r->e;
+    int n = r->n, m = r->m;
+    r->have_h = 0;
+    if (p) {
+        cm_recon_pressure(r);
+        cm_gas_torque_table(e, p, (size_t)r->np, r->tq);
+        cm_gas_torque_table(e, r->prec, (size_t)r->np, r->tqm);
+        res->tp_rms = cm_rms_residual(r->tq, r->tqm, (size_t)r->np);
+        res->tp_rsr = cm_rsr(r->tq, r->tqm, (size_t)r->np);
+        double sr = 0, ss = 0, smax = 0;
+        for (int i = 0; i < n; i++) {
+            const double *pm = p + (size_t)i * r->np, *pr = r->prec + (size_t)i * r->np;
+            double rms = cm_rms_residual(pm, pr, (size_t)r->np);
+            double rsr = cm_rsr(pm, pr, (size_t)r->np);
+            sr += rms;
+            ss += rsr;
+            smax = fmax(smax, rsr);
+        }
+        res->p_rms = sr / n;
+        res->p_rsr = ss / n;
+        res->p_rsr_max = smax;
+        cm_deriv_fit_grid(d, r->tq, r->np, 0.0, r->tmp);
+        for (int h = 1; h <= m && h <= CM_CAL_MAXH; h++)
+            to_c(r->tmp, h, &r->p_re[h], &r->p_im[h]);
+        r->have_h = 1;
+    }
+}
+
+/* The combustion model's estimate for the rows in r->y: 0 (res filled), or -1. */
+static int comb_window(cm_recon *r, const cm_deriv *d, const cm_calib *cal, const double *p,
+                       cm_recon_result *res)
+{
+    cm_comb_est est;
+    const char *why;
+    int rc = cm_comb_fit_window(r->cf, d, &cal->comb, r->y->data, r->m, &est, &why);
+    if (rc < 0) {
+        res->why = why;
+        return -1;
+    }
+    res->model = CM_MODEL_COMBUSTION;
+    res->timing_flag = rc ? 1 : 0;
+    if (rc)
+        res->why = why; /* held: the last good estimate */
+    res->pman = est.pman;
+    res->fit_rsr = est.fit_rsr;
+    r->rows_rms = est.rows_rms;
+    res->peak = NAN;
+    for (int i = 0; i < r->n; i++) {
+        res->dp[i] = cal->comb.q[i] > 0 ? est.q[i] / cal->comb.q[i] : NAN;
+        res->dp_se[i] = NAN;
+        res->pmax[i] = est.pmax[i];
+        res->thpk[i] = est.thpk[i];
+        res->imep[i] = est.imep[i];
+        res->ca50[i] = est.ca50[i];
+        res->w[i] = NAN;
+    }
+    r->have_fit = 1;
+    r->last_comb = 1;
+    r->refined = 0;
+    r->prec_valid = 0;
+    res->ok = 1;
+    measured_errors(r, d, p, res);
+    return 0;
+}
+
 int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const double *omega,
                     double load, const cm_calib *cal, const double *p, cm_recon_result *res)
 {
     const cm_engine *e = r->e;
     memset(res, 0, sizeof *res);
     res->tp_rms = res->tp_rsr = res->p_rms = res->p_rsr = res->p_rsr_max = NAN;
+    res->model = CM_MODEL_THESIS;
+    res->timing_flag = -1;
+    res->pman = NAN;
+    for (int i = 0; i < r->n; i++)
+        res->ca50[i] = NAN;
     (void)load;
     if (!cache_valid(r, d, t) && build_cache(r, d, t)) {
         res->why = "the template does not fit the analysis band (too few orders)";
@@ -395,6 +475,11 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     if (!(ynorm > 0) || !isfinite(ynorm)) {
         res->why = "no torque fluctuation in the speed";
         return -1;
+    }
+    if (t->model == CM_MODEL_COMBUSTION) {
+        if (cal && cal->comb.ok)
+            return comb_window(r, d, cal, p, res);
+        res->note = "the combustion model is not commissioned: the thesis template serves";
     }
 
     /* theta_pk: the candidate with the smallest residual, refined by a parabola */
@@ -477,6 +562,7 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     }
     double wt = (1 - f) * r->work_tpl[c0] + f * r->work_tpl[c1];
     r->have_fit = 1;
+    r->last_comb = 0;
     r->refined = 0;
     r->fit_c0 = c0;
     r->fit_c1 = c1;
@@ -504,32 +590,13 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
             res->imep[i] *= cal->imep_gain;
     res->ok = 1;
 
-    r->have_h = 0;
-    if (p) {
-        /* errors against the measured pressures: the torque (5.8) and each pressure */
-        cm_recon_pressure(r);
-        cm_gas_torque_table(e, p, (size_t)r->np, r->tq);
-        cm_gas_torque_table(e, r->prec, (size_t)r->np, r->tqm);
-        res->tp_rms = cm_rms_residual(r->tq, r->tqm, (size_t)r->np);
-        res->tp_rsr = cm_rsr(r->tq, r->tqm, (size_t)r->np);
-        double sr = 0, ss = 0, smax = 0;
-        for (int i = 0; i < n; i++) {
-            const double *pm = p + (size_t)i * r->np, *pr = r->prec + (size_t)i * r->np;
-            double rms = cm_rms_residual(pm, pr, (size_t)r->np);
-            double rsr = cm_rsr(pm, pr, (size_t)r->np);
-            sr += rms;
-            ss += rsr;
-            smax = fmax(smax, rsr);
-        }
-        res->p_rms = sr / n;
-        res->p_rsr = ss / n;
-        res->p_rsr_max = smax;
-        cm_deriv_fit_grid(d, r->tq, r->np, 0.0, r->tmp);
-        for (int h = 1; h <= m && h <= CM_CAL_MAXH; h++)
-            to_c(r->tmp, h, &r->p_re[h], &r->p_im[h]);
-        r->have_h = 1;
-    }
+    measured_errors(r, d, p, res);
     return 0;
+}
+
+double cm_recon_rows_rms(const cm_recon *r)
+{
+    return r->last_comb ? r->rows_rms : NAN;
 }
 
 int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_re, double *p_im)
@@ -549,6 +616,12 @@ int cm_recon_harmonics(const cm_recon *r, double *s_re, double *s_im, double *p_
 const double *cm_recon_pressure(cm_recon *r)
 {
     /* made on demand: a speed-only run that exports nothing never needs them */
+    if (r->have_fit && r->last_comb) {
+        if (!r->prec_valid)
+            memcpy(r->prec, cm_comb_fit_pressure(r->cf), (size_t)r->np * r->n * sizeof *r->prec);
+        r->prec_valid = 1;
+        return r->prec;
+    }
     if (r->have_fit && !r->prec_valid && r->refined) {
         for (int i = 0; i < r->n; i++) {
             cm_tpl u = *r->t;
@@ -586,7 +659,7 @@ double cm_tpl_fit(const cm_engine *e, const double *p, cm_tpl *t)
      * P = Pmax f - P0 */
     for (double w = 2.0; w <= 12.0 + 1e-9; w += 0.05)
         for (double pk = -5.0; pk <= 20.0 + 1e-9; pk += 0.25) {
-            cm_tpl u = {w, 1.0, 0.0, pk * M_PI / 180, 0, 0};
+            cm_tpl u = {w, 1.0, 0.0, pk * M_PI / 180, 0, 0, CM_MODEL_THESIS};
             double sf = 0, sff = 0, sfp = 0, sp = 0, spp = 0;
             long cnt = 0;
             for (int i = 0; i < n; i++)

@@ -18,6 +18,7 @@
 #ifndef CM_RECON_H
 #define CM_RECON_H
 
+#include "combust.h"
 #include "deriv.h"
 #include "engine.h"
 
@@ -26,7 +27,12 @@ typedef struct cm_tpl {
     double peak;        /* theta_pk [rad]: the starting value when estimated */
     int estimate_peak;  /* search theta_pk in the data */
     int refine;         /* refine w and theta_pk per cylinder by non-linear least squares */
+    int model;          /* CM_MODEL_*: the pressure model of the reconstruction */
 } cm_tpl;
+
+/* The pressure models: the thesis's symmetric template (5.5), or the physical model of
+ * combust.h (the default; it needs a commissioning: without one the template serves). */
+enum { CM_MODEL_THESIS, CM_MODEL_COMBUSTION };
 
 /* Complex gain per cycle harmonic of the drive line: torque from speed = G_h x torque
  * from pressures. m = 0: no calibration. */
@@ -37,6 +43,7 @@ typedef struct cm_calib {
     double rpm, load_Nm; /* where it was learned */
     long windows;
     double imep_gain; /* measured IMEP over the template's on that run (0: none) */
+    cm_comb comb;     /* the combustion model learned on that run (comb.ok = 0: none) */
 } cm_calib;
 
 typedef struct cm_recon_result {
@@ -53,6 +60,12 @@ typedef struct cm_recon_result {
     double p_rsr_max;        /* the worst cylinder [%] */
     int refined;             /* the per-cylinder refinement was kept */
     double w[CM_MAX_CYL];    /* the width each cylinder was fitted with */
+    int model;               /* CM_MODEL_* that made these figures */
+    double ca50[CM_MAX_CYL]; /* combustion model: 50 % of the heat released [rad after TDC] */
+    double pman;             /* combustion model: manifold pressure, gauge [Pa] */
+    int timing_flag;         /* combustion model: 1 when the timing fit did not converge and
+                              * the last good estimate is held; 0 when it did; -1 n/a */
+    const char *note;        /* why the combustion model was not used, or NULL */
 } cm_recon_result;
 
 typedef struct cm_recon cm_recon;
@@ -76,6 +89,9 @@ double cm_tpl_pressure(const cm_engine *e, const cm_tpl *t, int i, double peak, 
  * cycle or an average) by least squares over all cylinders: a grid over w and the peak
  * angle, Pmax and P0 linear at each point. Returns the RSR of the fit [%]. */
 double cm_tpl_fit(const cm_engine *e, const double *p, cm_tpl *t);
+
+/* The combustion model's torque residual per row of the last window [N m] (NAN: none). */
+double cm_recon_rows_rms(const cm_recon *r);
 
 /* Reconstructed pressures of the last window: ncyl * np gauge [Pa], as the recording's. */
 const double *cm_recon_pressure(cm_recon *r);
