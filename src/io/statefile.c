@@ -282,6 +282,7 @@ static const struct comb_key {
     {"manifold_MPa", offsetof(cm_comb, pman), 1e6, -0.1, 10},
     {"soc_prior_deg", offsetof(cm_comb, soc_sd), M_PI / 180, 0.1, 30},
     {"manifold_prior_MPa", offsetof(cm_comb, pman_sd), 1e6, 0.001, 10},
+    {"duration_prior", offsetof(cm_comb, dur_sd), 1, 0.01, 1},
     {"torque_noise_Nm", offsetof(cm_comb, tq_sd), 1, 1e-6, 1e6},
     {"fit_rsr", offsetof(cm_comb, fit_rsr), 1, 0, 100},
     {"rpm", offsetof(cm_comb, rpm), 1, 0, 1e5},

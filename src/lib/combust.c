@@ -93,8 +93,9 @@ double cm_comb_ca50(const cm_comb *c, double soc)
 }
 
 /* The three parts of the pressure on the psi grid: F (fixed), M (per Pa of p_man), C (per
- * J of heat, started at soc). Any of them may be NULL. */
-static void parts(const geom *g, const cm_comb *c, double soc, double *F, double *M, double *C)
+ * J of heat, started at soc, the heat release's durations times sc). Any may be NULL. */
+static void parts(const geom *g, const cm_comb *c, double soc, double sc, double *F, double *M,
+                  double *C)
 {
     int np = g->np;
     double half = g->cyc / 2, h = g->step;
@@ -104,7 +105,7 @@ static void parts(const geom *g, const cm_comb *c, double soc, double *F, double
     double mv = 0, fv = 0, cv = 0;
     for (int j = jc; j <= jo; j++) {
         double psi = -half + j * h, v = g->v[j];
-        double x = burnt(c, psi - soc);
+        double x = burnt(c, (psi - soc) / sc);
         double vm = volume(g->e, 0.5 * (psi + psiprev));
         integ += pow(vm, n - 1) * (x - xprev);
         xprev = x, psiprev = psi;
@@ -121,7 +122,7 @@ static void parts(const geom *g, const cm_comb *c, double soc, double *F, double
     }
     /* exactly at evo */
     {
-        double ve = volume(g->e, c->evo), x = burnt(c, c->evo - soc);
+        double ve = volume(g->e, c->evo), x = burnt(c, (c->evo - soc) / sc);
         double vm = volume(g->e, 0.5 * (c->evo + psiprev));
         integ += pow(vm, n - 1) * (x - xprev);
         double r = pow(vivc / ve, n);
@@ -174,7 +175,7 @@ void cm_comb_pressure(const cm_engine *e, const cm_comb *c, int i, double pman, 
         return;
     }
     double *M = F + np, *C = M + np, *t = C + np;
-    parts(&g, c, soc, F, M, C);
+    parts(&g, c, soc, 1.0, F, M, C);
     for (int j = 0; j < np; j++)
         t[j] = F[j] + pman * M[j] + q * C[j];
     to_theta(&g, t, e->phase[i], p);
@@ -231,9 +232,9 @@ static int learn_f(const gsl_vector *x, void *params, gsl_vector *f)
     cm_comb c;
     unpack(L, x, &c);
     int np = L->g.np;
-    parts(&L->g, &c, 0.0, L->F, L->M, NULL);
+    parts(&L->g, &c, 0.0, 1.0, L->F, L->M, NULL);
     for (int i = 0; i < L->n; i++) {
-        parts(&L->g, &c, c.soc[i], NULL, NULL, L->C);
+        parts(&L->g, &c, c.soc[i], 1.0, NULL, NULL, L->C);
         const double *pm = L->meas + (size_t)i * np;
         for (int j = 0; j < np; j++) {
             double p = L->F[j] + c.pman * L->M[j] + c.q[i] * L->C[j];
@@ -248,7 +249,7 @@ static int learn_f(const gsl_vector *x, void *params, gsl_vector *f)
 static double best_q(learn *L, const cm_comb *c, int i, double soc, double *q)
 {
     int np = L->g.np;
-    parts(&L->g, c, soc, NULL, NULL, L->C);
+    parts(&L->g, c, soc, 1.0, NULL, NULL, L->C);
     const double *pm = L->meas + (size_t)i * np;
     double scc = 0, scr = 0, srr = 0;
     for (int j = 0; j < np; j++) {
@@ -367,7 +368,7 @@ int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *out, const char 
     clamp_shape(&L.g, &c);
     L.base = c;
     /* each cylinder's start and heat: a search over the start, the heat linear */
-    parts(&L.g, &c, 0.0, L.F, L.M, NULL);
+    parts(&L.g, &c, 0.0, 1.0, L.F, L.M, NULL);
     for (int i = 0; i < n; i++) {
         double bss = INFINITY;
         for (double s = -40; s <= 20; s += 1) {
@@ -431,6 +432,7 @@ int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *out, const char 
             goto done;
         }
     fit.soc_sd = out->soc_sd > 0 ? out->soc_sd : 3 * DEG;
+    fit.dur_sd = out->dur_sd > 0 ? out->dur_sd : 0.3;
     fit.pman_sd = out->pman_sd > 0 ? out->pman_sd : 0.5 * fabs(fit.pman) + 20e3;
     fit.tq_sd = out->tq_sd;
     fit.rpm = out->rpm;
@@ -446,23 +448,31 @@ done:
 }
 
 /* ---------------------------------------------------------------------------------------
- * The estimate from speed */
+ * The estimate from speed: tables over the start of combustion and the duration scale of
+ * the heat release, made once per model and analysis band, interpolated bicubically. */
+
+#define SC_LO 0.5  /* duration scales tabled: SC_LO .. SC_LO + (nd - 1) SC_STEP */
+#define SC_STEP 0.05
+#define SC_N 23
+#define PK_LO (-30 * DEG) /* where the peak is looked for [rad after TDC] */
+#define PK_HI (60 * DEG)
 
 struct cm_comb_fit {
     const cm_engine *e;
     geom g;
-    int n, np, m, ns;
+    int n, np, m, ns, nd, npk, jpk;
     cm_comb key; /* the model the tables were made for */
     int have;
     double soc0;       /* the table's first start [rad] */
-    double *ctr;       /* ns * np: C on the psi grid, per start */
-    double *czr, *czi; /* ns * (m + 1): its torque harmonics (cylinder phase 0) */
-    double *cw;        /* ns: its work [J per J] */
+    double *czr, *czi; /* (ns nd) * (m + 1): C's torque harmonics (cylinder phase 0) */
+    double *cw;        /* ns nd: C's work [J per J] */
+    double *cpk;       /* (ns nd) * npk: C around the peak */
     double *ftr, *mtr; /* F, M on the psi grid */
     double fzr[MAXH], fzi[MAXH], mzr[MAXH], mzi[MAXH];
     double fw, mw;
     double *rr, *ri; /* n * (m + 1): each cylinder's rotation e^{-i h u_phi} */
-    double dca50;    /* CA50 - soc [rad] */
+    double dca50;    /* CA50 - soc at scale 1 [rad] */
+    double dur_sd;   /* the duration prior's spread in this solve */
     double *scratch; /* np */
     cm_series *tmp;
     gsl_multifit_nlinear_workspace *w;
@@ -486,6 +496,9 @@ cm_comb_fit *cm_comb_fit_alloc(const cm_engine *e)
         return NULL;
     }
     f->np = f->g.np;
+    double half = f->g.cyc / 2;
+    f->jpk = (int)ceil((half + PK_LO) / f->g.step);
+    f->npk = (int)floor((half + PK_HI) / f->g.step) - f->jpk + 1;
     f->scratch = malloc((size_t)f->np * sizeof *f->scratch);
     f->prec = malloc((size_t)f->np * f->n * sizeof *f->prec);
     f->ftr = malloc((size_t)f->np * 2 * sizeof *f->ftr);
@@ -499,13 +512,13 @@ cm_comb_fit *cm_comb_fit_alloc(const cm_engine *e)
 
 static void drop_tables(cm_comb_fit *f)
 {
-    free(f->ctr);
     free(f->czr);
     free(f->czi);
     free(f->cw);
+    free(f->cpk);
     free(f->rr);
     free(f->ri);
-    f->ctr = f->czr = f->czi = f->cw = f->rr = f->ri = NULL;
+    f->czr = f->czi = f->cw = f->cpk = f->rr = f->ri = NULL;
     cm_series_free(f->tmp);
     f->tmp = NULL;
     if (f->w)
@@ -559,9 +572,6 @@ static double work_of(const cm_comb_fit *f, const double *tr)
     return w;
 }
 
-static int comb_f(const gsl_vector *x, void *params, gsl_vector *r);
-static int comb_df(const gsl_vector *x, void *params, gsl_matrix *J);
-
 static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int m)
 {
     drop_tables(f);
@@ -574,33 +584,40 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
         lo = fmin(lo, c->soc[i]), hi = fmax(hi, c->soc[i]);
     f->soc0 = lo - SOC_SPAN;
     f->ns = (int)ceil((hi + SOC_SPAN - f->soc0) / SOC_STEP) + 1;
-    size_t ns = (size_t)f->ns, mh = (size_t)m + 1;
-    f->ctr = malloc(ns * np * sizeof *f->ctr);
-    f->czr = calloc(ns * mh, sizeof *f->czr);
-    f->czi = calloc(ns * mh, sizeof *f->czi);
-    f->cw = malloc(ns * sizeof *f->cw);
+    f->nd = SC_N;
+    size_t ne = (size_t)f->ns * f->nd, mh = (size_t)m + 1;
+    f->czr = calloc(ne * mh, sizeof *f->czr);
+    f->czi = calloc(ne * mh, sizeof *f->czi);
+    f->cw = malloc(ne * sizeof *f->cw);
+    f->cpk = malloc(ne * f->npk * sizeof *f->cpk);
     f->rr = malloc((size_t)n * mh * sizeof *f->rr);
     f->ri = malloc((size_t)n * mh * sizeof *f->ri);
     f->tmp = cm_series_alloc(d);
-    size_t nres = 2 * (size_t)m + n + 1, npar = 2 * (size_t)n + 1;
+    size_t nres = 2 * (size_t)m + n + 2, npar = 2 * (size_t)n + 2;
     gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
     par.solver = gsl_multifit_nlinear_solver_cholesky;
     f->w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &par, nres, npar);
     f->x = gsl_vector_alloc(npar);
-    if (!f->ctr || !f->czr || !f->czi || !f->cw || !f->rr || !f->ri || !f->tmp || !f->w || !f->x ||
+    if (!f->czr || !f->czi || !f->cw || !f->cpk || !f->rr || !f->ri || !f->tmp || !f->w || !f->x ||
         f->tmp->m != m)
         return -1;
-    parts(&f->g, c, 0.0, f->ftr, f->mtr, NULL);
+    parts(&f->g, c, 0.0, 1.0, f->ftr, f->mtr, NULL);
     torque_harmonics(f, d, f->ftr, f->fzr, f->fzi);
     torque_harmonics(f, d, f->mtr, f->mzr, f->mzi);
     f->fw = work_of(f, f->ftr);
     f->mw = work_of(f, f->mtr);
-    for (size_t k = 0; k < ns; k++) {
-        double *tr = f->ctr + k * np;
-        parts(&f->g, c, f->soc0 + (double)k * SOC_STEP, NULL, NULL, tr);
-        torque_harmonics(f, d, tr, f->czr + k * mh, f->czi + k * mh);
-        f->cw[k] = work_of(f, tr);
-    }
+    double *tr = malloc((size_t)np * sizeof *tr);
+    if (!tr)
+        return -1;
+    for (int k = 0; k < f->ns; k++)
+        for (int l = 0; l < f->nd; l++) {
+            size_t e = (size_t)k * f->nd + l;
+            parts(&f->g, c, f->soc0 + k * SOC_STEP, SC_LO + l * SC_STEP, NULL, NULL, tr);
+            torque_harmonics(f, d, tr, f->czr + e * mh, f->czi + e * mh);
+            f->cw[e] = work_of(f, tr);
+            memcpy(f->cpk + e * f->npk, tr + f->jpk, (size_t)f->npk * sizeof *tr);
+        }
+    free(tr);
     double cyc = f->g.cyc;
     for (int i = 0; i < n; i++)
         for (int h = 1; h <= m; h++) {
@@ -615,123 +632,190 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     return 0;
 }
 
-/* Catmull-Rom in the start of combustion: value and d/dsoc [per rad] of table v (stride
- * st, column off) at soc. */
-static void interp(const cm_comb_fit *f, const double *v, size_t st, size_t off, double soc,
-                   double *val, double *der)
+/* Where (soc, sc) falls in the tables: the cell's lower corner (k, l), clamped so that its
+ * 4 x 4 neighbourhood exists, and the fractions (t, u). */
+static void cell(const cm_comb_fit *f, double soc, double sc, int *k, int *l, double *t, double *u)
 {
-    double u = (soc - f->soc0) / SOC_STEP;
-    int k = (int)floor(u);
-    if (k < 1)
-        k = 1;
-    if (k > f->ns - 3)
-        k = f->ns - 3;
-    double t = u - k;
-    double p0 = v[(size_t)(k - 1) * st + off], p1 = v[(size_t)k * st + off],
-           p2 = v[(size_t)(k + 1) * st + off], p3 = v[(size_t)(k + 2) * st + off];
-    double t2 = t * t, t3 = t2 * t;
-    *val = 0.5 * (2 * p1 + (-p0 + p2) * t + (2 * p0 - 5 * p1 + 4 * p2 - p3) * t2 +
-                  (-p0 + 3 * p1 - 3 * p2 + p3) * t3);
-    if (der)
-        *der = 0.5 * ((-p0 + p2) + 2 * (2 * p0 - 5 * p1 + 4 * p2 - p3) * t +
-                      3 * (-p0 + 3 * p1 - 3 * p2 + p3) * t2) /
-               SOC_STEP;
+    double a = (soc - f->soc0) / SOC_STEP, b = (sc - SC_LO) / SC_STEP;
+    *k = (int)floor(a);
+    *l = (int)floor(b);
+    if (*k < 1)
+        *k = 1;
+    if (*k > f->ns - 3)
+        *k = f->ns - 3;
+    if (*l < 1)
+        *l = 1;
+    if (*l > f->nd - 3)
+        *l = f->nd - 3;
+    *t = a - *k;
+    *u = b - *l;
 }
 
-/* parameters: x = [p_man / 1e5 Pa, Q_i / 1e3 J, soc_i / deg] */
+/* Catmull-Rom weights at t and their derivatives */
+static void cr_weights(double t, double *w, double *dw)
+{
+    double t2 = t * t, t3 = t2 * t;
+    w[0] = 0.5 * (-t + 2 * t2 - t3);
+    w[1] = 0.5 * (2 - 5 * t2 + 3 * t3);
+    w[2] = 0.5 * (t + 4 * t2 - 3 * t3);
+    w[3] = 0.5 * (-t2 + t3);
+    dw[0] = 0.5 * (-1 + 4 * t - 3 * t2);
+    dw[1] = 0.5 * (-10 * t + 9 * t2);
+    dw[2] = 0.5 * (1 + 8 * t - 9 * t2);
+    dw[3] = 0.5 * (-2 * t + 3 * t2);
+}
+
+/* Bicubic value of table v (entry e at v[e * st + off]) at (soc, sc) and its derivatives
+ * d/dsoc [per rad] and d/dsc (either may be NULL). */
+static double interp2(const cm_comb_fit *f, const double *v, size_t st, size_t off, double soc,
+                      double sc, double *ds, double *dd)
+{
+    int k, l;
+    double t, u, wa[4], dwa[4], wb[4], dwb[4];
+    cell(f, soc, sc, &k, &l, &t, &u);
+    cr_weights(t, wa, dwa);
+    cr_weights(u, wb, dwb);
+    double val = 0, vs = 0, vd = 0;
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 4; b++) {
+            double p = v[((size_t)(k - 1 + a) * f->nd + (size_t)(l - 1 + b)) * st + off];
+            val += wa[a] * wb[b] * p;
+            vs += dwa[a] * wb[b] * p;
+            vd += wa[a] * dwb[b] * p;
+        }
+    if (ds)
+        *ds = vs / SOC_STEP;
+    if (dd)
+        *dd = vd / SC_STEP;
+    return val;
+}
+
+/* parameters: x = [p_man / 1e5 Pa, duration scale, Q_i / 1e3 J, soc_i / deg] */
 #define XP 1e5
 #define XQ 1e3
 #define XS DEG
 
-static double soc_in_range(const cm_comb_fit *f, double soc)
+static double clamp_soc(const cm_comb_fit *f, double soc)
 {
-    double lo = f->soc0 + SOC_STEP, hi = f->soc0 + (f->ns - 2) * SOC_STEP;
-    return fmin(fmax(soc, lo), hi);
+    return fmin(fmax(soc, f->soc0 + SOC_STEP), f->soc0 + (f->ns - 2) * SOC_STEP);
+}
+
+static double clamp_sc(const cm_comb_fit *f, double sc)
+{
+    return fmin(fmax(sc, SC_LO + SC_STEP), SC_LO + (f->nd - 2) * SC_STEP);
+}
+
+/* residuals (J NULL) or the Jacobian (r NULL) at x */
+static void comb_eval(cm_comb_fit *f, const gsl_vector *x, gsl_vector *r, gsl_matrix *J)
+{
+    int n = f->n, m = f->m;
+    size_t mh = (size_t)m + 1;
+    double pman = gsl_vector_get(x, 0) * XP, sc = clamp_sc(f, gsl_vector_get(x, 1));
+    if (J)
+        gsl_matrix_set_zero(J);
+    for (int h = 1; h <= m; h++) {
+        size_t ra = (size_t)(2 * (h - 1)), rb = ra + 1;
+        double zr = 0, zi = 0, pr = 0, pi = 0, dr = 0, di = 0;
+        for (int i = 0; i < n; i++) {
+            double q = gsl_vector_get(x, (size_t)(2 + i)) * XQ;
+            double soc = clamp_soc(f, gsl_vector_get(x, (size_t)(2 + n + i)) * XS);
+            double dcr, dci, ecr, eci;
+            double cr = interp2(f, f->czr, mh, (size_t)h, soc, sc, J ? &dcr : NULL, J ? &ecr : NULL);
+            double ci = interp2(f, f->czi, mh, (size_t)h, soc, sc, J ? &dci : NULL, J ? &eci : NULL);
+            double gr = f->rr[(size_t)i * mh + h], gi = f->ri[(size_t)i * mh + h];
+            if (r) {
+                double ar = f->fzr[h] + pman * f->mzr[h] + q * cr;
+                double ai = f->fzi[h] + pman * f->mzi[h] + q * ci;
+                zr += ar * gr - ai * gi;
+                zi += ar * gi + ai * gr;
+                continue;
+            }
+            pr += f->mzr[h] * gr - f->mzi[h] * gi;
+            pi += f->mzr[h] * gi + f->mzi[h] * gr;
+            dr += q * (ecr * gr - eci * gi);
+            di += q * (ecr * gi + eci * gr);
+            gsl_matrix_set(J, ra, (size_t)(2 + i), XQ * (cr * gr - ci * gi) / M_SQRT2);
+            gsl_matrix_set(J, rb, (size_t)(2 + i), -XQ * (cr * gi + ci * gr) / M_SQRT2);
+            gsl_matrix_set(J, ra, (size_t)(2 + n + i), XS * q * (dcr * gr - dci * gi) / M_SQRT2);
+            gsl_matrix_set(J, rb, (size_t)(2 + n + i), -XS * q * (dcr * gi + dci * gr) / M_SQRT2);
+        }
+        if (r) {
+            gsl_vector_set(r, ra, zr / M_SQRT2 - f->y[ra]);
+            gsl_vector_set(r, rb, -zi / M_SQRT2 - f->y[rb]);
+        } else {
+            gsl_matrix_set(J, ra, 0, XP * pr / M_SQRT2);
+            gsl_matrix_set(J, rb, 0, -XP * pi / M_SQRT2);
+            gsl_matrix_set(J, ra, 1, dr / M_SQRT2);
+            gsl_matrix_set(J, rb, 1, -di / M_SQRT2);
+        }
+    }
+    /* the priors, weighed against one torque row's noise at commissioning */
+    const cm_comb *c = &f->key;
+    double wt = c->tq_sd;
+    size_t p0 = 2 * (size_t)m;
+    for (int i = 0; i < n; i++) {
+        if (r) {
+            double soc = gsl_vector_get(x, (size_t)(2 + n + i)) * XS;
+            gsl_vector_set(r, p0 + i, wt * (soc - c->soc[i]) / c->soc_sd);
+        } else
+            gsl_matrix_set(J, p0 + i, (size_t)(2 + n + i), wt * XS / c->soc_sd);
+    }
+    if (r) {
+        gsl_vector_set(r, p0 + n, wt * (pman - c->pman) / c->pman_sd);
+        gsl_vector_set(r, p0 + n + 1, wt * (gsl_vector_get(x, 1) - 1) / f->dur_sd);
+    } else {
+        gsl_matrix_set(J, p0 + n, 0, wt * XP / c->pman_sd);
+        gsl_matrix_set(J, p0 + n + 1, 1, wt / f->dur_sd);
+    }
 }
 
 static int comb_f(const gsl_vector *x, void *params, gsl_vector *r)
 {
-    cm_comb_fit *f = params;
-    int n = f->n, m = f->m;
-    size_t mh = (size_t)m + 1;
-    double pman = gsl_vector_get(x, 0) * XP;
-    for (int h = 1; h <= m; h++) {
-        double zr = 0, zi = 0;
-        for (int i = 0; i < n; i++) {
-            double q = gsl_vector_get(x, (size_t)(1 + i)) * XQ;
-            double soc = soc_in_range(f, gsl_vector_get(x, (size_t)(1 + n + i)) * XS);
-            double cr, ci;
-            interp(f, f->czr, mh, (size_t)h, soc, &cr, NULL);
-            interp(f, f->czi, mh, (size_t)h, soc, &ci, NULL);
-            double ar = f->fzr[h] + pman * f->mzr[h] + q * cr;
-            double ai = f->fzi[h] + pman * f->mzi[h] + q * ci;
-            double gr = f->rr[(size_t)i * mh + h], gi = f->ri[(size_t)i * mh + h];
-            zr += ar * gr - ai * gi;
-            zi += ar * gi + ai * gr;
-        }
-        gsl_vector_set(r, (size_t)(2 * (h - 1)), zr / M_SQRT2 - f->y[2 * (h - 1)]);
-        gsl_vector_set(r, (size_t)(2 * (h - 1) + 1), -zi / M_SQRT2 - f->y[2 * (h - 1) + 1]);
-    }
-    const cm_comb *c = &f->key;
-    double wt = c->tq_sd;
-    for (int i = 0; i < n; i++) {
-        double soc = gsl_vector_get(x, (size_t)(1 + n + i)) * XS;
-        gsl_vector_set(r, (size_t)(2 * m + i), wt * (soc - c->soc[i]) / c->soc_sd);
-    }
-    gsl_vector_set(r, (size_t)(2 * m + n), wt * (pman - c->pman) / c->pman_sd);
+    comb_eval(params, x, r, NULL);
     return GSL_SUCCESS;
 }
 
 static int comb_df(const gsl_vector *x, void *params, gsl_matrix *J)
 {
-    cm_comb_fit *f = params;
-    int n = f->n, m = f->m;
-    size_t mh = (size_t)m + 1;
-    gsl_matrix_set_zero(J);
-    for (int h = 1; h <= m; h++) {
-        size_t ra = (size_t)(2 * (h - 1)), rb = ra + 1;
-        double pr = 0, pi = 0;
-        for (int i = 0; i < n; i++) {
-            double q = gsl_vector_get(x, (size_t)(1 + i)) * XQ;
-            double soc = soc_in_range(f, gsl_vector_get(x, (size_t)(1 + n + i)) * XS);
-            double cr, ci, dcr, dci;
-            interp(f, f->czr, mh, (size_t)h, soc, &cr, &dcr);
-            interp(f, f->czi, mh, (size_t)h, soc, &ci, &dci);
-            double gr = f->rr[(size_t)i * mh + h], gi = f->ri[(size_t)i * mh + h];
-            pr += f->mzr[h] * gr - f->mzi[h] * gi;
-            pi += f->mzr[h] * gi + f->mzi[h] * gr;
-            /* d/dQ */
-            gsl_matrix_set(J, ra, (size_t)(1 + i), XQ * (cr * gr - ci * gi) / M_SQRT2);
-            gsl_matrix_set(J, rb, (size_t)(1 + i), -XQ * (cr * gi + ci * gr) / M_SQRT2);
-            /* d/dsoc */
-            gsl_matrix_set(J, ra, (size_t)(1 + n + i), XS * q * (dcr * gr - dci * gi) / M_SQRT2);
-            gsl_matrix_set(J, rb, (size_t)(1 + n + i), -XS * q * (dcr * gi + dci * gr) / M_SQRT2);
-        }
-        gsl_matrix_set(J, ra, 0, XP * pr / M_SQRT2);
-        gsl_matrix_set(J, rb, 0, -XP * pi / M_SQRT2);
-    }
-    const cm_comb *c = &f->key;
-    double wt = c->tq_sd;
-    for (int i = 0; i < n; i++)
-        gsl_matrix_set(J, (size_t)(2 * m + i), (size_t)(1 + n + i), wt * XS / c->soc_sd);
-    gsl_matrix_set(J, (size_t)(2 * m + n), 0, wt * XP / c->pman_sd);
+    comb_eval(params, x, NULL, J);
     return GSL_SUCCESS;
 }
 
-/* cylinder i's pressure on the psi grid for the estimate (table traces interpolated
- * linearly in the start) */
-static void est_trace(const cm_comb_fit *f, double pman, double q, double soc, double *tr)
+/* One non-linear least squares from start l (NULL: the commissioning), the duration's
+ * prior of spread dsd. 1 when it converged inside the tables, with e filled. */
+static int solve(cm_comb_fit *f, const cm_comb *c, const cm_comb_est *l, double dsd, cm_comb_est *e)
 {
-    double u = (soc - f->soc0) / SOC_STEP;
-    int k = (int)floor(u);
-    if (k < 0)
-        k = 0;
-    if (k > f->ns - 2)
-        k = f->ns - 2;
-    double t = u - k;
-    const double *a = f->ctr + (size_t)k * f->np, *b = a + f->np;
-    for (int j = 0; j < f->np; j++)
-        tr[j] = f->ftr[j] + pman * f->mtr[j] + q * ((1 - t) * a[j] + t * b[j]);
+    int n = f->n, m = f->m;
+    f->dur_sd = dsd;
+    gsl_vector_set(f->x, 0, (l ? l->pman : c->pman) / XP);
+    gsl_vector_set(f->x, 1, l ? l->scale : 1.0);
+    for (int i = 0; i < n; i++) {
+        gsl_vector_set(f->x, (size_t)(2 + i), (l ? l->q[i] : c->q[i]) / XQ);
+        gsl_vector_set(f->x, (size_t)(2 + n + i), (l ? l->soc[i] : c->soc[i]) / XS);
+    }
+    gsl_multifit_nlinear_fdf fdf;
+    memset(&fdf, 0, sizeof fdf);
+    fdf.f = comb_f;
+    fdf.df = comb_df;
+    fdf.n = 2 * (size_t)m + n + 2;
+    fdf.p = 2 * (size_t)n + 2;
+    fdf.params = f;
+    int info, rc = gsl_multifit_nlinear_init(f->x, &fdf, f->w);
+    if (!rc)
+        rc = gsl_multifit_nlinear_driver(50, 1e-6, 1e-10, 1e-10, NULL, NULL, &info, f->w);
+    const gsl_vector *xs = gsl_multifit_nlinear_position(f->w);
+    memset(e, 0, sizeof *e);
+    e->pman = gsl_vector_get(xs, 0) * XP;
+    e->scale = gsl_vector_get(xs, 1);
+    if (rc || !isfinite(e->pman) || clamp_sc(f, e->scale) != e->scale)
+        return 0;
+    for (int i = 0; i < n; i++) {
+        e->q[i] = gsl_vector_get(xs, (size_t)(2 + i)) * XQ;
+        e->soc[i] = gsl_vector_get(xs, (size_t)(2 + n + i)) * XS;
+        if (!isfinite(e->q[i]) || clamp_soc(f, e->soc[i]) != e->soc[i])
+            return 0;
+    }
+    return 1;
 }
 
 int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, const double *y,
@@ -743,6 +827,10 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
         *why = "the combustion model is not commissioned (calibrate save)";
         return -1;
     }
+    if (2 * m < 2 * n + 2) {
+        *why = "too few orders in the analysis band for the combustion model";
+        return -1;
+    }
     if (!f->have || f->m != m || memcmp(&f->key, c, sizeof *c) != 0) {
         if (build_tables(f, d, c, m)) {
             drop_tables(f);
@@ -750,44 +838,14 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
             return -1;
         }
     }
-    if (2 * m < 2 * n + 1) {
-        *why = "too few orders in the analysis band for the combustion model";
-        return -1;
-    }
     f->y = y;
-    /* start from the last good estimate, else from the commissioning */
-    gsl_vector_set(f->x, 0, (f->have_est ? f->last.pman : c->pman) / XP);
-    for (int i = 0; i < n; i++) {
-        gsl_vector_set(f->x, (size_t)(1 + i), (f->have_est ? f->last.q[i] : c->q[i]) / XQ);
-        gsl_vector_set(f->x, (size_t)(1 + n + i),
-                       (f->have_est ? f->last.soc[i] : c->soc[i]) / XS);
-    }
-    gsl_multifit_nlinear_fdf fdf;
-    memset(&fdf, 0, sizeof fdf);
-    fdf.f = comb_f;
-    fdf.df = comb_df;
-    fdf.n = 2 * (size_t)m + n + 1;
-    fdf.p = 2 * (size_t)n + 1;
-    fdf.params = f;
-    int info, rc = gsl_multifit_nlinear_init(f->x, &fdf, f->w);
-    if (!rc)
-        rc = gsl_multifit_nlinear_driver(50, 1e-6, 1e-10, 1e-10, NULL, NULL, &info, f->w);
-    const gsl_vector *xs = gsl_multifit_nlinear_position(f->w);
-    int good = !rc;
     cm_comb_est e;
-    memset(&e, 0, sizeof e);
-    if (good) {
-        e.pman = gsl_vector_get(xs, 0) * XP;
-        for (int i = 0; i < n && good; i++) {
-            e.q[i] = gsl_vector_get(xs, (size_t)(1 + i)) * XQ;
-            e.soc[i] = gsl_vector_get(xs, (size_t)(1 + n + i)) * XS;
-            double lo = f->soc0 + SOC_STEP, hi = f->soc0 + (f->ns - 2) * SOC_STEP;
-            if (!isfinite(e.q[i]) || !(e.soc[i] > lo && e.soc[i] < hi))
-                good = 0;
-        }
-        if (!isfinite(e.pman))
-            good = 0;
-    }
+    /* from the last good estimate, else from the commissioning; where that fails (a
+     * misfire can draw the duration scale out of its range), once more from the
+     * commissioning with the duration held at it */
+    int good = solve(f, c, f->have_est ? &f->last : NULL, c->dur_sd, &e);
+    if (!good)
+        good = solve(f, c, NULL, 0.02 * c->dur_sd, &e);
     if (!good) {
         *why = "the combustion timing fit did not converge";
         if (!f->have_est)
@@ -808,28 +866,29 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
     e.fit_rsr = yy > 0 ? 100 * sqrt(ss / yy) : NAN;
     double vd = cm_engine_swept_volume(f->e), half = f->g.cyc / 2;
     for (int i = 0; i < n; i++) {
-        double cw;
-        interp(f, f->cw, 1, 0, e.soc[i], &cw, NULL);
+        double cw = interp2(f, f->cw, 1, 0, e.soc[i], e.scale, NULL, NULL);
         e.imep[i] = (f->fw + e.pman * f->mw + e.q[i] * cw) / vd;
-        e.ca50[i] = e.soc[i] + f->dca50;
-        /* the peak, between 30 degrees before and 60 after TDC */
-        est_trace(f, e.pman, e.q[i], e.soc[i], f->scratch);
-        int j0 = (int)ceil((half - 30 * DEG) / f->g.step), j1 = (int)floor((half + 60 * DEG) / f->g.step);
-        int jm = j0;
-        for (int j = j0; j <= j1; j++)
-            if (f->scratch[j] > f->scratch[jm])
+        e.ca50[i] = e.soc[i] + e.scale * f->dca50;
+        /* the peak between PK_LO and PK_HI, with a parabola through the best three */
+        double *pk = f->scratch;
+        for (int j = 0; j < f->npk; j++)
+            pk[j] = f->ftr[f->jpk + j] + e.pman * f->mtr[f->jpk + j] +
+                    e.q[i] * interp2(f, f->cpk, (size_t)f->npk, (size_t)j, e.soc[i], e.scale,
+                                     NULL, NULL);
+        int jm = 0;
+        for (int j = 1; j < f->npk; j++)
+            if (pk[j] > pk[jm])
                 jm = j;
-        double pk = f->scratch[jm], at = -half + jm * f->g.step;
-        if (jm > j0 && jm < j1) {
-            double a = f->scratch[jm - 1], b = f->scratch[jm], cc = f->scratch[jm + 1];
-            double den = a - 2 * b + cc;
+        double top = pk[jm], at = -half + (f->jpk + jm) * f->g.step;
+        if (jm > 0 && jm < f->npk - 1) {
+            double a = pk[jm - 1], b = pk[jm], cc = pk[jm + 1], den = a - 2 * b + cc;
             if (den < 0) {
                 double dx = 0.5 * (a - cc) / den;
-                pk = b - 0.25 * (a - cc) * dx;
+                top = b - 0.25 * (a - cc) * dx;
                 at += dx * f->g.step;
             }
         }
-        e.pmax[i] = pk;
+        e.pmax[i] = top;
         e.thpk[i] = at;
     }
     e.converged = 1;
@@ -848,9 +907,13 @@ const double *cm_comb_fit_pressure(cm_comb_fit *f)
         return f->prec;
     }
     if (!f->prec_valid) {
+        /* exactly, not from the tables: made only when asked for */
         for (int i = 0; i < f->n; i++) {
-            est_trace(f, f->last.pman, f->last.q[i], f->last.soc[i], f->scratch);
-            to_theta(&f->g, f->scratch, f->e->phase[i], f->prec + (size_t)i * f->np);
+            double *C = f->prec + (size_t)i * f->np; /* scratch before it is the pressure */
+            parts(&f->g, &f->key, f->last.soc[i], f->last.scale, NULL, NULL, C);
+            for (int j = 0; j < f->np; j++)
+                f->scratch[j] = f->ftr[j] + f->last.pman * f->mtr[j] + f->last.q[i] * C[j];
+            to_theta(&f->g, f->scratch, f->e->phase[i], C);
         }
         f->prec_valid = 1;
     }

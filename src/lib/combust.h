@@ -22,11 +22,12 @@
  *     heat-release shape (beta, m1, d1, m2, d2), and at that point p_man, each cylinder's
  *     soc and Q. None of these is a constant of the code: engines burn differently.
  *   - per window from speed alone (cm_comb_fit_window): p_man (one for the engine: the
- *     boost moves with load) and each cylinder's Q by linear least squares, and each
- *     cylinder's soc (gsl_multifit_nlinear), with the commissioning values as a prior of
- *     spread soc_sd (and p_man's of spread pman_sd), weighed against the torque rows'
- *     noise tq_sd that the commissioning run measured, so that a short window stays well
- *     posed and a misfiring cylinder keeps a timing. */
+ *     boost moves with load) and each cylinder's Q, in which the model is linear, and
+ *     each cylinder's soc and one scale of the heat release's durations for the engine
+ *     (burning is shorter at part load), all together by gsl_multifit_nlinear with the
+ *     commissioning values as priors of spreads soc_sd, pman_sd and dur_sd, weighed
+ *     against the torque rows' noise tq_sd that the commissioning run measured, so that a
+ *     short window stays well posed and a misfiring cylinder keeps a timing. */
 #ifndef CM_COMBUST_H
 #define CM_COMBUST_H
 
@@ -48,6 +49,7 @@ typedef struct cm_comb {
     double soc[CM_MAX_CYL];    /* start of combustion at commissioning [rad after TDC] */
     double q[CM_MAX_CYL];      /* apparent heat released at commissioning [J] */
     double soc_sd, pman_sd;    /* spreads of the priors [rad], [Pa] */
+    double dur_sd;             /* spread of the duration scale's prior (1 at commissioning) */
     double tq_sd;              /* noise of one torque row at commissioning [N m] */
     double fit_rsr;            /* the pressure fit's RSR at commissioning [%] */
     double rpm;                /* where it was learned */
@@ -56,6 +58,7 @@ typedef struct cm_comb {
 /* One window's combustion from speed. */
 typedef struct cm_comb_est {
     double pman;                 /* [Pa] */
+    double scale;                /* the heat release's durations over the commissioning's */
     double q[CM_MAX_CYL];        /* [J] */
     double soc[CM_MAX_CYL];      /* [rad] */
     double ca50[CM_MAX_CYL];     /* [rad after TDC] */

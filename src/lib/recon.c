@@ -381,6 +381,7 @@ static int comb_window(cm_recon *r, const cm_deriv *d, const cm_calib *cal, cons
     cm_comb_est est;
     const char *why;
     int rc = cm_comb_fit_window(r->cf, d, &cal->comb, r->y->data, r->m, &est, &why);
+    res->model = CM_MODEL_COMBUSTION;
     if (rc < 0) {
         res->why = why;
         return -1;
