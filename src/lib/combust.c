@@ -4,6 +4,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_linalg.h>
 #include <gsl/gsl_multifit_nlinear.h>
 
 #include "combust.h"
@@ -24,6 +26,11 @@ typedef struct geom {
     int np;
     double cyc, step;
     double *v, *dv; /* V(psi_j) [m^3], dV/dpsi [m^3/rad] */
+    /* the closed part's powers of the volume, for one (n, ivc, evo): made on first use */
+    double kn, kivc, kevo;
+    double *vmid;    /* V at the midpoint before psi_j, to the power n - 1 */
+    double *vneg;    /* V(psi_j)^-n */
+    double emid, eneg; /* the same for the last step, to evo */
 } geom;
 
 static double volume(const cm_engine *e, double psi)
@@ -37,10 +44,12 @@ static int geom_init(geom *g, const cm_engine *e)
     g->np = cm_engine_cycle_points(e);
     g->cyc = cm_engine_cycle_angle(e);
     g->step = g->cyc / g->np;
-    g->v = malloc((size_t)g->np * sizeof *g->v);
-    g->dv = malloc((size_t)g->np * sizeof *g->dv);
-    if (!g->v || !g->dv)
+    g->kn = NAN;
+    size_t np = (size_t)g->np;
+    g->v = malloc(np * 4 * sizeof *g->v);
+    if (!g->v)
         return -1;
+    g->dv = g->v + np, g->vmid = g->dv + np, g->vneg = g->vmid + np;
     for (int j = 0; j < g->np; j++) {
         double psi = -g->cyc / 2 + j * g->step;
         g->v[j] = volume(e, psi);
@@ -52,8 +61,7 @@ static int geom_init(geom *g, const cm_engine *e)
 static void geom_free(geom *g)
 {
     free(g->v);
-    free(g->dv);
-    g->v = g->dv = NULL;
+    g->v = NULL;
 }
 
 /* the model's parameters, kept inside the range where it is a pressure trace */
@@ -75,6 +83,8 @@ static double burnt(const cm_comb *c, double u)
 {
     if (u <= 0)
         return 0.0;
+    if (u > 3 * c->d1 && u > 3 * c->d2)
+        return 1.0; /* exp(-6.9 3^(m+1)) is nothing */
     return c->beta * (1 - exp(-WIEBE_A * pow(u / c->d1, c->m1 + 1))) +
            (1 - c->beta) * (1 - exp(-WIEBE_A * pow(u / c->d2, c->m2 + 1)));
 }
@@ -94,41 +104,52 @@ double cm_comb_ca50(const cm_comb *c, double soc)
 
 /* The three parts of the pressure on the psi grid: F (fixed), M (per Pa of p_man), C (per
  * J of heat, started at soc, the heat release's durations times sc). Any may be NULL. */
-static void parts(const geom *g, const cm_comb *c, double soc, double sc, double *F, double *M,
+static void parts(geom *g, const cm_comb *c, double soc, double sc, double *F, double *M,
                   double *C)
 {
     int np = g->np;
     double half = g->cyc / 2, h = g->step;
     int jc = (int)ceil((c->ivc + half) / h - 1e-9), jo = (int)floor((c->evo + half) / h + 1e-9);
     double vivc = volume(g->e, c->ivc), n = c->n;
-    double integ = 0, xprev = 0, psiprev = c->ivc;
+    if (g->kn != n || g->kivc != c->ivc || g->kevo != c->evo) {
+        /* the powers of the volume, the same for every start and heat */
+        double psiprev = c->ivc;
+        for (int j = jc; j <= jo; j++) {
+            double psi = -half + j * h;
+            g->vmid[j] = pow(volume(g->e, 0.5 * (psi + psiprev)), n - 1);
+            g->vneg[j] = pow(g->v[j], -n);
+            psiprev = psi;
+        }
+        g->emid = pow(volume(g->e, 0.5 * (c->evo + psiprev)), n - 1);
+        g->eneg = pow(volume(g->e, c->evo), -n);
+        g->kn = n, g->kivc = c->ivc, g->kevo = c->evo;
+    }
+    double integ = 0, xprev = 0;
     double mv = 0, fv = 0, cv = 0;
     for (int j = jc; j <= jo; j++) {
-        double psi = -half + j * h, v = g->v[j];
-        double x = burnt(c, (psi - soc) / sc);
-        double vm = volume(g->e, 0.5 * (psi + psiprev));
-        integ += pow(vm, n - 1) * (x - xprev);
-        xprev = x, psiprev = psi;
-        double r = pow(vivc / v, n);
-        mv = r;
-        fv = CM_P_ATM * (r - 1);
-        cv = (n - 1) * integ * pow(v, -n);
-        if (M)
-            M[j] = mv;
-        if (F)
-            F[j] = fv;
-        if (C)
-            C[j] = cv;
+        double psi = -half + j * h;
+        if (C) {
+            double x = burnt(c, (psi - soc) / sc);
+            integ += g->vmid[j] * (x - xprev);
+            xprev = x;
+            C[j] = (n - 1) * integ * g->vneg[j];
+        }
+        if (M || F) {
+            double r = pow(vivc / g->v[j], n);
+            if (M)
+                M[j] = r;
+            if (F)
+                F[j] = CM_P_ATM * (r - 1);
+        }
     }
     /* exactly at evo */
     {
-        double ve = volume(g->e, c->evo), x = burnt(c, (c->evo - soc) / sc);
-        double vm = volume(g->e, 0.5 * (c->evo + psiprev));
-        integ += pow(vm, n - 1) * (x - xprev);
-        double r = pow(vivc / ve, n);
+        double x = burnt(c, (c->evo - soc) / sc);
+        integ += g->emid * (x - xprev);
+        double r = vivc * vivc > 0 ? pow(vivc, n) * g->eneg : 0;
         mv = r;
         fv = CM_P_ATM * (r - 1);
-        cv = (n - 1) * integ * pow(ve, -n);
+        cv = (n - 1) * integ * g->eneg;
     }
     /* the open part, around the cycle back to ivc */
     for (int k = 1; k < np - (jo - jc); k++) {
@@ -464,7 +485,7 @@ struct cm_comb_fit {
     cm_comb key; /* the model the tables were made for */
     int have;
     double soc0;       /* the table's first start [rad] */
-    double *czr, *czi; /* (ns nd) * (m + 1): C's torque harmonics (cylinder phase 0) */
+    double *cz; /* (ns nd) * 2 (m + 1): C's torque harmonics (cylinder phase 0), re, im */
     double *cw;        /* ns nd: C's work [J per J] */
     double *cpk;       /* (ns nd) * npk: C around the peak */
     double *ftr, *mtr; /* F, M on the psi grid */
@@ -477,6 +498,9 @@ struct cm_comb_fit {
     cm_series *tmp;
     gsl_multifit_nlinear_workspace *w;
     gsl_vector *x;
+    /* the Gauss-Newton's: residuals, Jacobian, normal matrix, step, trial */
+    gsl_vector *gr, *gr2, *gg, *gd, *gx;
+    gsl_matrix *gj, *gj2, *gn, *ga;
     const double *y; /* the window's rows */
     /* the last estimate */
     int have_est, prec_valid;
@@ -512,19 +536,32 @@ cm_comb_fit *cm_comb_fit_alloc(const cm_engine *e)
 
 static void drop_tables(cm_comb_fit *f)
 {
-    free(f->czr);
-    free(f->czi);
+    free(f->cz);
     free(f->cw);
     free(f->cpk);
     free(f->rr);
     free(f->ri);
-    f->czr = f->czi = f->cw = f->cpk = f->rr = f->ri = NULL;
+    f->cz = f->cw = f->cpk = f->rr = f->ri = NULL;
     cm_series_free(f->tmp);
     f->tmp = NULL;
     if (f->w)
         gsl_multifit_nlinear_free(f->w);
     if (f->x)
         gsl_vector_free(f->x);
+    gsl_vector *vs[] = {f->gr, f->gr2, f->gg, f->gd, f->gx};
+    for (size_t k = 0; k < sizeof vs / sizeof vs[0]; k++)
+        if (vs[k])
+            gsl_vector_free(vs[k]);
+    if (f->gj)
+        gsl_matrix_free(f->gj);
+    if (f->gj2)
+        gsl_matrix_free(f->gj2);
+    if (f->gn)
+        gsl_matrix_free(f->gn);
+    if (f->ga)
+        gsl_matrix_free(f->ga);
+    f->gr = f->gr2 = f->gg = f->gd = f->gx = NULL;
+    f->gj = f->gj2 = f->gn = f->ga = NULL;
     f->w = NULL;
     f->x = NULL;
     f->have = 0;
@@ -548,19 +585,19 @@ void cm_comb_fit_reset(cm_comb_fit *f)
     f->prec_valid = 0;
 }
 
-/* the torque harmonics of one cylinder of phase 0 whose psi-grid pressure is tr */
+/* the torque harmonics of one cylinder of phase 0 whose psi-grid pressure is tr: the
+ * series fitted on the psi grid, which starts at -Theta/2, then referred to theta = 0
+ * (harmonic h turns by h pi) */
 static void torque_harmonics(cm_comb_fit *f, const cm_deriv *d, const double *tr, double *zr,
                              double *zi)
 {
-    const cm_engine *e = f->e;
-    double apr = e->ap * e->r, lambda = e->r / e->l;
-    to_theta(&f->g, tr, 0.0, f->scratch);
-    for (int k = 0; k < f->np; k++)
-        f->scratch[k] *= apr * cm_c1(k * f->g.step, lambda);
-    cm_deriv_fit_grid(d, f->scratch, f->np, 0.0, f->tmp);
+    for (int j = 0; j < f->np; j++)
+        f->scratch[j] = tr[j] * f->g.dv[j]; /* A_p r c1(psi) p */
+    cm_deriv_fit_grid(d, f->scratch, f->np, -f->g.cyc / 2, f->tmp);
     for (int h = 1; h <= f->m; h++) {
-        zr[h] = f->tmp->a[h];
-        zi[h] = -f->tmp->b[h];
+        double sg = h % 2 ? -1.0 : 1.0;
+        zr[h] = sg * f->tmp->a[h];
+        zi[h] = -sg * f->tmp->b[h];
     }
 }
 
@@ -586,8 +623,7 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     f->ns = (int)ceil((hi + SOC_SPAN - f->soc0) / SOC_STEP) + 1;
     f->nd = SC_N;
     size_t ne = (size_t)f->ns * f->nd, mh = (size_t)m + 1;
-    f->czr = calloc(ne * mh, sizeof *f->czr);
-    f->czi = calloc(ne * mh, sizeof *f->czi);
+    f->cz = calloc(ne * 2 * mh, sizeof *f->cz);
     f->cw = malloc(ne * sizeof *f->cw);
     f->cpk = malloc(ne * f->npk * sizeof *f->cpk);
     f->rr = malloc((size_t)n * mh * sizeof *f->rr);
@@ -596,9 +632,21 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     size_t nres = 2 * (size_t)m + n + 2, npar = 2 * (size_t)n + 2;
     gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
     par.solver = gsl_multifit_nlinear_solver_cholesky;
+    par.trs = gsl_multifit_nlinear_trs_lm;
     f->w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &par, nres, npar);
     f->x = gsl_vector_alloc(npar);
-    if (!f->czr || !f->czi || !f->cw || !f->cpk || !f->rr || !f->ri || !f->tmp || !f->w || !f->x ||
+    f->gr = gsl_vector_alloc(nres);
+    f->gr2 = gsl_vector_alloc(nres);
+    f->gg = gsl_vector_alloc(npar);
+    f->gd = gsl_vector_alloc(npar);
+    f->gx = gsl_vector_alloc(npar);
+    f->gj = gsl_matrix_alloc(nres, npar);
+    f->gj2 = gsl_matrix_alloc(nres, npar);
+    f->gn = gsl_matrix_alloc(npar, npar);
+    f->ga = gsl_matrix_alloc(npar, npar);
+    if (!f->gr || !f->gr2 || !f->gg || !f->gd || !f->gx || !f->gj || !f->gj2 || !f->gn || !f->ga)
+        return -1;
+    if (!f->cz || !f->cw || !f->cpk || !f->rr || !f->ri || !f->tmp || !f->w || !f->x ||
         f->tmp->m != m)
         return -1;
     parts(&f->g, c, 0.0, 1.0, f->ftr, f->mtr, NULL);
@@ -613,7 +661,12 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
         for (int l = 0; l < f->nd; l++) {
             size_t e = (size_t)k * f->nd + l;
             parts(&f->g, c, f->soc0 + k * SOC_STEP, SC_LO + l * SC_STEP, NULL, NULL, tr);
-            torque_harmonics(f, d, tr, f->czr + e * mh, f->czi + e * mh);
+            double zr[MAXH], zi[MAXH];
+            torque_harmonics(f, d, tr, zr, zi);
+            for (int h = 1; h <= m; h++) {
+                f->cz[(e * mh + h) * 2] = zr[h];
+                f->cz[(e * mh + h) * 2 + 1] = zi[h];
+            }
             f->cw[e] = work_of(f, tr);
             memcpy(f->cpk + e * f->npk, tr + f->jpk, (size_t)f->npk * sizeof *tr);
         }
@@ -665,28 +718,47 @@ static void cr_weights(double t, double *w, double *dw)
     dw[3] = 0.5 * (-2 * t + 3 * t2);
 }
 
-/* Bicubic value of table v (entry e at v[e * st + off]) at (soc, sc) and its derivatives
- * d/dsoc [per rad] and d/dsc (either may be NULL). */
-static double interp2(const cm_comb_fit *f, const double *v, size_t st, size_t off, double soc,
-                      double sc, double *ds, double *dd)
-{
+/* The bicubic weights at (soc, sc): the cell's corner (k, l) and the weights of its 4 x 4
+ * neighbourhood in each direction, with their derivatives per rad and per unit scale. */
+typedef struct bw {
     int k, l;
-    double t, u, wa[4], dwa[4], wb[4], dwb[4];
-    cell(f, soc, sc, &k, &l, &t, &u);
-    cr_weights(t, wa, dwa);
-    cr_weights(u, wb, dwb);
+    double wa[4], wb[4], dwa[4], dwb[4];
+} bw;
+
+static void weights(const cm_comb_fit *f, double soc, double sc, bw *w)
+{
+    double t, u;
+    cell(f, soc, sc, &w->k, &w->l, &t, &u);
+    cr_weights(t, w->wa, w->dwa);
+    cr_weights(u, w->wb, w->dwb);
+    for (int a = 0; a < 4; a++) {
+        w->dwa[a] /= SOC_STEP;
+        w->dwb[a] /= SC_STEP;
+    }
+}
+
+/* Value of table v (entry e at v[e * st + off]) at the weights' point, and its derivatives
+ * d/dsoc and d/dsc (either may be NULL). */
+static double sample(const cm_comb_fit *f, const bw *w, const double *v, size_t st, size_t off,
+                     double *ds, double *dd)
+{
     double val = 0, vs = 0, vd = 0;
-    for (int a = 0; a < 4; a++)
+    for (int a = 0; a < 4; a++) {
+        const double *row = v + ((size_t)(w->k - 1 + a) * f->nd + (size_t)(w->l - 1)) * st + off;
+        double r0 = 0, r1 = 0;
         for (int b = 0; b < 4; b++) {
-            double p = v[((size_t)(k - 1 + a) * f->nd + (size_t)(l - 1 + b)) * st + off];
-            val += wa[a] * wb[b] * p;
-            vs += dwa[a] * wb[b] * p;
-            vd += wa[a] * dwb[b] * p;
+            double p = row[(size_t)b * st];
+            r0 += w->wb[b] * p;
+            r1 += w->dwb[b] * p;
         }
+        val += w->wa[a] * r0;
+        vs += w->dwa[a] * r0;
+        vd += w->wa[a] * r1;
+    }
     if (ds)
-        *ds = vs / SOC_STEP;
+        *ds = vs;
     if (dd)
-        *dd = vd / SC_STEP;
+        *dd = vd;
     return val;
 }
 
@@ -705,48 +777,86 @@ static double clamp_sc(const cm_comb_fit *f, double sc)
     return fmin(fmax(sc, SC_LO + SC_STEP), SC_LO + (f->nd - 2) * SC_STEP);
 }
 
-/* residuals (J NULL) or the Jacobian (r NULL) at x */
+/* Cylinder-0 heat harmonics at the weights' point into v[0][2h], v[0][2h+1] (real,
+ * imaginary), h = 1..m; with jac also their derivatives in the start (v[1]) and in the
+ * scale (v[2]). */
+static void heat_harmonics(const cm_comb_fit *f, const bw *w, int jac, double v[3][2 * MAXH])
+{
+    int m2 = 2 * f->m;
+    size_t st = 2 * ((size_t)f->m + 1);
+    for (int q = 0; q < (jac ? 3 : 1); q++)
+        for (int k = 2; k < m2 + 2; k++)
+            v[q][k] = 0;
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 4; b++) {
+            const double *z =
+                f->cz + ((size_t)(w->k - 1 + a) * f->nd + (size_t)(w->l - 1 + b)) * st;
+            double c0 = w->wa[a] * w->wb[b];
+            for (int k = 2; k < m2 + 2; k++)
+                v[0][k] += c0 * z[k];
+            if (!jac)
+                continue;
+            double c1 = w->dwa[a] * w->wb[b], c2 = w->wa[a] * w->dwb[b];
+            for (int k = 2; k < m2 + 2; k++) {
+                v[1][k] += c1 * z[k];
+                v[2][k] += c2 * z[k];
+            }
+        }
+}
+
+/* The residuals into r and the Jacobian into J at x (either may be NULL), written in
+ * place. Rows 2(h-1), 2(h-1)+1: harmonic h's a/sqrt 2, b/sqrt 2, model less speed. */
+#define JS(i, j, v) (J->data[(size_t)(i) * J->tda + (size_t)(j)] = (v))
+#define RS(i, v) (r->data[(size_t)(i) * r->stride] = (v))
 static void comb_eval(cm_comb_fit *f, const gsl_vector *x, gsl_vector *r, gsl_matrix *J)
 {
     int n = f->n, m = f->m;
     size_t mh = (size_t)m + 1;
     double pman = gsl_vector_get(x, 0) * XP, sc = clamp_sc(f, gsl_vector_get(x, 1));
+    double zr[MAXH] = {0}, zi[MAXH] = {0}, pr[MAXH] = {0}, pi[MAXH] = {0};
+    double dr[MAXH] = {0}, di[MAXH] = {0};
+    double v[3][2 * MAXH];
+    const double k2 = 1 / M_SQRT2;
     if (J)
         gsl_matrix_set_zero(J);
+    for (int i = 0; i < n; i++) {
+        double q = gsl_vector_get(x, (size_t)(2 + i)) * XQ;
+        bw w;
+        weights(f, clamp_soc(f, gsl_vector_get(x, (size_t)(2 + n + i)) * XS), sc, &w);
+        heat_harmonics(f, &w, J != NULL, v);
+        const double *gr = f->rr + (size_t)i * mh, *gi = f->ri + (size_t)i * mh;
+        for (int h = 1; h <= m; h++) {
+            size_t ra = (size_t)(2 * (h - 1)), rb = ra + 1;
+            double cr = v[0][2 * h], ci = v[0][2 * h + 1];
+            double ar = f->fzr[h] + pman * f->mzr[h] + q * cr;
+            double ai = f->fzi[h] + pman * f->mzi[h] + q * ci;
+            zr[h] += ar * gr[h] - ai * gi[h];
+            zi[h] += ar * gi[h] + ai * gr[h];
+            if (!J)
+                continue;
+            /* d/dpman and d/dscale summed over the cylinders; d/dQ_i, d/dsoc_i */
+            pr[h] += f->mzr[h] * gr[h] - f->mzi[h] * gi[h];
+            pi[h] += f->mzr[h] * gi[h] + f->mzi[h] * gr[h];
+            double er = v[2][2 * h], ei = v[2][2 * h + 1], sr = v[1][2 * h], si = v[1][2 * h + 1];
+            dr[h] += q * (er * gr[h] - ei * gi[h]);
+            di[h] += q * (er * gi[h] + ei * gr[h]);
+            JS(ra, 2 + i, XQ * k2 * (cr * gr[h] - ci * gi[h]));
+            JS(rb, 2 + i, -XQ * k2 * (cr * gi[h] + ci * gr[h]));
+            JS(ra, 2 + n + i, XS * k2 * q * (sr * gr[h] - si * gi[h]));
+            JS(rb, 2 + n + i, -XS * k2 * q * (sr * gi[h] + si * gr[h]));
+        }
+    }
     for (int h = 1; h <= m; h++) {
         size_t ra = (size_t)(2 * (h - 1)), rb = ra + 1;
-        double zr = 0, zi = 0, pr = 0, pi = 0, dr = 0, di = 0;
-        for (int i = 0; i < n; i++) {
-            double q = gsl_vector_get(x, (size_t)(2 + i)) * XQ;
-            double soc = clamp_soc(f, gsl_vector_get(x, (size_t)(2 + n + i)) * XS);
-            double dcr, dci, ecr, eci;
-            double cr = interp2(f, f->czr, mh, (size_t)h, soc, sc, J ? &dcr : NULL, J ? &ecr : NULL);
-            double ci = interp2(f, f->czi, mh, (size_t)h, soc, sc, J ? &dci : NULL, J ? &eci : NULL);
-            double gr = f->rr[(size_t)i * mh + h], gi = f->ri[(size_t)i * mh + h];
-            if (r) {
-                double ar = f->fzr[h] + pman * f->mzr[h] + q * cr;
-                double ai = f->fzi[h] + pman * f->mzi[h] + q * ci;
-                zr += ar * gr - ai * gi;
-                zi += ar * gi + ai * gr;
-                continue;
-            }
-            pr += f->mzr[h] * gr - f->mzi[h] * gi;
-            pi += f->mzr[h] * gi + f->mzi[h] * gr;
-            dr += q * (ecr * gr - eci * gi);
-            di += q * (ecr * gi + eci * gr);
-            gsl_matrix_set(J, ra, (size_t)(2 + i), XQ * (cr * gr - ci * gi) / M_SQRT2);
-            gsl_matrix_set(J, rb, (size_t)(2 + i), -XQ * (cr * gi + ci * gr) / M_SQRT2);
-            gsl_matrix_set(J, ra, (size_t)(2 + n + i), XS * q * (dcr * gr - dci * gi) / M_SQRT2);
-            gsl_matrix_set(J, rb, (size_t)(2 + n + i), -XS * q * (dcr * gi + dci * gr) / M_SQRT2);
-        }
         if (r) {
-            gsl_vector_set(r, ra, zr / M_SQRT2 - f->y[ra]);
-            gsl_vector_set(r, rb, -zi / M_SQRT2 - f->y[rb]);
-        } else {
-            gsl_matrix_set(J, ra, 0, XP * pr / M_SQRT2);
-            gsl_matrix_set(J, rb, 0, -XP * pi / M_SQRT2);
-            gsl_matrix_set(J, ra, 1, dr / M_SQRT2);
-            gsl_matrix_set(J, rb, 1, -di / M_SQRT2);
+            RS(ra, k2 * zr[h] - f->y[ra]);
+            RS(rb, -k2 * zi[h] - f->y[rb]);
+        }
+        if (J) {
+            JS(ra, 0, XP * k2 * pr[h]);
+            JS(rb, 0, -XP * k2 * pi[h]);
+            JS(ra, 1, k2 * dr[h]);
+            JS(rb, 1, -k2 * di[h]);
         }
     }
     /* the priors, weighed against one torque row's noise at commissioning */
@@ -754,20 +864,23 @@ static void comb_eval(cm_comb_fit *f, const gsl_vector *x, gsl_vector *r, gsl_ma
     double wt = c->tq_sd;
     size_t p0 = 2 * (size_t)m;
     for (int i = 0; i < n; i++) {
-        if (r) {
-            double soc = gsl_vector_get(x, (size_t)(2 + n + i)) * XS;
-            gsl_vector_set(r, p0 + i, wt * (soc - c->soc[i]) / c->soc_sd);
-        } else
-            gsl_matrix_set(J, p0 + i, (size_t)(2 + n + i), wt * XS / c->soc_sd);
+        if (r)
+            RS(p0 + i, wt * (gsl_vector_get(x, (size_t)(2 + n + i)) * XS - c->soc[i]) / c->soc_sd);
+        if (J)
+            JS(p0 + i, 2 + n + i, wt * XS / c->soc_sd);
     }
     if (r) {
-        gsl_vector_set(r, p0 + n, wt * (pman - c->pman) / c->pman_sd);
-        gsl_vector_set(r, p0 + n + 1, wt * (gsl_vector_get(x, 1) - 1) / f->dur_sd);
-    } else {
-        gsl_matrix_set(J, p0 + n, 0, wt * XP / c->pman_sd);
-        gsl_matrix_set(J, p0 + n + 1, 1, wt / f->dur_sd);
+        RS(p0 + n, wt * (pman - c->pman) / c->pman_sd);
+        RS(p0 + n + 1, wt * (gsl_vector_get(x, 1) - 1) / f->dur_sd);
+    }
+    if (J) {
+        JS(p0 + n, 0, wt * XP / c->pman_sd);
+        JS(p0 + n + 1, 1, wt / f->dur_sd);
     }
 }
+
+#undef JS
+#undef RS
 
 static int comb_f(const gsl_vector *x, void *params, gsl_vector *r)
 {
@@ -779,6 +892,60 @@ static int comb_df(const gsl_vector *x, void *params, gsl_matrix *J)
 {
     comb_eval(params, x, NULL, J);
     return GSL_SUCCESS;
+}
+
+/* Damped Gauss-Newton from f->x, with residuals left in f->gr: 0 when a step lowers the
+ * cost by less than 1e-3 of it, or has come down to 1e-3 of each parameter, else GSL_EMAXITER or a linear algebra status. From the
+ * last window's estimate it takes two or three steps; GSL's trust-region driver, which
+ * starts its damping anew on every call, took ten: the driver stays for the starts from
+ * the commissioning, where the way is long. */
+static int gauss_newton(cm_comb_fit *f)
+{
+    double mu = 1e-8, cost;
+    comb_eval(f, f->x, f->gr, f->gj);
+    gsl_blas_ddot(f->gr, f->gr, &cost);
+    for (int it = 0; it < 30; it++) {
+        gsl_blas_dsyrk(CblasLower, CblasTrans, 1.0, f->gj, 0.0, f->gn);
+        gsl_blas_dgemv(CblasTrans, -1.0, f->gj, f->gr, 0.0, f->gg);
+        for (;;) {
+            /* (J^T J + mu diag(J^T J)) d = -J^T r */
+            gsl_matrix *A = f->ga;
+            gsl_matrix_memcpy(A, f->gn);
+            for (size_t k = 0; k < A->size1; k++)
+                gsl_matrix_set(A, k, k, gsl_matrix_get(f->gn, k, k) * (1 + mu));
+            int rc = gsl_linalg_cholesky_decomp1(A);
+            if (!rc)
+                rc = gsl_linalg_cholesky_solve(A, f->gg, f->gd);
+            if (rc)
+                return rc;
+            gsl_vector_memcpy(f->gx, f->x);
+            gsl_vector_add(f->gx, f->gd);
+            comb_eval(f, f->gx, f->gr2, f->gj2);
+            double c2;
+            gsl_blas_ddot(f->gr2, f->gr2, &c2);
+            if (c2 <= cost) {
+                int small = cost - c2 <= 1e-3 * cost;
+                for (size_t k = 0; k < f->x->size && !small; k++)
+                    if (fabs(gsl_vector_get(f->gd, k)) > 1e-3 * (fabs(gsl_vector_get(f->x, k)) + 1e-3))
+                        break;
+                    else if (k + 1 == f->x->size)
+                        small = 1;
+                gsl_vector_memcpy(f->x, f->gx);
+                gsl_vector_memcpy(f->gr, f->gr2);
+                gsl_matrix *t = f->gj;
+                f->gj = f->gj2, f->gj2 = t;
+                cost = c2;
+                mu = fmax(mu / 10, 1e-12);
+                if (small)
+                    return 0;
+                break;
+            }
+            mu *= 10; /* the trial's Jacobian is not wanted: back to the old one */
+            if (mu > 1e6)
+                return GSL_ENOPROG;
+        }
+    }
+    return GSL_EMAXITER;
 }
 
 /* One non-linear least squares from start l (NULL: the commissioning), the duration's
@@ -793,17 +960,27 @@ static int solve(cm_comb_fit *f, const cm_comb *c, const cm_comb_est *l, double 
         gsl_vector_set(f->x, (size_t)(2 + i), (l ? l->q[i] : c->q[i]) / XQ);
         gsl_vector_set(f->x, (size_t)(2 + n + i), (l ? l->soc[i] : c->soc[i]) / XS);
     }
-    gsl_multifit_nlinear_fdf fdf;
-    memset(&fdf, 0, sizeof fdf);
-    fdf.f = comb_f;
-    fdf.df = comb_df;
-    fdf.n = 2 * (size_t)m + n + 2;
-    fdf.p = 2 * (size_t)n + 2;
-    fdf.params = f;
-    int info, rc = gsl_multifit_nlinear_init(f->x, &fdf, f->w);
-    if (!rc)
-        rc = gsl_multifit_nlinear_driver(50, 1e-6, 1e-10, 1e-10, NULL, NULL, &info, f->w);
-    const gsl_vector *xs = gsl_multifit_nlinear_position(f->w);
+    int rc;
+    const gsl_vector *xs;
+    if (l) {
+        rc = gauss_newton(f);
+        xs = f->x;
+    } else {
+        gsl_multifit_nlinear_fdf fdf;
+        memset(&fdf, 0, sizeof fdf);
+        fdf.f = comb_f;
+        fdf.df = comb_df;
+        fdf.n = 2 * (size_t)m + n + 2;
+        fdf.p = 2 * (size_t)n + 2;
+        fdf.params = f;
+        int info;
+        rc = gsl_multifit_nlinear_init(f->x, &fdf, f->w);
+        if (!rc)
+            rc = gsl_multifit_nlinear_driver(50, 1e-4, 1e-8, 1e-10, NULL, NULL, &info, f->w);
+        xs = gsl_multifit_nlinear_position(f->w);
+        if (!rc)
+            gsl_vector_memcpy(f->gr, gsl_multifit_nlinear_residual(f->w));
+    }
     memset(e, 0, sizeof *e);
     e->pman = gsl_vector_get(xs, 0) * XP;
     e->scale = gsl_vector_get(xs, 1);
@@ -816,6 +993,24 @@ static int solve(cm_comb_fit *f, const cm_comb *c, const cm_comb_est *l, double 
             return 0;
     }
     return 1;
+}
+
+/* The pressure around the peak (npk points from jpk), the heat part interpolated
+ * bilinearly: smooth enough between starts 0.25 deg and scales 0.05 apart. */
+static void peak_trace(const cm_comb_fit *f, double soc, double sc, double pman, double q, double *pk)
+{
+    double a = (soc - f->soc0) / SOC_STEP, b = (sc - SC_LO) / SC_STEP;
+    int k = (int)floor(a), l = (int)floor(b);
+    k = k < 0 ? 0 : k > f->ns - 2 ? f->ns - 2 : k;
+    l = l < 0 ? 0 : l > f->nd - 2 ? f->nd - 2 : l;
+    double t = a - k, u = b - l;
+    size_t npk = (size_t)f->npk;
+    const double *p00 = f->cpk + ((size_t)k * f->nd + l) * npk, *p01 = p00 + npk;
+    const double *p10 = p00 + (size_t)f->nd * npk, *p11 = p10 + npk;
+    double w00 = (1 - t) * (1 - u), w01 = (1 - t) * u, w10 = t * (1 - u), w11 = t * u;
+    for (size_t j = 0; j < npk; j++)
+        pk[j] = f->ftr[f->jpk + j] + pman * f->mtr[f->jpk + j] +
+                q * (w00 * p00[j] + w01 * p01[j] + w10 * p10[j] + w11 * p11[j]);
 }
 
 int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, const double *y,
@@ -855,7 +1050,7 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
         return 1;
     }
     /* what the estimate says of each cylinder */
-    const gsl_vector *fs = gsl_multifit_nlinear_residual(f->w);
+    const gsl_vector *fs = f->gr;
     double ss = 0, yy = 0;
     for (int k = 0; k < 2 * m; k++) {
         double v = gsl_vector_get(fs, (size_t)k);
@@ -866,15 +1061,14 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
     e.fit_rsr = yy > 0 ? 100 * sqrt(ss / yy) : NAN;
     double vd = cm_engine_swept_volume(f->e), half = f->g.cyc / 2;
     for (int i = 0; i < n; i++) {
-        double cw = interp2(f, f->cw, 1, 0, e.soc[i], e.scale, NULL, NULL);
+        bw wi;
+        weights(f, e.soc[i], e.scale, &wi);
+        double cw = sample(f, &wi, f->cw, 1, 0, NULL, NULL);
         e.imep[i] = (f->fw + e.pman * f->mw + e.q[i] * cw) / vd;
         e.ca50[i] = e.soc[i] + e.scale * f->dca50;
         /* the peak between PK_LO and PK_HI, with a parabola through the best three */
         double *pk = f->scratch;
-        for (int j = 0; j < f->npk; j++)
-            pk[j] = f->ftr[f->jpk + j] + e.pman * f->mtr[f->jpk + j] +
-                    e.q[i] * interp2(f, f->cpk, (size_t)f->npk, (size_t)j, e.soc[i], e.scale,
-                                     NULL, NULL);
+        peak_trace(f, e.soc[i], e.scale, e.pman, e.q[i], pk);
         int jm = 0;
         for (int j = 1; j < f->npk; j++)
             if (pk[j] > pk[jm])

@@ -210,8 +210,18 @@ void cm_deriv_fit_grid(const cm_deriv *d, const double *y, int n, double theta0,
     double sum = 0;
     for (int h = 1; h <= d->m; h++)
         s->a[h] = s->b[h] = 0;
+    /* cos, sin of u_j = 2 pi j / n by rotation from j - 1, made exact again every 64 */
+    double cd = cos(2 * M_PI / n), sd = sin(2 * M_PI / n), c1 = 1, s1 = 0;
     for (int j = 0; j < n; j++) {
-        double u = 2 * M_PI * j / n, c1 = cos(u), s1 = sin(u), c = c1, sn = s1;
+        if (j % 64 == 0) {
+            c1 = cos(2 * M_PI * j / n);
+            s1 = sin(2 * M_PI * j / n);
+        } else {
+            double cn = c1 * cd - s1 * sd;
+            s1 = s1 * cd + c1 * sd;
+            c1 = cn;
+        }
+        double c = c1, sn = s1;
         sum += y[j];
         for (int h = 1; h <= d->m; h++) {
             s->a[h] += y[j] * c;
