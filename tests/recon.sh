@@ -4,6 +4,10 @@
 # after a commissioning run that learns the drive-line calibration and the baseline.
 . "$srcdir/tests/lib.sh"
 SIM=${CRANKMON_SIM:?}
+# The thesis's template cannot follow combustion that moves with the operating point (that
+# is what the combustion model is for: tests/combustion.sh); these recordings hold it where
+# it is at 1200 rpm and 990 N m, as the test cell of the thesis's own figures did.
+sim() { "$SIM" --soc-advance 0 --delay-load 0 --burn-load 0 --boost-load 1 "$@"; }
 labels="1L 3R 3L 2R 2L 1R"
 label() { echo "$labels" | cut -d' ' -f"$1"; }
 fuel() { # fuel INDEX FACTOR: the fuel list with one cylinder changed
@@ -13,8 +17,9 @@ fuel() { # fuel INDEX FACTOR: the fuel list with one cylinder changed
 faults() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "fault") c = i } NR > 1 { printf "%s ", $c }' "$1"; }
 
 # commissioning: a healthy run with pressures teaches the drive line and the baseline
-"$SIM" -n 100 -s 5101 "$T/comm" >/dev/null || exit 99
-run_cm -b -c "average 10" -c "calibrate save $T/cal.ini" -c "baseline learn 10" \
+sim -n 100 -s 5101 "$T/comm" >/dev/null || exit 99
+# (this test is the thesis's template model; tests/combustion.sh is the combustion model's)
+run_cm -b -c "model thesis" -c "average 10" -c "calibrate save $T/cal.ini" -c "baseline learn 10" \
     -c "baseline save $T/base.ini" -o /dev/null "$T/comm"
 expect_status 0 "commissioning"
 check "commissioning: news but no complaint ($(head -c 300 "$T/err"))" \
@@ -24,13 +29,13 @@ check "calibration written" grep -q '^h6 = ' "$T/cal.ini"
 check "baseline written" grep -q '^mu = ' "$T/base.ini"
 check "calibration says what it changed" grep -q 'torque RSR .* -> .*pressure RSR' "$T/out"
 check "calibration measures the template's IMEP" grep -q '^imep_gain = 1\.[0-9]' "$T/cal.ini"
-analyse() { "$CRANKMON" -b -c "average 10" --calibration "$T/cal.ini" --baseline "$T/base.ini" "$@"; }
+analyse() { "$CRANKMON" -b -c "model thesis" -c "average 10" --calibration "$T/cal.ini" --baseline "$T/base.ini" "$@"; }
 
 # each cylinder 10 % under-fuelled: isolated in every window; the reconstruction against
 # the measured pressures (used only to score it): pressure RSR <= 10 %, peak within 5 %,
 # its angle within 2 degrees of the truth
 for i in 1 2 3 4 5 6; do
-    "$SIM" -n 30 -s $((5110 + i)) --fuel "$(fuel $i 0.9)" "$T/f$i" >/dev/null || exit 99
+    sim -n 30 -s $((5110 + i)) --fuel "$(fuel $i 0.9)" "$T/f$i" >/dev/null || exit 99
     analyse -o "$T/f$i.csv" "$T/f$i" 2>"$T/err"
     check "$(label $i) -10 %: isolated in every window ($(faults "$T/f$i.csv"))" \
         test "$(faults "$T/f$i.csv")" = "$i $i $i "
@@ -64,7 +69,7 @@ imep_within() {
 # the healthy engine is healthy, at the commissioning speed and away from it; its IMEP,
 # through the calibration's IMEP gain, within 5 %
 for rpm in 1200 1000 1500 1800; do
-    "$SIM" -n 30 -s $((5120 + rpm)) --rpm $rpm "$T/h$rpm" >/dev/null || exit 99
+    sim -n 30 -s $((5120 + rpm)) --rpm $rpm "$T/h$rpm" >/dev/null || exit 99
     analyse -o "$T/h$rpm.csv" "$T/h$rpm" 2>"$T/err"
     check "healthy at $rpm rpm: no false alarm ($(faults "$T/h$rpm.csv"))" \
         test "$(faults "$T/h$rpm.csv")" = "0 0 0 "
@@ -74,7 +79,7 @@ done
 
 # a misfire in any cylinder: isolated in every window
 for i in 1 2 3 4 5 6; do
-    "$SIM" -n 20 -s $((5130 + i)) --misfire "$(label $i)" "$T/m$i" >/dev/null || exit 99
+    sim -n 20 -s $((5130 + i)) --misfire "$(label $i)" "$T/m$i" >/dev/null || exit 99
     analyse -o "$T/m$i.csv" "$T/m$i" 2>"$T/err"
     check "misfire in $(label $i): isolated in every window ($(faults "$T/m$i.csv"))" \
         test "$(faults "$T/m$i.csv")" = "$i $i "
@@ -86,7 +91,7 @@ done
 # what one operating point shows (0.3 %): then it is isolated in most windows.
 right=0 total=0
 for i in 2 3 6; do
-    "$SIM" -n 30 -s $((5140 + i)) --fuel "$(fuel $i 0.95)" "$T/g$i" >/dev/null || exit 99
+    sim -n 30 -s $((5140 + i)) --fuel "$(fuel $i 0.95)" "$T/g$i" >/dev/null || exit 99
     analyse -c "baseline floor 0.003" -o "$T/g$i.csv" "$T/g$i" 2>"$T/err"
     for f in $(faults "$T/g$i.csv"); do
         total=$((total + 1))
@@ -149,7 +154,7 @@ expect_status 65 "calibration with a bad IMEP gain"
 expect_err "imep_gain: out of range (0.2 to 5)" "calibration with a bad IMEP gain"
 # a calibration without an IMEP gain (an older file) still loads: the template's IMEP
 sed '/^imep_gain/d' "$T/cal.ini" >"$T/oldcal.ini"
-run_cm -b --calibration "$T/oldcal.ini" -o "$T/old.csv" "$T/h1200"
+run_cm -b -c "model thesis" --calibration "$T/oldcal.ini" -o "$T/old.csv" "$T/h1200"
 expect_status 0 "calibration without an IMEP gain"
 check "without the IMEP gain the template's IMEP is lower" \
     awk -v a="$(col "$T/old.csv" imep1_MPa 1)" -v b="$(col "$T/h1200.csv" imep1_MPa 1)" \

@@ -70,6 +70,10 @@ int cm_report(cm_session *s, const char *where, long line)
         cm_session one = *s; /* the session's calibration and baseline, another estimator */
         one.settings.ident.estimator = i; /* CM_EST_SLS, CM_EST_GE, CM_EST_LSEF */
         one.settings.tpl.model = CM_MODEL_THESIS; /* Table 5.1 is the thesis's template */
+        /* and its decision: on a baseline learned on the template's dP, else on the
+         * engine file's figures (the thesis's mu_h, sigma_h) */
+        if (one.baseline.windows > 0 && one.baseline.stat != CM_STAT_DP)
+            cm_baseline_defaults(&s->engine, &one.baseline);
         one.learn_pending = 0;
         an[i] = cm_analysis_alloc(&s->engine);
         if (!an[i] || cm_session_prepare(&one, an[i])) {

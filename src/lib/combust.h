@@ -35,7 +35,7 @@
 #include "engine.h"
 
 #define CM_P_ATM 101325.0 /* [Pa] */
-#define CM_COMB_MIN_CYCLES 5 /* cycles with pressures a commissioning needs */
+#define CM_COMB_MIN_CYCLES 3 /* cycles with pressures a commissioning needs */
 
 typedef struct cm_comb {
     int ok;                    /* learned (or loaded) */
