@@ -163,7 +163,7 @@ tests_pickup_edges_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
-SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/console.sh tests/follow.sh \
+SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/combustion.sh tests/console.sh tests/follow.sh \
 	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
 SH_TESTS += tests/pickup.sh
 SH_TESTS += tests/integrity.sh tests/live.sh
