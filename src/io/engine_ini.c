@@ -320,7 +320,7 @@ double cm_engine_template_rcond(const cm_engine *e)
     gsl_matrix *X = NULL;
     gsl_multifit_linear_workspace *w = NULL;
     double rcond = NAN;
-    cm_tpl t = {e->tpl.w, e->tpl.pmax, e->tpl.p0, e->tpl.peak, 0, 0};
+    cm_tpl t = {e->tpl.w, e->tpl.pmax, e->tpl.p0, e->tpl.peak, 0, 0, CM_MODEL_THESIS};
     if (!s || !grid)
         goto out;
     int m = s->m, rows = 2 * m;
