@@ -99,6 +99,37 @@ if command -v tmux >/dev/null 2>&1; then
     $TM kill-server
 fi
 
+# the combustion model, the default once commissioned: commissioned on a crankmon-sim run
+# with pressures, then 20k speed-only cycles of another run of the same engine (its 30
+# cycles repeated), beside the thesis's template on the same cycles; processor time
+if [ -n "${CRANKMON_SIM:-}" ]; then
+    "$CRANKMON_SIM" -n 30 -s 9001 "$B/csim" >/dev/null &&
+        "$CRANKMON_SIM" -n 30 -s 9002 --no-pressure "$B/csp" >/dev/null || exit 1
+    CRANKMON_DATADIR="$srcdir/share" "$CRANKMON" -b -c "average 10" -c "calibrate save $B/cal.ini" \
+        -o /dev/null "$B/csim" >/dev/null 2>&1
+    mkdir -p "$B/c20k"
+    awk -F, -v n=20000 '!/^[0-9]/ { print; next } { rows[++m] = $2 "," $3 }
+        END { for (c = 0; c < n; c++) for (k = 0; k < 118; k++) print c "," rows[(c % 30) * 118 + k + 1] }' \
+        "$B/csp/speed.csv" >"$B/c20k/speed.csv"
+    for model in combustion thesis; do
+        c=$(cpu "$CRANKMON" -b --calibration "$B/cal.ini" -c "model $model" -o /dev/null "$B/c20k")
+        awk -v c="$c" -v m="$model" 'BEGIN { printf "speed-only batch, %s model, 20k cycles (average 1): %.2f s of processor, %.0f cycles/s\n", m, c, 20000 / c }'
+    done
+    kb=$(peak_kb "$CRANKMON" -b --calibration "$B/cal.ini" -o /dev/null "$B/c20k")
+    echo "peak memory, speed-only batch of 20k cycles, combustion model: $((kb / 1024)) MB ($kb kB)"
+    if command -v tmux >/dev/null 2>&1; then
+        TM="tmux -L crankmon-bench-c$$ -f /dev/null"
+        $TM new-session -d -s b -x 100 -y 32 "env TERM=xterm CRANKMON_DATADIR='$srcdir/share' '$CRANKMON' --no-store --calibration '$B/cal.ini' --rate 1 '$B/c20k'"
+        sleep 2
+        pid=$($TM list-panes -t b -F '#{pane_pid}')
+        t0=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
+        sleep 5
+        t1=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
+        awk -v a="$t0" -v b="$t1" -v t="$(getconf CLK_TCK)" 'BEGIN { printf "console replaying at real time with the combustion model: %.1f %% of one core\n", 100 * (b - a) / t / 5 }'
+        $TM kill-server
+    fi
+fi
+
 # the pickup path at 192 kHz: a 6V-92TA pickup signal with its reference channel, 100
 # cycles at 1200 rpm (5 s of signal), edges alone and the whole speed-only batch
 if [ -n "${CRANKMON_SIM:-}" ]; then

@@ -49,7 +49,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     case 1: {
         cm_calib c;
-        cm_tpl t = {e.tpl.w, e.tpl.pmax, e.tpl.p0, e.tpl.peak, 0, 0};
+        cm_tpl t = {e.tpl.w, e.tpl.pmax, e.tpl.p0, e.tpl.peak, 0, 0, CM_MODEL_THESIS};
         if (cm_calib_load(path, &e, name, &c, &t) == 0) {
             if (c.m < 1 || c.m > CM_CAL_MAXH || !(t.w > 0 && t.w <= 100) || !(t.pmax > 0) ||
                 !(t.p0 >= 0 && t.p0 < t.pmax) || !(fabs(t.peak) <= M_PI / 2))
