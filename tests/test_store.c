@@ -87,7 +87,7 @@ int main(void)
     CHECK(cm_store_begin_run(st, &ru) == 0, "begin run 2");
     r.recon_ok = 0;
     for (int c = 0; c < e.ncyl; c++)
-        r.dp[c] = r.pmax[c] = r.thpk[c] = r.imep[c] = NAN;
+        r.dp[c] = r.pmax[c] = r.thpk[c] = r.imep[c] = r.ca50[c] = NAN;
     r.fault = -1;
     CHECK(cm_store_window(st, &r) == 0, "window of run 2");
     CHECK(cm_store_event(st, 3, "test", "an event") == 0, "an event");
