@@ -70,7 +70,7 @@ feed() { awk -F, -v OFS=, -v f="$1" -v n="$2" -v r=$ROWS \
         sed -n "$((i * ROWS + 1)),$(((i + 1) * ROWS))p" "$T/chunk" >>"$T/live/speed.csv"
         sleep 0.1; i=$((i + 1)); done; }
 wait_rows() { i=0; while [ $i -lt 200 ]; do
-    [ -f "$T/live.csv" ] && [ "$(rows "$T/live.csv")" -ge "$1" ] && return 0; sleep 0.1; i=$((i + 1)); done; return 1; }
+    [ -f "${OUT:-$T/live.csv}" ] && [ "$(rows "${OUT:-$T/live.csv}")" -ge "$1" ] && return 0; sleep 0.1; i=$((i + 1)); done; return 1; }
 "$CRANKMON" -b --follow --cell live --store "$URI" -o "$T/live.csv" "$T/live" 2>"$T/live.err" &
 pid=$!
 feed 0 20
@@ -93,6 +93,31 @@ check "no window missing after the outage ($n of $(rows "$T/live.csv"))" test "$
 check "each window once: 60 different cycles" test "$(q "SELECT COUNT(DISTINCT cycle) FROM windows JOIN runs USING (run_id) JOIN cells USING (cell_id) WHERE name = 'live'")" -eq 60
 check "the run's end reached the server" test "$(q "SELECT windows FROM runs JOIN cells USING (cell_id) WHERE name = 'live'")" = 60
 check "the spool removed once sent" test -z "$(ls "$XDG_DATA_HOME"/crankmon/spool-live-*.sqlite 2>/dev/null)"
+
+# --- a run that ends while the server is away leaves its spool; the next run sends it --------
+head -n 5 "$T/rec/speed.csv" >"$T/live/speed.csv"
+OUT=$T/late.csv
+"$CRANKMON" -b --follow --cell late --store "$URI" -o "$OUT" "$T/live" 2>"$T/late.err" &
+pid=$!
+feed 0 5
+check "late: 5 windows" wait_rows 5
+pg_stop
+feed 5 10
+check "late: 15 windows, the last 10 spooled" wait_rows 15
+kill -TERM $pid
+wait $pid
+check "late: status 0 although the server is away" test $? -eq 0
+check "late: the spool kept, and said so" grep -q "server still away: .* kept in" "$T/late.err"
+check "late: the spool on disk" test -n "$(ls "$XDG_DATA_HOME"/crankmon/spool-late-*.sqlite 2>/dev/null)"
+pg_start
+run_cm -b --cell next --store "$URI" -o /dev/null "$T/rec"
+expect_status 0 "the next run, the server back"
+expect_err "of an earlier run sent from its spool" "the next run sends the spool left"
+n=$(q "SELECT COUNT(*) FROM windows JOIN runs USING (run_id) JOIN cells USING (cell_id) WHERE name = 'late'")
+check "late: every window reached the server in the end ($n of $(rows "$OUT"))" test "$n" -eq "$(rows "$OUT")" -a "$n" -eq 15
+check "late: its end too" test "$(q "SELECT windows FROM runs JOIN cells USING (cell_id) WHERE name = 'late'")" = 15
+check "late: the spool removed" test -z "$(ls "$XDG_DATA_HOME"/crankmon/spool-late-*.sqlite 2>/dev/null)"
+unset OUT
 
 # --- the console: the status line says when the server is away, and when it is back -------
 if command -v tmux >/dev/null 2>&1; then

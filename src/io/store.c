@@ -4,6 +4,8 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <glob.h>
+#include <signal.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -51,13 +53,12 @@ static const int q_has_run[NQ] = {1, 1, 1, 1, 0, 0}; /* $1 is the run */
 struct stmt {
     int q, n;
     db_val v[MAXP];
-    char txt[MAXP][40]; /* room for numbers read back from the spool */
 };
 
 struct cm_store {
     db *d;
     const cm_engine *e;
-    char cell[256];
+    char cell[256], uri[4096];
     long long cell_id;
     char *sql[NQ];
     int wcol[MAXP], nw; /* the fixed result columns (not cycle: it has its own) */
@@ -365,6 +366,8 @@ static int cell(cm_store *st, const char *name)
     return id[0] ? 0 : ferr(st, "cell '%s' not found after adding it", name);
 }
 
+static void recover(cm_store *st);
+
 cm_store *cm_store_open(const char *uri, const cm_engine *e, const char *cellname,
                         const char *spool_dir, char *err, size_t n)
 {
@@ -376,6 +379,7 @@ cm_store *cm_store_open(const char *uri, const cm_engine *e, const char *cellnam
     st->e = e;
     st->next_local = -1;
     snprintf(st->cell, sizeof st->cell, "%s", cellname);
+    snprintf(st->uri, sizeof st->uri, "%s", uri);
     snprintf(st->spool_dir, sizeof st->spool_dir, "%s", spool_dir ? spool_dir : ".");
     char why[512] = "";
     if (strncmp(uri, "postgresql://", 13) == 0 || strncmp(uri, "postgres://", 11) == 0)
@@ -397,6 +401,8 @@ cm_store *cm_store_open(const char *uri, const cm_engine *e, const char *cellnam
         cm_store_close(st);
         return NULL;
     }
+    if (st->d->pg)
+        recover(st);
     return st;
 }
 
@@ -433,8 +439,13 @@ static int open_spool(cm_store *st)
 {
     if (st->spool)
         return 0;
-    snprintf(st->spool_path, sizeof st->spool_path, "%s/spool-%s-%ld.sqlite", st->spool_dir,
-             st->cell, (long)getpid());
+    char cell[256];
+    snprintf(cell, sizeof cell, "%s", st->cell);
+    for (char *p = cell; *p; p++) /* a name for a file */
+        if (!isalnum((unsigned char)*p) && *p != '-' && *p != '_' && *p != '.')
+            *p = '_';
+    snprintf(st->spool_path, sizeof st->spool_path, "%s/spool-%s-%ld.sqlite", st->spool_dir, cell,
+             (long)getpid());
     char why[512];
     st->spool = db_sqlite_open(st->spool_path, why, sizeof why);
     if (!st->spool)
@@ -444,6 +455,15 @@ static int open_spool(cm_store *st)
                              "grp INTEGER NOT NULL, q INTEGER NOT NULL, run INTEGER, "
                              "params TEXT NOT NULL)",
                              0, NULL, NULL, NULL))
+        return ferr(st, "%s: %s", st->spool_path, st->spool->err);
+    /* whose spool it is: a run that ends while the server is away leaves it to the next */
+    db_val u = V_TEXT(st->uri);
+    if (st->spool->ops->exec(st->spool, "CREATE TABLE IF NOT EXISTS spool_meta (uri TEXT NOT NULL)",
+                             0, NULL, NULL, NULL) ||
+        st->spool->ops->exec(st->spool,
+                             "INSERT INTO spool_meta SELECT $1 WHERE NOT EXISTS "
+                             "(SELECT 1 FROM spool_meta)",
+                             1, &u, NULL, NULL))
         return ferr(st, "%s: %s", st->spool_path, st->spool->err);
     return 0;
 }
@@ -595,6 +615,57 @@ static int drain(cm_store *st)
     if (rc == DB_OK && sent)
         st->spooled = 0;
     return rc;
+}
+
+static void unlink_db(const char *path)
+{
+    char p[2500];
+    unlink(path);
+    snprintf(p, sizeof p, "%s-wal", path);
+    unlink(p);
+    snprintf(p, sizeof p, "%s-shm", path);
+    unlink(p);
+}
+
+/* The spools of runs that ended while this server was away (their crankmon is gone): sent
+ * now, each under an exclusive lock, so that two crankmons starting do not both send one. */
+static void recover(cm_store *st)
+{
+    char pat[2300];
+    glob_t gl;
+    snprintf(pat, sizeof pat, "%s/spool-*-*.sqlite", st->spool_dir);
+    if (glob(pat, 0, NULL, &gl) != 0)
+        return;
+    for (size_t i = 0; i < gl.gl_pathc; i++) {
+        const char *path = gl.gl_pathv[i], *dash = strrchr(path, '-');
+        long pid = dash ? atol(dash + 1) : 0;
+        if (pid <= 0 || pid == (long)getpid() || kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+            continue; /* its crankmon still runs */
+        char why[512], uri[4096] = "";
+        db *s = db_sqlite_open(path, why, sizeof why);
+        if (!s)
+            continue;
+        int mine = s->ops->exec(s, "SELECT uri FROM spool_meta", 0, NULL, one_value, uri) == 0 &&
+                   strcmp(uri, st->uri) == 0;
+        if (!mine || s->ops->exec(s, "BEGIN EXCLUSIVE", 0, NULL, NULL, NULL)) {
+            s->ops->close(s);
+            continue;
+        }
+        char n[256] = "0";
+        s->ops->exec(s, "SELECT COUNT(DISTINCT grp) FROM spool", 0, NULL, one_value, n);
+        st->spool = s;
+        snprintf(st->spool_path, sizeof st->spool_path, "%s", path);
+        int rc = drain(st);
+        s->ops->exec(s, "COMMIT", 0, NULL, NULL, NULL);
+        s->ops->close(s);
+        st->spool = NULL;
+        if (rc == DB_OK) {
+            unlink_db(path);
+            say_news(st, "store: %s of an earlier run sent from its spool %s", n, path);
+        }
+    }
+    globfree(&gl);
+    st->spooled = 0;
 }
 
 /* Write a group: to the server, or, while it is away, to the spool. */
@@ -849,14 +920,9 @@ void cm_store_close(cm_store *st)
     }
     if (st->spool) {
         st->spool->ops->close(st->spool);
-        if (!st->away) {
-            char p[2500];
-            unlink(st->spool_path);
-            snprintf(p, sizeof p, "%s-wal", st->spool_path);
-            unlink(p);
-            snprintf(p, sizeof p, "%s-shm", st->spool_path);
-            unlink(p);
-        } else
+        if (!st->away)
+            unlink_db(st->spool_path);
+        else
             say_news(st, "store: server still away: %ld windows kept in %s", st->spooled,
                      st->spool_path);
     }

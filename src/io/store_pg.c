@@ -95,7 +95,11 @@ static int connect(struct pdb *p)
 {
     if (p->c)
         PQfinish(p->c);
-    p->c = PQconnectdb(p->conninfo);
+    /* a server that does not answer (not one that refuses) holds a try at most 2 s, unless
+     * the URI says otherwise: its own connect_timeout comes later and wins */
+    const char *const keys[] = {"connect_timeout", "dbname", NULL};
+    const char *const vals[] = {"2", p->conninfo, NULL};
+    p->c = PQconnectdbParams(keys, vals, 1);
     if (!p->c || PQstatus(p->c) != CONNECTION_OK) {
         set_err(p, p->c ? PQerrorMessage(p->c) : "out of memory");
         return -1;
