@@ -91,11 +91,7 @@ static void stop_following(int sig)
 }
 
 struct batch {
-    cm_session *s;
-    cm_analysis *an;
-    cm_out *out;
-    cm_atomic pexp;
-    int pexp_open;
+    cm_out *out; /* -o */
 };
 
 static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *last)
@@ -103,16 +99,52 @@ static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *l
     (void)which;
     (void)last;
     struct batch *b = ctx;
-    /* the store first: a window in the results file is in the store too */
-    if (cm_session_after_window(b->s, b->an, r))
-        return EX_IOERR;
-    if (cm_out_row(b->out, r))
-        return EX_IOERR;
-    if (b->pexp_open && r->recon_ok &&
-        cm_pressure_rows(b->pexp.fp, &b->s->engine, r->cycle,
-                         cm_recon_pressure(cm_analysis_recon(b->an))))
-        return EX_IOERR;
-    return 0;
+    return b->out && cm_out_row(b->out, r) ? EX_IOERR : 0;
+}
+
+/* The batch run: the session stepped as fast as it goes (following: until SIGINT or SIGTERM,
+ * or the end of standard input), rows to -o and the exports. */
+static int batch_run(cm_session *s, const char *output, int rows)
+{
+    struct batch b = {NULL};
+    int status = cm_session_open(s);
+    if (status)
+        return status;
+    /* -o only once the input is there: a missing recording writes no header */
+    if (rows && !(b.out = cm_out_open(output ? output : "-", s->format, &s->engine)))
+        return cm_session_close(s, EX_IOERR);
+    s->on_window = write_row;
+    s->on_window_ctx = &b;
+    if (s->follow) {
+        /* following never ends by itself: SIGINT or SIGTERM ends it, results kept */
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = stop_following;
+        sigemptyset(&sa.sa_mask);
+        sigaction(SIGINT, &sa, NULL);
+        sigaction(SIGTERM, &sa, NULL);
+    }
+    for (;;) {
+        int rc = cm_session_step(s, NULL);
+        if (rc == CM_REC_END)
+            break;
+        if (rc < 0) {
+            status = -rc;
+            break;
+        }
+        if (rc == CM_REC_AGAIN && (cm_session_stopped() || cm_session_wait(s, 200)))
+            break;
+    }
+    s->on_window = NULL;
+    status = cm_session_close(s, status);
+    if (b.out && cm_out_close(b.out) && status == 0)
+        status = EX_IOERR;
+    if (s->baseline_save[0]) {
+        cm_diag(s->baseline_save, 0, "baseline not saved: the run ended before it was learned");
+        if (status == 0)
+            status = EX_DATAERR;
+    }
+    return status;
 }
 
 static int run(int argc, char **argv)
@@ -293,6 +325,8 @@ static int run(int argc, char **argv)
         return EX_CONFIG;
     s.follow = follow;
     s.rate = rate;
+    s.format = format;
+    s.console = !batch; /* commands mean what they mean in the mode they run in */
     int base_average = 0;
     if (basefile &&
         cm_baseline_load(basefile, &s.engine, s.engine_name, &base_average, &s.baseline))
@@ -302,11 +336,10 @@ static int run(int argc, char **argv)
         const char *why;
         if (cm_calib_load(calfile, &s.engine, s.engine_name, &s.calib, &ns.tpl))
             return access(calfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
-        if (cm_settings_check(&s.engine, &ns, &why)) {
+        if (cm_session_set(&s, &ns, &why)) {
             cm_diag(calfile, 0, "template: %s", why);
             return EX_DATAERR;
         }
-        s.settings = ns;
     }
     if (wheelfile && cm_session_load_wheel(&s, wheelfile))
         return access(wheelfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
@@ -329,8 +362,10 @@ static int run(int argc, char **argv)
     for (int i = 0; i < ncmds && !s.quit; i++) {
         int rc = cmds[i].file ? cm_cmd_file(&s, cmds[i].text)
                               : cm_cmd_exec(&s, cmds[i].text, "crankmon: -c", 0);
-        if (rc)
+        if (rc) {
+            cm_session_free(&s);
             return EX_DATAERR;
+        }
     }
     /* checked after the commands, which may set the window length the baseline needs */
     if (basefile && base_average != s.settings.average) {
@@ -338,65 +373,23 @@ static int run(int argc, char **argv)
                 "average: learned over windows of %d cycles, the analysis averages %d "
                 "(command average)",
                 base_average, s.settings.average);
+        cm_session_free(&s);
         return EX_DATAERR;
     }
     if (s.quit)
         return 0;
     if (!batch) {
-        return cm_tui_run(&s);
+        st = cm_tui_run(&s);
+        cm_session_free(&s);
+        return st;
     }
-    if (!output && s.export_results[0])
-        output = s.export_results;
-    /* a report or a calibration is the answer asked for; results per cycle then only where
-     * -o or export says */
-    if ((s.reported || s.calibrated) && !output && !s.export_pressure[0] && !s.learn_pending)
+    /* a report is the answer asked for; results per cycle then only where -o or export
+     * says (a calibration is followed by the results it gives) */
+    int rows = !s.reported || output;
+    if (!rows && !s.export_results[0] && !s.export_pressure[0] && !s.baseline.learn_left)
         return 0;
-
-    cm_analysis *an = cm_analysis_alloc(&s.engine);
-    if (!an || cm_session_prepare(&s, an)) {
-        fprintf(stderr, "crankmon: cannot set up the analysis\n");
-        cm_analysis_free(an);
-        return EX_SOFTWARE;
-    }
-    struct batch b;
-    memset(&b, 0, sizeof b);
-    b.s = &s;
-    b.an = an;
-    b.out = cm_out_open(output ? output : "-", format, &s.engine);
-    if (!b.out) {
-        cm_analysis_free(an);
-        return EX_IOERR;
-    }
-    if (s.export_pressure[0]) {
-        if (cm_atomic_open(&b.pexp, s.export_pressure)) {
-            cm_out_close(b.out);
-            cm_analysis_free(an);
-            return EX_IOERR;
-        }
-        b.pexp_open = 1;
-        cm_pressure_header(b.pexp.fp, &s.engine, s.engine_name);
-    }
-    if (s.follow) {
-        /* following never ends by itself: SIGINT or SIGTERM ends it, results kept */
-        struct sigaction sa;
-        memset(&sa, 0, sizeof sa);
-        sa.sa_handler = stop_following;
-        sigemptyset(&sa.sa_mask);
-        sigaction(SIGINT, &sa, NULL);
-        sigaction(SIGTERM, &sa, NULL);
-    }
-    cm_rec_counts k;
-    int status = cm_session_run(&s, &an, 1, write_row, &b, &k);
-    if (cm_out_close(b.out) && status == 0)
-        status = EX_IOERR;
-    if (b.pexp_open && cm_atomic_commit(&b.pexp) && status == 0)
-        status = EX_IOERR;
-    if (s.baseline_save[0]) {
-        cm_diag(s.baseline_save, 0, "baseline not saved: the run ended before it was learned");
-        if (status == 0)
-            status = EX_DATAERR;
-    }
-    cm_analysis_free(an);
+    int status = batch_run(&s, output, rows);
+    cm_session_free(&s);
     return status;
 }
 

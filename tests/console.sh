@@ -79,6 +79,9 @@ check "command output shows, from its first line" wait_for "estimator  ge normal
 check "a long answer says which lines show" wait_for "|output 1-"
 $TM send-keys -t cm " "
 check "space pages to its end" wait_for "wheel      none"
+# the key that leaves an answer does only that: it does not land in the prompt
+$TM send-keys -t cm "q"
+check "a key leaves the answer" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'wheel      none'"
 # tab completion of a command and of its argument
 $TM send-keys -t cm "esti" Tab " sl" Tab Enter
 check "tab completion" wait_for "| sls lambda="

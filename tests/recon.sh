@@ -23,11 +23,13 @@ run_cm -b -c "model thesis" -c "average 10" -c "calibrate save $T/cal.ini" -c "b
     -c "baseline save $T/base.ini" -o /dev/null "$T/comm"
 expect_status 0 "commissioning"
 check "commissioning: news but no complaint ($(head -c 300 "$T/err"))" \
-    test -z "$(grep -v '^crankmon: baseline' "$T/err")"
+    test -z "$(grep -v '^crankmon: \(baseline\|calibration learned\|  \)' "$T/err")"
 check "commissioning: the baseline was saved" grep -q "^crankmon: baseline saved to $T/base.ini" "$T/err"
 check "calibration written" grep -q '^h6 = ' "$T/cal.ini"
 check "baseline written" grep -q '^mu = ' "$T/base.ini"
-check "calibration says what it changed" grep -q 'torque RSR .* -> .*pressure RSR' "$T/out"
+check "calibration says what it changed, on standard error" \
+    grep -q '^crankmon:   on this recording: torque RSR .* -> .*pressure RSR' "$T/err"
+check "calibration: standard output holds only data" test ! -s "$T/out"
 check "calibration measures the template's IMEP" grep -q '^imep_gain = 1\.[0-9]' "$T/cal.ini"
 analyse() { "$CRANKMON" -b -c "model thesis" -c "average 10" --calibration "$T/cal.ini" --baseline "$T/base.ini" "$@"; }
 

@@ -9,7 +9,9 @@ SIM=${CRANKMON_SIM:?}
 "$SIM" -n 30 -s 6103 --rpm 1500 "$T/c" >/dev/null || exit 99
 run_cm -b -c "wheel learn $T/w.ini $T/a $T/b $T/c" -c quit "$T/a"
 expect_status 0 "wheel learn from three points"
-check "wheel learn says what it learned" grep -q "^wheel learned from 3 operating points (90 cycles), saved to $T/w.ini" "$T/out"
+check "wheel learn says what it learned, on standard error" \
+    grep -q "^crankmon: wheel learned from 3 operating points (90 cycles), saved to $T/w.ini" "$T/err"
+check "wheel learn: nothing on standard output" test ! -s "$T/out"
 check "the file holds every interval" test "$(grep -c '^t[0-9]* = ' "$T/w.ini")" -eq 118
 # crankmon-sim's edges scatter by 0.005 deg: an interval by 0.005 sqrt(2) = 0.0071 deg
 rms=$(sed -n 's/^rms_deg = //p' "$T/w.ini")

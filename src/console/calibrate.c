@@ -1,8 +1,10 @@
-/* calibrate.c — the command `calibrate save`: run the commissioning recording through the
- * analysis, learn the drive-line calibration and the IMEP gain from it (lib/calib.c: the
- * least squares), fit the pressure template to the measured pressures, save, and say what
- * it changes on the same recording. */
+/* calibrate.c — the commands `calibrate save` and `wheel learn`, as jobs. calibrate save
+ * runs the commissioning recording through the analysis, learns the drive-line calibration
+ * and the IMEP gain from it (lib/calib.c: the least squares), fits the pressure template to
+ * the measured pressures, saves, and says what it changes on the same recording: two passes,
+ * stepped a cycle at a time. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -26,86 +28,97 @@ static int learn_window(void *ctx, int which, const cm_result *r, const cm_cycle
     return 0;
 }
 
-int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
-{
-    const cm_engine *e = &s->engine;
+struct calib_job {
+    cm_job job;
+    cm_session *s;
+    cm_job_snap snap;
+    char path[4096];
+    cm_settings st; /* the settings when it started */
+    cm_analysis *an;
+    cm_pass *pass;
+    int phase; /* 0: learning, 1: what it changes, 2: the combustion model from speed */
     cm_calib_learn L, A, B;
-    int okL = cm_calib_learn_init(&L, e) == 0, okA = cm_calib_learn_init(&A, e) == 0;
-    int okB = cm_calib_learn_init(&B, e) == 0;
-    cm_analysis *an = cm_analysis_alloc(e);
-    int status = -1;
-    cm_rec_counts k;
-    if (!okL || !okA || !okB || !an) {
-        cm_diag(where, line, "calibrate: out of memory");
-        goto out;
-    }
-    /* learn without a calibration, and with the template from the settings */
-    cm_session base = *s;
-    base.calib.m = 0;
-    base.learn_pending = 0;
-    if (cm_session_prepare(&base, an)) {
-        cm_diag(where, line, "calibrate: cannot set up the analysis");
-        goto out;
-    }
-    struct learn wl = {e, an, &L};
-    if (cm_session_run(&base, &an, 1, learn_window, &wl, &k)) {
-        cm_diag(where, line, "calibrate: the recording could not be read through");
-        goto out;
-    }
-    cm_calib cal;
+    struct learn wl, wa, wb;
+    cm_calib cal, cal_b; /* cal_b: the combustion model measuring (all but no prior) */
+    cm_settings ns;      /* with the fitted template */
+    double fit;
     int nmeas;
+};
+
+static void calib_free(cm_job *j)
+{
+    struct calib_job *C = (struct calib_job *)j;
+    cm_pass_close(C->pass, -1);
+    cm_analysis_free(C->an);
+    cm_job_snap_free(&C->snap);
+    cm_calib_learn_free(&C->L);
+    cm_calib_learn_free(&C->A);
+    cm_calib_learn_free(&C->B);
+    free(C);
+}
+
+static void calib_progress(cm_job *j, char *buf, size_t n)
+{
+    struct calib_job *C = (struct calib_job *)j;
+    char p[96];
+    cm_job_pass_progress(C->pass, p, sizeof p);
+    snprintf(buf, n, "pass %d of 3, %s", C->phase + 1, p);
+}
+
+/* From the learning pass: the drive line's gains and the template. 0, or -1 said. */
+static int calib_fit(struct calib_job *C)
+{
+    const cm_engine *e = &C->s->engine;
     const char *why;
-    if (cm_calib_gains(&L, &cal, &nmeas, &why)) {
-        cm_diag(where, line, "calibrate: %s", why);
-        goto out;
+    if (cm_calib_gains(&C->L, &C->cal, &C->nmeas, &why)) {
+        cm_diag(C->snap.where, C->snap.line, "calibrate: %s", why);
+        return -1;
     }
-    cm_calib_mean_pressure(&L, L.psum);
-    cm_settings ns = s->settings;
-    double fit = cm_tpl_fit(e, L.psum, &ns.tpl);
-    if (!isfinite(fit) || cm_settings_check(e, &ns, &why)) {
-        cm_diag(where, line, "calibrate: the template does not fit the measured pressures");
-        goto out;
+    cm_calib_mean_pressure(&C->L, C->L.psum);
+    C->ns = C->st;
+    C->fit = cm_tpl_fit(e, C->L.psum, &C->ns.tpl);
+    if (!isfinite(C->fit) || cm_settings_check(e, &C->ns, &why)) {
+        cm_diag(C->snap.where, C->snap.line,
+                "calibrate: the template does not fit the measured pressures");
+        return -1;
     }
     /* the combustion model, from the same pressures: too few cycles carry too much of
      * their own cycle-to-cycle variation to stand for the engine */
-    if (L.ncyc < CM_COMB_MIN_CYCLES) {
-        cm_diag(where, line,
+    if (C->L.ncyc < CM_COMB_MIN_CYCLES) {
+        cm_diag(C->snap.where, C->snap.line,
                 "calibrate: %ld cycles with pressures: the combustion model needs %d at least",
-                L.ncyc, CM_COMB_MIN_CYCLES);
-        goto out;
+                C->L.ncyc, CM_COMB_MIN_CYCLES);
+        return -1;
     }
-    cal.comb.rpm = cal.rpm;
-    cal.comb.tq_sd = 1.0; /* measured below */
-    if (cm_comb_learn(e, L.psum, &cal.comb, &why)) {
-        cm_diag(where, line, "calibrate: combustion model: %s", why);
-        goto out;
+    C->cal.comb.rpm = C->cal.rpm;
+    C->cal.comb.tq_sd = 1.0; /* measured by the third pass */
+    if (cm_comb_learn(e, C->L.psum, &C->cal.comb, &why)) {
+        cm_diag(C->snap.where, C->snap.line, "calibrate: combustion model: %s", why);
+        return -1;
     }
-    /* what it changes, on the same recording */
-    cm_session after = base;
-    after.settings = ns;
-    after.calib = cal;
-    after.settings.tpl.model = CM_MODEL_THESIS; /* the template's IMEP gain */
-    struct learn wa = {e, an, &A};
-    if (cm_session_prepare(&after, an) || cm_session_run(&after, &an, 1, learn_window, &wa, &k))
-        A.nw = 0;
-    cal.imep_gain = cm_calib_imep_gain(&A);
-    /* the combustion model from speed on the same run: how far its torque stays from the
-     * speed's, the noise its priors are weighed against */
-    cm_session comb = after;
-    comb.settings = ns;
-    comb.settings.tpl.model = CM_MODEL_COMBUSTION;
-    comb.calib.comb.tq_sd = 1e-3; /* all but no prior while measuring */
-    struct learn wb = {e, an, &B};
-    if (cm_session_prepare(&comb, an) || cm_session_run(&comb, &an, 1, learn_window, &wb, &k) ||
-        B.nw == 0 || !(B.rows > 0)) {
-        cm_diag(where, line, "calibrate: combustion model: no estimate from speed on this run");
-        goto out;
+    return 0;
+}
+
+/* Save and apply the calibration, and say what it is (on standard error in batch: standard
+ * output holds data only). */
+static int calib_done(struct calib_job *C)
+{
+    cm_session *s = C->s;
+    const cm_engine *e = &s->engine;
+    const cm_calib_learn *L = &C->L, *A = &C->A, *B = &C->B;
+    cm_calib cal = C->cal;
+    if (cm_calib_save(C->path, s->engine_name, &cal, &C->ns.tpl))
+        return -1;
+    /* the calibration and its template: what the command names, nothing else */
+    cm_settings ns = s->settings;
+    const char *why;
+    ns.tpl = C->ns.tpl;
+    if (cm_session_set(s, &ns, &why)) {
+        cm_diag(C->snap.where, C->snap.line, "calibrate: saved to %s, not applied: %s", C->path,
+                why);
+        return -1;
     }
-    cal.comb.tq_sd = B.rows / B.nw;
-    if (cm_calib_save(path, s->engine_name, &cal, &ns.tpl))
-        goto out;
     s->calib = cal;
-    s->settings = ns;
     s->calibrated = 1;
     double gmin = INFINITY, gmax = 0, phmax = 0;
     for (int h = 1; h <= cal.m; h++) {
@@ -114,81 +127,262 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
         gmax = fmax(gmax, g);
         phmax = fmax(phmax, ph * 180 / M_PI);
     }
-    cm_say(s, "calibration learned from %ld windows at %.0f rpm, saved to %s", L.nw, cal.rpm, path);
-    cm_say(s,
-           "  drive line: gain %.3f to %.3f, phase up to %.1f deg over %d harmonics (%d "
-           "measured, the others interpolated)",
-           gmin, gmax, phmax, cal.m, nmeas);
-    cm_say(s, "  template: w %.2f, pmax %.2f MPa, p0 %.3f MPa, peak %.2f deg (fit RSR %.1f %%)",
-           ns.tpl.w, ns.tpl.pmax / 1e6, ns.tpl.p0 / 1e6, ns.tpl.peak * 180 / M_PI, fit);
-    if (A.nw)
-        cm_say(s,
-               "  on this recording: torque RSR %.1f %% -> %.1f %%, pressure RSR %.1f %% -> "
-               "%.1f %%",
-               L.tp / L.nw, A.tp / A.nw, L.pr / L.nw, A.pr / A.nw);
+    const cm_tpl *t = &C->ns.tpl;
+    cm_note(s, "calibration learned from %ld windows at %.0f rpm, saved to %s", L->nw, cal.rpm,
+            C->path);
+    cm_note(s,
+            "  drive line: gain %.3f to %.3f, phase up to %.1f deg over %d harmonics (%d "
+            "measured, the others interpolated)",
+            gmin, gmax, phmax, cal.m, C->nmeas);
+    cm_note(s, "  template: w %.2f, pmax %.2f MPa, p0 %.3f MPa, peak %.2f deg (fit RSR %.1f %%)",
+            t->w, t->pmax / 1e6, t->p0 / 1e6, t->peak * 180 / M_PI, C->fit);
+    if (A->nw)
+        cm_note(s,
+                "  on this recording: torque RSR %.1f %% -> %.1f %%, pressure RSR %.1f %% -> "
+                "%.1f %%",
+                L->tp / L->nw, A->tp / A->nw, L->pr / L->nw, A->pr / A->nw);
     if (cal.imep_gain > 0)
-        cm_say(s, "  IMEP: measured %.3f MPa, template %.3f MPa: IMEP gain %.3f",
-               A.imep_meas / 1e6 / A.nw / e->ncyl, A.imep_tpl / 1e6 / A.nw / e->ncyl,
-               cal.imep_gain);
-    cm_say(s,
-           "  combustion: n %.3f, closing %.1f deg, opening %.1f deg, manifold %.3f MPa, "
-           "premixed %.0f %% over %.1f deg, diffusion over %.1f deg (fit RSR %.1f %%)",
-           cal.comb.n, cal.comb.ivc * 180 / M_PI, cal.comb.evo * 180 / M_PI,
-           cal.comb.pman / 1e6, 100 * cal.comb.beta, cal.comb.d1 * 180 / M_PI,
-           cal.comb.d2 * 180 / M_PI, cal.comb.fit_rsr);
-    cm_say(s, "  combustion from speed on this run: IMEP off by %.1f %% (mean), torque noise %.2f N m",
-           100 * B.imep_err / B.nw, cal.comb.tq_sd);
-    status = 0;
-out:
-    cm_analysis_free(an);
-    cm_calib_learn_free(&L);
-    cm_calib_learn_free(&A);
-    cm_calib_learn_free(&B);
-    return status;
+        cm_note(s, "  IMEP: measured %.3f MPa, template %.3f MPa: IMEP gain %.3f",
+                A->imep_meas / 1e6 / A->nw / e->ncyl, A->imep_tpl / 1e6 / A->nw / e->ncyl,
+                cal.imep_gain);
+    cm_note(s,
+            "  combustion: n %.3f, closing %.1f deg, opening %.1f deg, manifold %.3f MPa, "
+            "premixed %.0f %% over %.1f deg, diffusion over %.1f deg (fit RSR %.1f %%)",
+            cal.comb.n, cal.comb.ivc * 180 / M_PI, cal.comb.evo * 180 / M_PI, cal.comb.pman / 1e6,
+            100 * cal.comb.beta, cal.comb.d1 * 180 / M_PI, cal.comb.d2 * 180 / M_PI,
+            cal.comb.fit_rsr);
+    cm_note(s,
+            "  combustion from speed on this run: IMEP off by %.1f %% (mean), torque noise "
+            "%.2f N m",
+            100 * B->imep_err / B->nw, cal.comb.tq_sd);
+    return 0;
 }
 
-/* One operating point for the wheel: the mean tooth speeds and pressures of every cycle of
- * the recording at path that has pressures. 0, or -1 after reporting. */
-static int wheel_point(cm_session *s, const char *path, double *w, double *p, long *n,
-                       const char *where, long line)
+/* Open pass 1 (the calibration with the thesis's template: its IMEP gain) or 2 (the
+ * combustion model from speed: how far its torque stays from the speed's). 0 or -1. */
+static int calib_pass(struct calib_job *C, int phase)
+{
+    cm_settings st = C->ns;
+    const cm_calib *cal = &C->cal;
+    C->phase = phase;
+    st.tpl.model = phase == 1 ? CM_MODEL_THESIS : CM_MODEL_COMBUSTION;
+    if (phase == 2) {
+        C->cal_b = C->cal;
+        C->cal_b.comb.tq_sd = 1e-3; /* all but no prior while measuring */
+        cal = &C->cal_b;
+    }
+    if (cm_analysis_set(C->an, &st))
+        return -1;
+    cm_analysis_set_calibration(C->an, cal);
+    int status;
+    C->pass = cm_pass_open(C->s, C->s->recpath, 0, &C->an, 1, learn_window,
+                           phase == 1 ? &C->wa : &C->wb, &status);
+    return C->pass ? 0 : -1;
+}
+
+static int calib_step(cm_job *j)
+{
+    struct calib_job *C = (struct calib_job *)j;
+    int rc = cm_pass_step(C->pass, NULL);
+    if (rc == CM_REC_CYCLE)
+        return 1;
+    int st = cm_pass_close(C->pass, rc < 0 ? -rc : 0);
+    C->pass = NULL;
+    if (C->phase == 0) {
+        if (st) {
+            cm_diag(C->snap.where, C->snap.line,
+                    "calibrate: the recording could not be read through");
+            return -1;
+        }
+        if (calib_fit(C))
+            return -1;
+        if (calib_pass(C, 1) == 0)
+            return 1;
+        st = -1; /* what it changes: said when it could be read, not needed */
+    }
+    if (C->phase <= 1) {
+        if (st)
+            C->A.nw = 0;
+        C->cal.imep_gain = cm_calib_imep_gain(&C->A);
+        if (calib_pass(C, 2) == 0)
+            return 1;
+        st = -1;
+    }
+    if (st || C->B.nw == 0 || !(C->B.rows > 0)) {
+        cm_diag(C->snap.where, C->snap.line,
+                "calibrate: combustion model: no estimate from speed on this run");
+        return -1;
+    }
+    C->cal.comb.tq_sd = C->B.rows / C->B.nw;
+    return calib_done(C);
+}
+
+int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
 {
     const cm_engine *e = &s->engine;
+    struct calib_job *C = calloc(1, sizeof *C);
+    if (!C) {
+        cm_diag(where, line, "calibrate: out of memory");
+        return -1;
+    }
+    C->job = (cm_job){"calibrate save", calib_step, calib_progress, calib_free};
+    C->s = s;
+    snprintf(C->path, sizeof C->path, "%s", path);
+    C->st = s->settings;
+    int st;
+    if (cm_job_snap_take(&C->snap, s, "calibrate save", 1, where, line))
+        goto fail;
+    if (cm_calib_learn_init(&C->L, e) || cm_calib_learn_init(&C->A, e) ||
+        cm_calib_learn_init(&C->B, e)) {
+        cm_diag(where, line, "calibrate: out of memory");
+        goto fail;
+    }
+    /* learn without a calibration, and with the template from the settings */
+    C->an = cm_session_analysis(s, &C->st, &C->snap.base, NULL, C->snap.wheel, where, line);
+    if (!C->an)
+        goto fail;
+    C->wl = (struct learn){e, C->an, &C->L};
+    C->wa = (struct learn){e, C->an, &C->A};
+    C->wb = (struct learn){e, C->an, &C->B};
+    C->pass = cm_pass_open(s, s->recpath, 0, &C->an, 1, learn_window, &C->wl, &st);
+    if (!C->pass) {
+        cm_diag(where, line, "calibrate: the recording could not be read through");
+        goto fail;
+    }
+    return cm_session_start_job(s, &C->job, where, line);
+fail:
+    calib_free(&C->job);
+    return -1;
+}
+
+/* wheel learn: the recordings one after the other, each through its own reader; of each
+ * operating point the mean tooth speeds and pressures of every cycle that has pressures. */
+struct wheel_job {
+    cm_job job;
+    cm_session *s;
+    char where[4096];
+    long line;
+    char path[4096];
+    int npts, i; /* points, the one being read */
+    char **recs;
+    double **w, **p;
+    long n, total; /* cycles with pressures of point i, of all */
+    cm_rec *rec;
+};
+
+static void wheel_free(cm_job *j)
+{
+    struct wheel_job *W = (struct wheel_job *)j;
+    if (W->rec)
+        cm_rec_close(W->rec);
+    for (int i = 0; i < W->npts; i++) {
+        if (W->w)
+            free(W->w[i]);
+        if (W->p)
+            free(W->p[i]);
+        if (W->recs)
+            free(W->recs[i]);
+    }
+    free(W->w);
+    free(W->p);
+    free(W->recs);
+    free(W);
+}
+
+static void wheel_progress(cm_job *j, char *buf, size_t n)
+{
+    struct wheel_job *W = (struct wheel_job *)j;
+    snprintf(buf, n, "point %d of %d, %ld cycles", W->i + 1, W->npts, W->n);
+}
+
+/* Learn the wheel from the points read, save and apply it. */
+static int wheel_done(struct wheel_job *W)
+{
+    cm_session *s = W->s;
+    const cm_engine *e = &s->engine;
+    double *err = malloc((size_t)cm_engine_cycle_teeth(e) * sizeof *err);
+    cm_wheel_fit fit;
+    if (!err) {
+        cm_diag(W->where, W->line, "wheel learn: out of memory");
+        return -1;
+    }
+    if (cm_wheel_learn(e, W->npts, (const double *const *)W->w, (const double *const *)W->p, err,
+                       &fit)) {
+        cm_diag(W->where, W->line, "wheel learn: %s", fit.why);
+        free(err);
+        return -1;
+    }
+    if (cm_wheel_save(W->path, s->engine_name, e, err, &fit, W->npts) ||
+        (s->an && cm_analysis_set_wheel(s->an, err))) {
+        free(err);
+        return -1;
+    }
+    cm_session_set_wheel(s, err);
+    cm_note(s, "wheel learned from %d operating points (%ld cycles), saved to %s", W->npts,
+            W->total, W->path);
+    cm_note(s, "  interval errors %.4f deg rms (first order left out)", fit.rms_deg);
+    cm_note(s,
+            "  the points' speed against the model %.3f %% rms; left after one wheel pattern and "
+            "the fitted terms %.3f %%",
+            fit.rms0, fit.rms1);
+    if (fit.mode_hz > 0)
+        cm_note(s, "  the points show J_E %+.1f %% of the engine file's, the crank mode at %.0f Hz",
+                100 * fit.je_rel, fit.mode_hz);
+    else
+        cm_note(s, "  the points show J_E %+.1f %% of the engine file's, a rigid crank",
+                100 * fit.je_rel);
+    return 0;
+}
+
+static int wheel_step(cm_job *j)
+{
+    struct wheel_job *W = (struct wheel_job *)j;
+    const cm_engine *e = &W->s->engine;
     int st, nt = cm_engine_cycle_teeth(e);
     size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
-    cm_rec *rec = cm_rec_open(path, e, 0, &st);
-    if (!rec) {
-        cm_diag(where, line, "wheel learn: %s: cannot be read", path);
-        return -1;
+    const char *path = W->recs[W->i];
+    if (!W->rec) {
+        W->rec = cm_rec_open(path, e, 0, &st);
+        W->n = 0;
+        if (!W->rec) {
+            cm_diag(W->where, W->line, "wheel learn: %s: cannot be read", path);
+            return -1;
+        }
     }
     const cm_cycle *cy;
-    int rc;
-    *n = 0;
-    while ((rc = cm_rec_next(rec, &cy)) == CM_REC_CYCLE) {
-        if (!cy->has_p)
-            continue;
-        for (int k = 0; k < nt; k++)
-            w[k] += cy->omega[k];
-        for (size_t j = 0; j < pn; j++)
-            p[j] += cy->p[j];
-        ++*n;
+    int rc = cm_rec_next(W->rec, &cy);
+    if (rc == CM_REC_CYCLE) {
+        if (cy->has_p) {
+            for (int k = 0; k < nt; k++)
+                W->w[W->i][k] += cy->omega[k];
+            for (size_t q = 0; q < pn; q++)
+                W->p[W->i][q] += cy->p[q];
+            W->n++;
+        }
+        return 1;
     }
-    cm_rec_close(rec);
+    cm_rec_close(W->rec);
+    W->rec = NULL;
     if (rc < 0) {
-        cm_diag(where, line, "wheel learn: %s: stopped by bad data", path);
+        cm_diag(W->where, W->line, "wheel learn: %s: stopped by bad data", path);
         return -1;
     }
-    if (*n == 0) {
-        cm_diag(where, line,
+    if (W->n == 0) {
+        cm_diag(W->where, W->line,
                 "wheel learn: %s: no cycle with pressures (the wheel is learned "
                 "against the model of the measured pressures)",
                 path);
         return -1;
     }
     for (int k = 0; k < nt; k++)
-        w[k] /= *n;
-    for (size_t j = 0; j < pn; j++)
-        p[j] /= *n;
-    return 0;
+        W->w[W->i][k] /= W->n;
+    for (size_t q = 0; q < pn; q++)
+        W->p[W->i][q] /= W->n;
+    W->total += W->n;
+    if (++W->i < W->npts)
+        return 1;
+    W->i = W->npts - 1;
+    return wheel_done(W);
 }
 
 /* Two recordings are the same when their speed.csv is the same file (device and inode). */
@@ -207,15 +401,8 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
                        long line)
 {
     const cm_engine *e = &s->engine;
-    int nt = cm_engine_cycle_teeth(e), status = -1;
+    int nt = cm_engine_cycle_teeth(e);
     size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
-    double **w = calloc((size_t)npts, sizeof *w), **p = calloc((size_t)npts, sizeof *p);
-    double *err = malloc((size_t)nt * sizeof *err);
-    long total = 0;
-    if (!w || !p || !err) {
-        cm_diag(where, line, "wheel learn: out of memory");
-        goto out;
-    }
     /* one recording given twice is one operating point, not two */
     for (int i = 0; i < npts; i++)
         for (int j = 0; j < i; j++)
@@ -224,47 +411,41 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
                         "wheel learn: %s and %s are the same recording: one operating point, "
                         "not two",
                         recs[j], recs[i]);
-                goto out;
+                return -1;
             }
+    struct wheel_job *W = calloc(1, sizeof *W);
+    if (!W) {
+        cm_diag(where, line, "wheel learn: out of memory");
+        return -1;
+    }
+    W->job = (cm_job){"wheel learn", wheel_step, wheel_progress, wheel_free};
+    W->s = s;
+    snprintf(W->where, sizeof W->where, "%s", where ? where : "");
+    W->line = line;
+    snprintf(W->path, sizeof W->path, "%s", path);
+    W->npts = npts;
+    W->w = calloc((size_t)npts, sizeof *W->w);
+    W->p = calloc((size_t)npts, sizeof *W->p);
+    W->recs = calloc((size_t)npts, sizeof *W->recs);
+    if (!W->w || !W->p || !W->recs)
+        goto oom;
     for (int i = 0; i < npts; i++) {
-        w[i] = calloc((size_t)nt, sizeof *w[i]);
-        p[i] = calloc(pn, sizeof *p[i]);
-        long n;
-        if (!w[i] || !p[i] || wheel_point(s, recs[i], w[i], p[i], &n, where, line))
-            goto out;
-        total += n;
+        if (s->console && strcmp(recs[i], "-") == 0 && strcmp(s->recpath, "-") == 0) {
+            cm_diag(where, line,
+                    "wheel learn: standard input is the live source: it cannot be read a "
+                    "second time");
+            wheel_free(&W->job);
+            return -1;
+        }
+        W->w[i] = calloc((size_t)nt, sizeof *W->w[i]);
+        W->p[i] = calloc(pn, sizeof *W->p[i]);
+        W->recs[i] = strdup(recs[i]);
+        if (!W->w[i] || !W->p[i] || !W->recs[i])
+            goto oom;
     }
-    cm_wheel_fit fit;
-    if (cm_wheel_learn(e, npts, (const double *const *)w, (const double *const *)p, err, &fit)) {
-        cm_diag(where, line, "wheel learn: %s", fit.why);
-        goto out;
-    }
-    if (cm_wheel_save(path, s->engine_name, e, err, &fit, npts))
-        goto out;
-    free(s->wheel);
-    s->wheel = err;
-    err = NULL;
-    cm_say(s, "wheel learned from %d operating points (%ld cycles), saved to %s", npts, total,
-           path);
-    cm_say(s, "  interval errors %.4f deg rms (first order left out)", fit.rms_deg);
-    cm_say(s,
-           "  the points' speed against the model %.3f %% rms; left after one wheel pattern and "
-           "the fitted terms %.3f %%",
-           fit.rms0, fit.rms1);
-    if (fit.mode_hz > 0)
-        cm_say(s, "  the points show J_E %+.1f %% of the engine file's, the crank mode at %.0f Hz",
-               100 * fit.je_rel, fit.mode_hz);
-    else
-        cm_say(s, "  the points show J_E %+.1f %% of the engine file's, a rigid crank",
-               100 * fit.je_rel);
-    status = 0;
-out:
-    for (int i = 0; w && p && i < npts; i++) {
-        free(w[i]);
-        free(p[i]);
-    }
-    free(w);
-    free(p);
-    free(err);
-    return status;
+    return cm_session_start_job(s, &W->job, where, line);
+oom:
+    cm_diag(where, line, "wheel learn: out of memory");
+    wheel_free(&W->job);
+    return -1;
 }

@@ -73,9 +73,8 @@ static int whole(struct ctx *c, const char *cmd, const char *w, double lo, doubl
 static int apply(struct ctx *c, const char *cmd, const cm_settings *ns)
 {
     const char *why;
-    if (cm_settings_check(&c->s->engine, ns, &why))
+    if (cm_session_set(c->s, ns, &why))
         return fail(c, "%s: %s", cmd, why);
-    c->s->settings = *ns;
     return 0;
 }
 
@@ -286,11 +285,14 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
     if (argc < 2)
         return fail(c, "usage: %s", usage);
     if (strcmp(argv[1], "learn") == 0) {
+        long n;
         if (want(c, argc, 2, 2, usage) ||
-            whole(c, "baseline learn", argv[2], 2, 1e6, "a whole number of windows from 2",
-                  &s->learn_pending))
+            whole(c, "baseline learn", argv[2], 2, 1e6, "a whole number of windows from 2", &n))
             return -1;
-        cm_note(s, "baseline: learning from the next %ld windows", s->learn_pending);
+        /* in the session's baseline, which the analysis learns into: no other command
+         * touches it but the baseline commands */
+        cm_baseline_learn(&s->baseline, n);
+        cm_note(s, "baseline: learning from the next %ld windows", n);
         return 0;
     }
     if (strcmp(argv[1], "set") == 0) {
@@ -304,8 +306,8 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
         cm_baseline_defaults(&s->engine, &b);
         for (int i = 0; i < b.n; i++)
             b.sd[i] = sd / mu;
-        s->baseline = b;
-        s->learn_pending = 0;
+        s->baseline = b; /* a learning under way ends */
+        s->baseline_save[0] = '\0';
         return 0;
     }
     if (strcmp(argv[1], "floor") == 0) {
@@ -320,15 +322,21 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
     if (strcmp(argv[1], "save") == 0) {
         if (want(c, argc, 2, 2, usage))
             return -1;
-        if (s->learn_pending > 0) {
+        if (s->baseline.learn_left > 0) {
+            /* wait for the learning: never a file of what is not learned yet */
             snprintf(s->baseline_save, sizeof s->baseline_save, "%s", argv[2]);
-            cm_note(s, "baseline: saved to %s once learned", argv[2]);
+            cm_note(s, "baseline: learning, %ld windows to go: saved to %s once learned",
+                    s->baseline.learn_left, argv[2]);
             return 0;
         }
-        return cm_baseline_save(argv[2], &s->engine, s->engine_name, &s->baseline,
-                                s->settings.average)
-                   ? fail(c, "baseline save: not saved")
-                   : 0;
+        if (s->baseline.windows == 0)
+            return fail(c, "baseline save: no baseline learned to save (baseline learn N "
+                           "first)");
+        if (cm_baseline_save(argv[2], &s->engine, s->engine_name, &s->baseline,
+                             s->settings.average))
+            return fail(c, "baseline save: not saved");
+        cm_note(s, "baseline saved to %s", argv[2]);
+        return 0;
     }
     if (strcmp(argv[1], "load") == 0) {
         cm_baseline b;
@@ -341,8 +349,8 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
             return fail(c, "baseline load: %s was learned over windows of %d cycles, the "
                            "analysis averages %d (command average)",
                         argv[2], avg, s->settings.average);
-        s->baseline = b;
-        s->learn_pending = 0;
+        s->baseline = b; /* a learning under way ends */
+        s->baseline_save[0] = '\0';
         return 0;
     }
     return fail(c, "usage: %s", usage);
@@ -363,7 +371,7 @@ static int c_calibrate(struct ctx *c, int argc, char **argv)
             return fail(c, "calibrate load: not loaded");
         if (apply(c, "calibrate load", &ns))
             return -1;
-        s->calib = cal;
+        s->calib = cal; /* the analysis reads the session's */
         return 0;
     }
     return fail(c, "usage: %s", usage);
@@ -382,8 +390,7 @@ static int c_wheel(struct ctx *c, int argc, char **argv)
     if (argc == 3 && strcmp(argv[1], "load") == 0)
         return cm_session_load_wheel(s, argv[2]) ? fail(c, "wheel load: not loaded") : 0;
     if (argc == 2 && strcmp(argv[1], "off") == 0) {
-        free(s->wheel);
-        s->wheel = NULL;
+        cm_session_set_wheel(s, NULL);
         return 0;
     }
     return fail(c, "usage: %s", usage);
@@ -450,12 +457,17 @@ static int c_export(struct ctx *c, int argc, char **argv)
     const char *usage = "export results|pressure FILE";
     if (want(c, argc, 2, 2, usage))
         return -1;
-    char *dst = strcmp(argv[1], "results") == 0    ? c->s->export_results
-                : strcmp(argv[1], "pressure") == 0 ? c->s->export_pressure
-                                                   : NULL;
-    if (!dst)
+    int pressure = strcmp(argv[1], "pressure") == 0;
+    if (!pressure && strcmp(argv[1], "results") != 0)
         return fail(c, "usage: %s", usage);
-    snprintf(dst, 4096, "%s", argv[2]);
+    if (strcmp(argv[2], "-") == 0)
+        return fail(c, "export: FILE must be a file (-o - is standard output)");
+    if (strlen(argv[2]) >= sizeof c->s->export_results)
+        return fail(c, "export: file name too long");
+    if (cm_session_export(c->s, pressure, argv[2]))
+        return fail(c, "export: %s: not written", argv[2]);
+    if (c->s->pass)
+        cm_note(c->s, "export: %s to %s from the next window on", argv[1], argv[2]);
     return 0;
 }
 
@@ -464,6 +476,11 @@ static int c_pause(struct ctx *c, int argc, char **argv)
     (void)argv;
     if (want(c, argc, 0, 0, argv[0][0] == 'p' ? "pause" : "resume"))
         return -1;
+    if (!c->s->console) {
+        cm_note(c->s, "%s: the batch mode has no replay to %s: it analyses to the end", argv[0],
+                argv[0]);
+        return 0;
+    }
     c->s->pause_req = argv[0][0] == 'p' ? 1 : 2;
     return 0;
 }
@@ -474,6 +491,10 @@ static int c_step(struct ctx *c, int argc, char **argv)
     if (want(c, argc, 0, 1, "step [N]") ||
         (argc == 2 && whole(c, "step", argv[1], 1, 1e9, "a whole number of cycles from 1", &v)))
         return -1;
+    if (!c->s->console) {
+        cm_note(c->s, "step: the batch mode has no replay to step: it analyses to the end");
+        return 0;
+    }
     c->s->step_req = v;
     c->s->pause_req = 1;
     return 0;

@@ -1,6 +1,7 @@
 /* report.c — the thesis's chapter-4 tables for a recording: the three estimators side by
  * side, each run over the whole recording with the session's other settings. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "console/commands.h"
@@ -60,38 +61,96 @@ static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *las
     return 0;
 }
 
+struct report {
+    cm_job job;
+    cm_session *s;
+    cm_job_snap snap;
+    cm_analysis *an[3];
+    struct acc acc[3];
+    cm_pass *pass;
+    cm_rec_counts k;
+};
+
+static void report_free(cm_job *j)
+{
+    struct report *R = (struct report *)j;
+    cm_pass_close(R->pass, -1);
+    for (int i = 0; i < 3; i++)
+        cm_analysis_free(R->an[i]);
+    cm_job_snap_free(&R->snap);
+    free(R);
+}
+
+static void report_progress(cm_job *j, char *buf, size_t n)
+{
+    cm_job_pass_progress(((struct report *)j)->pass, buf, n);
+}
+
+static int report_tables(struct report *R);
+
+static int report_step(cm_job *j)
+{
+    struct report *R = (struct report *)j;
+    int rc = cm_pass_step(R->pass, NULL);
+    if (rc == CM_REC_CYCLE)
+        return 1;
+    R->k = *cm_pass_counts(R->pass);
+    int st = cm_pass_close(R->pass, rc < 0 ? -rc : 0);
+    R->pass = NULL;
+    if (st) {
+        cm_diag(R->snap.where, R->snap.line, "report: the recording could not be read through");
+        return -1;
+    }
+    return report_tables(R);
+}
+
 int cm_report(cm_session *s, const char *where, long line)
 {
-    cm_analysis *an[3] = {NULL, NULL, NULL};
-    struct acc acc[3];
-    memset(acc, 0, sizeof acc);
-    int status = 0;
+    struct report *R = calloc(1, sizeof *R);
+    if (!R) {
+        cm_diag(where, line, "report: out of memory");
+        return -1;
+    }
+    R->job = (cm_job){"report", report_step, report_progress, report_free};
+    R->s = s;
+    int st;
+    if (cm_job_snap_take(&R->snap, s, "report", 1, where, line))
+        goto fail;
+    /* and its decision: on a baseline learned on the template's dP, else on the engine
+     * file's figures (the thesis's mu_h, sigma_h) */
+    if (R->snap.base.windows > 0 && R->snap.base.stat != CM_STAT_DP)
+        cm_baseline_defaults(&s->engine, &R->snap.base);
     for (int i = 0; i < 3; i++) {
-        cm_session one = *s; /* the session's calibration and baseline, another estimator */
-        one.settings.ident.estimator = i; /* CM_EST_SLS, CM_EST_GE, CM_EST_LSEF */
-        one.settings.tpl.model = CM_MODEL_THESIS; /* Table 5.1 is the thesis's template */
-        /* and its decision: on a baseline learned on the template's dP, else on the
-         * engine file's figures (the thesis's mu_h, sigma_h) */
-        if (one.baseline.windows > 0 && one.baseline.stat != CM_STAT_DP)
-            cm_baseline_defaults(&s->engine, &one.baseline);
-        one.learn_pending = 0;
-        an[i] = cm_analysis_alloc(&s->engine);
-        if (!an[i] || cm_session_prepare(&one, an[i])) {
-            cm_diag(where, line, "report: cannot set up the analysis");
-            status = -1;
-            goto out;
-        }
+        cm_settings one =
+            s->settings;         /* the session's calibration and baseline, another estimator */
+        one.ident.estimator = i; /* CM_EST_SLS, CM_EST_GE, CM_EST_LSEF */
+        one.tpl.model = CM_MODEL_THESIS; /* Table 5.1 is the thesis's template */
+        R->an[i] =
+            cm_session_analysis(s, &one, &R->snap.base, &R->snap.cal, R->snap.wheel, where, line);
+        if (!R->an[i])
+            goto fail;
     }
-    cm_rec_counts k;
-    if (cm_session_run(s, an, 3, collect, acc, &k)) {
+    R->pass = cm_pass_open(s, s->recpath, 0, R->an, 3, collect, R->acc, &st);
+    if (!R->pass) {
         cm_diag(where, line, "report: the recording could not be read through");
-        status = -1;
-        goto out;
+        goto fail;
     }
+    return cm_session_start_job(s, &R->job, where, line);
+fail:
+    report_free(&R->job);
+    return -1;
+}
+
+static int report_tables(struct report *R)
+{
+    cm_session *s = R->s;
+    struct acc *acc = R->acc;
+    const char *where = R->snap.where;
+    long line = R->snap.line;
+    const cm_rec_counts k = R->k;
     if (acc[0].n + acc[1].n + acc[2].n + acc[0].nr == 0) {
         cm_diag(where, line, "report: no window could be analysed");
-        status = -1;
-        goto out;
+        return -1;
     }
     const cm_settings *st = &s->settings;
     const char *hdr = "                                 SLS        GE      LSEF";
@@ -174,8 +233,5 @@ table51:
         }
     }
     s->reported = 1;
-out:
-    for (int i = 0; i < 3; i++)
-        cm_analysis_free(an[i]);
-    return status;
+    return 0;
 }

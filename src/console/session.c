@@ -1,4 +1,5 @@
-/* session.c — the engine, the settings, and one pass over a recording. */
+/* session.c — the engine, the settings, the main run stepped one cycle at a time, passes
+ * over a recording and the jobs that make them. */
 #include <limits.h>
 #include <poll.h>
 #include <signal.h>
@@ -6,7 +7,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sysexits.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "console/session.h"
 #include "console/storectl.h"
@@ -29,9 +33,24 @@ int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
     cm_input_add_recording(recpath); /* no output may overwrite it */
     cm_settings_defaults(&s->engine, &s->settings);
     cm_baseline_defaults(&s->engine, &s->baseline);
+    s->format = CM_FMT_CSV;
     s->rate = 1.0;
     s->seek = LONG_MIN;
     return 0;
+}
+
+void cm_session_free(cm_session *s)
+{
+    if (s->job) {
+        s->job->free(s->job);
+        s->job = NULL;
+    }
+    if (s->pass)
+        cm_session_close(s, 0);
+    cm_analysis_free(s->an);
+    s->an = NULL;
+    free(s->wheel);
+    s->wheel = NULL;
 }
 
 /* One line through fn, or to fallback (with prefix) when there is none. */
@@ -54,11 +73,32 @@ void cm_note(cm_session *s, const char *fmt, ...)
     va_end(ap);
 }
 
+void cm_say(cm_session *s, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vemit(s->say, s->say_ctx, stdout, "", fmt, ap);
+    va_end(ap);
+}
+
 static volatile sig_atomic_t g_stop;
 
 void cm_session_stop(void)
 {
     g_stop = 1;
+}
+
+int cm_session_stopped(void)
+{
+    return g_stop != 0;
+}
+
+void cm_session_set_wheel(cm_session *s, double *err)
+{
+    if (s->an)
+        cm_analysis_set_wheel(s->an, err); /* the work space exists once a wheel was set */
+    free(s->wheel);
+    s->wheel = err;
 }
 
 int cm_session_load_wheel(cm_session *s, const char *path)
@@ -68,159 +108,451 @@ int cm_session_load_wheel(cm_session *s, const char *path)
         cm_diag(path, 0, "out of memory");
         return -1;
     }
-    if (cm_wheel_load(path, &s->engine, s->engine_name, err)) {
+    if (cm_wheel_load(path, &s->engine, s->engine_name, err) ||
+        (s->an && cm_analysis_set_wheel(s->an, err))) {
         free(err);
         return -1;
     }
-    free(s->wheel);
-    s->wheel = err;
+    cm_session_set_wheel(s, err);
     return 0;
 }
 
-int cm_session_prepare(cm_session *s, cm_analysis *an)
+int cm_session_set(cm_session *s, const cm_settings *ns, const char **why)
 {
-    if (cm_analysis_set(an, &s->settings))
+    if (cm_settings_check(&s->engine, ns, why))
         return -1;
-    *cm_analysis_baseline(an) = s->baseline;
-    cm_analysis_set_calibration(an, s->calib.m ? &s->calib : NULL);
-    if (cm_analysis_set_wheel(an, s->wheel))
+    if (s->an && cm_analysis_set(s->an, ns)) {
+        *why = "out of memory";
         return -1;
-    if (s->learn_pending > 0) {
-        cm_baseline_learn(cm_analysis_baseline(an), s->learn_pending);
-        s->learn_pending = 0;
     }
+    s->settings = *ns;
     return 0;
 }
 
-int cm_session_after_window(cm_session *s, cm_analysis *an, const cm_result *r)
+cm_analysis *cm_session_analysis(const cm_session *s, const cm_settings *st, cm_baseline *b,
+                                 const cm_calib *cal, const double *err, const char *where,
+                                 long line)
 {
-    cm_baseline *b = cm_analysis_baseline(an);
+    cm_analysis *an = cm_analysis_alloc(&s->engine);
+    if (!an || cm_analysis_set(an, st) || cm_analysis_set_wheel(an, err)) {
+        cm_diag(where, line, "cannot set up the analysis (out of memory)");
+        cm_analysis_free(an);
+        return NULL;
+    }
+    cm_analysis_use_baseline(an, b);
+    cm_analysis_set_calibration(an, cal);
+    return an;
+}
+
+/* --- a pass over a recording --------------------------------------------------------- */
+
+struct cm_pass {
+    const cm_session *s;
+    cm_rec *rec;
+    cm_analysis **an;
+    int n, live, checked, stdin_src;
+    long seek;
+    long results, before_seek, last; /* to say what an empty run was */
+    cm_result_fn fn;
+    void *ctx;
+};
+
+cm_pass *cm_pass_open(const cm_session *s, const char *path, int live, cm_analysis **an, int n,
+                      cm_result_fn fn, void *ctx, int *status)
+{
+    cm_pass *p = calloc(1, sizeof *p);
+    if (!p) {
+        cm_diag(path, 0, "out of memory");
+        *status = EX_SOFTWARE;
+        return NULL;
+    }
+    int st;
+    /* standard input without live is read to its end, blocking: a pipe ends when its writer
+     * closes it */
+    p->rec = cm_rec_open(path, &s->engine, live, &st);
+    if (!p->rec) {
+        free(p);
+        *status = -st;
+        return NULL;
+    }
+    p->s = s;
+    p->an = an;
+    p->n = n;
+    p->live = live;
+    p->stdin_src = strcmp(path, "-") == 0;
+    p->seek = s->seek;
+    p->fn = fn;
+    p->ctx = ctx;
+    for (int i = 0; i < n; i++)
+        cm_analysis_reset(an[i]);
+    return p;
+}
+
+int cm_pass_step(cm_pass *p, const cm_cycle **cyp)
+{
+    const cm_cycle *cy;
+    for (;;) {
+        int rc = cm_rec_next(p->rec, &cy);
+        const cm_meta *m = cm_rec_meta(p->rec);
+        if (!p->checked && m->engine[0]) {
+            p->checked = 1;
+            if (strcmp(m->engine, p->s->engine_name) != 0)
+                cm_diag(cm_rec_speed_path(p->rec), 0,
+                        "recorded on engine '%s', analysed as '%s' (option --engine)", m->engine,
+                        p->s->engine_name);
+        }
+        if (rc != CM_REC_CYCLE)
+            return rc;
+        p->last = cy->cycle;
+        if (cy->cycle < p->seek) {
+            p->before_seek++;
+            continue;
+        }
+        break;
+    }
+    for (int i = 0; i < p->n; i++) {
+        cm_result r;
+        if (!cm_analysis_cycle(p->an[i], cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm,
+                               &r))
+            continue;
+        if (r.why && i == 0)
+            cm_diag(cm_rec_speed_path(p->rec), cy->line, "cycle %ld: no identification: %s",
+                    cy->cycle, r.why);
+        if (!r.recon_ok && r.recon_why && i == 0)
+            cm_diag(cm_rec_speed_path(p->rec), cy->line, "cycle %ld: no reconstruction: %s",
+                    cy->cycle, r.recon_why);
+        p->results += i == 0;
+        int stop = p->fn ? p->fn(p->ctx, i, &r, cy) : 0;
+        if (stop)
+            return -stop;
+    }
+    if (cyp)
+        *cyp = cy;
+    return CM_REC_CYCLE;
+}
+
+/* Wait up to ms for a live pass; 1 when standard input has ended. */
+static int pass_wait(cm_pass *p, int ms)
+{
+    char msg[512];
+    if (cm_rec_check(p->rec, msg, sizeof msg))
+        cm_diag(msg, 0, "(following)");
+    struct pollfd pf = {cm_rec_fd(p->rec), POLLIN, 0};
+    if (pf.fd >= 0) /* standard input, or inotify on the directory */
+        poll(&pf, 1, ms);
+    else
+        poll(NULL, 0, ms);
+    return p->stdin_src && (pf.revents & POLLHUP) && !(pf.revents & POLLIN);
+}
+
+void cm_pass_progress(const cm_pass *p, long *done, long *total)
+{
+    *done = cm_rec_counts_get(p->rec)->cycles;
+    *total = 0;
+    struct stat st;
+    int fd = cm_rec_fd(p->rec);
+    off_t pos = fd >= 0 ? lseek(fd, 0, SEEK_CUR) : -1;
+    if (fd >= 0 && pos > 0 && fstat(fd, &st) == 0 && S_ISREG(st.st_mode))
+        *total = pos >= st.st_size ? *done : (long)((double)*done * st.st_size / pos + 0.5);
+}
+
+const cm_rec_counts *cm_pass_counts(const cm_pass *p)
+{
+    return cm_rec_counts_get(p->rec);
+}
+
+int cm_pass_close(cm_pass *p, int status)
+{
+    if (!p)
+        return status;
+    const cm_rec_counts *k = cm_rec_counts_get(p->rec);
+    const char *sp = cm_rec_speed_path(p->rec);
+    if (k->skipped || k->pressure_bad) {
+        char late[96] = "";
+        if (k->pressure_late)
+            snprintf(late, sizeof late, " (%ld waited for them %g s in vain)", k->pressure_late,
+                     CM_REC_PRESSURE_WAIT_S);
+        cm_diag(sp, 0, "%ld cycles analysed, %ld skipped as bad, %ld without pressures%s",
+                k->cycles, k->skipped, k->pressure_bad, late);
+    }
+    int pending = p->n > 0 ? cm_analysis_pending(p->an[0]) : 0;
+    if (status < 0) {
+        /* cancelled: nothing to say */
+    } else if (status == 0 && k->cycles == 0) {
+        cm_diag(sp, 0, "no whole cycle to analyse");
+        status = EX_DATAERR;
+    } else if (status == 0 && p->before_seek == k->cycles) {
+        cm_diag(sp, 0, "no cycle at or after cycle %ld (seek): the last is cycle %ld", p->seek,
+                p->last);
+        status = EX_DATAERR;
+    } else if (pending > 0) {
+        /* a window is analysed when it is full: say what was left over, never drop it mute */
+        cm_diag(sp, 0, "%s%d cycles at the end, fewer than a window of %d (average): not analysed",
+                p->results ? "" : "no result: ", pending,
+                cm_analysis_settings(p->an[0])->average);
+        if (status == 0 && p->results == 0)
+            status = EX_DATAERR;
+    }
+    cm_rec_close(p->rec);
+    free(p);
+    return status;
+}
+
+int cm_session_run(const cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void *ctx,
+                   cm_rec_counts *counts)
+{
+    int st;
+    memset(counts, 0, sizeof *counts);
+    cm_pass *p = cm_pass_open(s, s->recpath, 0, an, n, fn, ctx, &st);
+    if (!p)
+        return st;
+    int rc, status = 0;
+    while ((rc = cm_pass_step(p, NULL)) == CM_REC_CYCLE)
+        ;
+    if (rc < 0)
+        status = -rc;
+    *counts = *cm_pass_counts(p);
+    return cm_pass_close(p, status);
+}
+
+/* --- the main run ------------------------------------------------------------------------ */
+
+/* After each window of the main run: the exports, the -o row, a finished baseline. */
+static int main_window(void *ctx, int which, const cm_result *r, const cm_cycle *last)
+{
+    cm_session *s = ctx;
+    /* the store first: a window in a results file is in the store too */
     if (cm_storectl_window(s, r))
-        return -1;
+        return EX_IOERR;
+    if (s->xres && cm_out_row(s->xres, r))
+        return EX_IOERR;
+    if (s->xpres_open && r->recon_ok &&
+        cm_pressure_rows(s->xpres.fp, &s->engine, r->cycle,
+                         cm_recon_pressure(cm_analysis_recon(s->an))))
+        return EX_IOERR;
+    int st = s->on_window ? s->on_window(s->on_window_ctx, which, r, last) : 0;
+    if (st)
+        return st;
     if (!r->baseline_done)
         return 0;
-    s->baseline = *b;
+    cm_baseline *b = &s->baseline;
     cm_note(s, "baseline learned from %ld windows at %.0f rpm", b->windows, b->rpm);
     if (s->baseline_save[0]) {
-        int rc =
-            cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b, s->settings.average);
+        int rc = cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b,
+                                  s->settings.average);
         if (rc == 0) {
             cm_note(s, "baseline saved to %s", s->baseline_save);
             cm_storectl_saved(s, "baseline", s->baseline_save);
         }
         s->baseline_save[0] = '\0';
-        return rc;
+        return rc ? EX_IOERR : 0;
     }
     return 0;
 }
 
-void cm_say(cm_session *s, const char *fmt, ...)
+static int open_export(cm_session *s, int pressure)
 {
-    va_list ap;
-    va_start(ap, fmt);
-    vemit(s->say, s->say_ctx, stdout, "", fmt, ap);
-    va_end(ap);
+    if (pressure) {
+        if (s->xpres_open && cm_atomic_commit(&s->xpres))
+            return -1;
+        s->xpres_open = 0;
+        if (cm_atomic_open(&s->xpres, s->export_pressure))
+            return -1;
+        s->xpres_open = 1;
+        cm_pressure_header(s->xpres.fp, &s->engine, s->engine_name);
+        return 0;
+    }
+    if (s->xres && cm_out_close(s->xres)) {
+        s->xres = NULL;
+        return -1;
+    }
+    s->xres = cm_out_open(s->export_results, s->format, &s->engine);
+    return s->xres ? 0 : -1;
 }
 
-int cm_session_run(cm_session *s, cm_analysis **an, int n, cm_result_fn fn, void *ctx,
-                   cm_rec_counts *counts)
+int cm_session_export(cm_session *s, int pressure, const char *path)
 {
-    int st;
-    memset(counts, 0, sizeof *counts);
-    /* standard input without --follow is read to its end, blocking: a pipe ends when its
-     * writer closes it */
-    cm_rec *rec = cm_rec_open(s->recpath, &s->engine, s->follow, &st);
-    if (!rec)
-        return -st;
-    int status = 0, checked = 0;
-    long results = 0, before_seek = 0, last = 0; /* to say what an empty run was */
-    const cm_cycle *cy;
-    for (int i = 0; i < n; i++)
-        cm_analysis_reset(an[i]);
-    for (;;) {
-        int rc = cm_rec_next(rec, &cy);
-        const cm_meta *m = cm_rec_meta(rec);
-        if (!checked && m->engine[0]) {
-            checked = 1;
-            if (strcmp(m->engine, s->engine_name) != 0)
-                cm_diag(cm_rec_speed_path(rec), 0,
-                        "recorded on engine '%s', analysed as '%s' (option --engine)", m->engine,
-                        s->engine_name);
-        }
-        if (rc == CM_REC_END)
-            break;
-        if (rc < 0) {
-            status = -rc;
-            break;
-        }
-        if (rc == CM_REC_AGAIN) {
-            /* following: wait for the writer, notice a truncated or replaced file */
-            char msg[512];
-            if (g_stop)
-                break;
-            if (cm_rec_check(rec, msg, sizeof msg))
-                cm_diag(msg, 0, "(following)");
-            struct pollfd pf = {cm_rec_fd(rec), POLLIN, 0};
-            if (pf.fd >= 0) /* standard input, or inotify on the directory */
-                poll(&pf, 1, 200);
-            else
-                poll(NULL, 0, 200);
-            if (strcmp(s->recpath, "-") == 0 && (pf.revents & POLLHUP) && !(pf.revents & POLLIN))
-                break;
-            continue;
-        }
-        last = cy->cycle;
-        if (cy->cycle < s->seek) {
-            before_seek++;
-            continue;
-        }
-        int stop = 0;
-        for (int i = 0; i < n && !stop; i++) {
-            cm_result r;
-            if (!cm_analysis_cycle(an[i], cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm,
-                                   &r))
-                continue;
-            if (r.why && i == 0)
-                cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no identification: %s",
-                        cy->cycle, r.why);
-            if (!r.recon_ok && r.recon_why && i == 0)
-                cm_diag(cm_rec_speed_path(rec), cy->line, "cycle %ld: no reconstruction: %s",
-                        cy->cycle, r.recon_why);
-            results += i == 0;
-            stop = fn(ctx, i, &r, cy);
-        }
-        if (stop) {
-            status = stop;
-            break;
-        }
+    char *dst = pressure ? s->export_pressure : s->export_results;
+    snprintf(dst, sizeof s->export_results, "%s", path);
+    if (!s->pass)
+        return 0; /* opened with the recording */
+    return open_export(s, pressure);
+}
+
+int cm_session_open(cm_session *s)
+{
+    if (s->pass)
+        cm_session_close(s, 0);
+    if (!s->an) {
+        s->an = cm_session_analysis(s, &s->settings, &s->baseline, &s->calib, s->wheel,
+                                    s->recpath, 0);
+        if (!s->an)
+            return EX_SOFTWARE;
     }
-    *counts = *cm_rec_counts_get(rec);
-    if (counts->skipped || counts->pressure_bad) {
-        char late[96] = "";
-        if (counts->pressure_late)
-            snprintf(late, sizeof late, " (%ld waited for them %g s in vain)",
-                     counts->pressure_late, CM_REC_PRESSURE_WAIT_S);
-        cm_diag(cm_rec_speed_path(rec), 0,
-                "%ld cycles analysed, %ld skipped as bad, %ld without pressures%s", counts->cycles,
-                counts->skipped, counts->pressure_bad, late);
+    int live = s->follow || (s->console && strcmp(s->recpath, "-") == 0), st;
+    s->pass = cm_pass_open(s, s->recpath, live, &s->an, 1, main_window, s, &st);
+    if (!s->pass)
+        return st;
+    /* the outputs only once the input is there */
+    if ((s->export_results[0] && open_export(s, 0)) || (s->export_pressure[0] && open_export(s, 1))) {
+        cm_session_close(s, 0);
+        return EX_IOERR;
     }
-    const char *sp = cm_rec_speed_path(rec);
-    int pending = n > 0 ? cm_analysis_pending(an[0]) : 0;
-    if (status == 0 && counts->cycles == 0) {
-        cm_diag(sp, 0, "no whole cycle to analyse");
-        status = EX_DATAERR;
-    } else if (status == 0 && before_seek == counts->cycles) {
-        cm_diag(sp, 0, "no cycle at or after cycle %ld (seek): the last is cycle %ld", s->seek,
-                last);
-        status = EX_DATAERR;
-    } else if (pending > 0) {
-        /* a window is analysed when it is full: say what was left over, never drop it mute */
-        cm_diag(sp, 0, "%s%d cycles at the end, fewer than a window of %d (average): not analysed",
-                results ? "" : "no result: ", pending, s->settings.average);
-        if (status == 0 && results == 0)
-            status = EX_DATAERR;
+    return 0;
+}
+
+int cm_session_step(cm_session *s, const cm_cycle **cy)
+{
+    if (!s->pass)
+        return CM_REC_END;
+    return cm_pass_step(s->pass, cy);
+}
+
+int cm_session_fd(const cm_session *s)
+{
+    return s->pass ? cm_rec_fd(s->pass->rec) : -1;
+}
+
+int cm_session_wait(cm_session *s, int ms)
+{
+    return s->pass ? pass_wait(s->pass, ms) : 1;
+}
+
+void cm_session_status_get(const cm_session *s, cm_session_status *st)
+{
+    memset(st, 0, sizeof *st);
+    st->open = s->pass != NULL;
+    if (s->pass) {
+        st->live = s->pass->live;
+        st->counts = *cm_pass_counts(s->pass);
     }
-    cm_rec_close(rec);
+}
+
+int cm_session_close(cm_session *s, int status)
+{
+    if (!s->pass)
+        return status;
+    status = cm_pass_close(s->pass, status);
+    s->pass = NULL;
     cm_storectl_end(s); /* the recording's run */
+    if (s->xres && cm_out_close(s->xres) && status == 0)
+        status = EX_IOERR;
+    s->xres = NULL;
+    if (s->xpres_open && cm_atomic_commit(&s->xpres) && status == 0)
+        status = EX_IOERR;
+    s->xpres_open = 0;
     return status;
+}
+
+/* --- jobs ------------------------------------------------------------------------------ */
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int cm_job_snap_take(cm_job_snap *j, const cm_session *s, const char *name, int reads_source,
+                     const char *where, long line)
+{
+    memset(j, 0, sizeof *j);
+    snprintf(j->where, sizeof j->where, "%s", where ? where : "");
+    j->line = line;
+    if (reads_source && s->console && strcmp(s->recpath, "-") == 0) {
+        cm_diag(where, line,
+                "%s: the recording is standard input, read live: it cannot be read a second "
+                "time (record it to a directory and 'open' it)",
+                name);
+        return -1;
+    }
+    j->base = s->baseline;
+    j->base.learn_left = 0;
+    j->cal = s->calib;
+    if (s->wheel) {
+        size_t nt = (size_t)cm_engine_cycle_teeth(&s->engine);
+        if (!(j->wheel = malloc(nt * sizeof *j->wheel))) {
+            cm_diag(where, line, "%s: out of memory", name);
+            return -1;
+        }
+        memcpy(j->wheel, s->wheel, nt * sizeof *j->wheel);
+    }
+    return 0;
+}
+
+void cm_job_snap_free(cm_job_snap *j)
+{
+    free(j->wheel);
+    j->wheel = NULL;
+}
+
+void cm_job_pass_progress(const cm_pass *p, char *buf, size_t n)
+{
+    long done = 0, total = 0;
+    if (p)
+        cm_pass_progress(p, &done, &total);
+    if (total > 0)
+        snprintf(buf, n, "%ld/%ld cycles", done, total);
+    else
+        snprintf(buf, n, "%ld cycles", done);
+}
+
+int cm_session_start_job(cm_session *s, cm_job *j, const char *where, long line)
+{
+    if (!s->console) {
+        int rc;
+        while ((rc = j->step(j)) == 1)
+            ;
+        j->free(j);
+        return rc < 0 ? -1 : 0;
+    }
+    if (s->job) {
+        cm_diag(where, line, "%s: '%s' is still running (Ctrl-C cancels it)", j->name,
+                s->job->name);
+        j->free(j);
+        return -1;
+    }
+    s->job = j;
+    cm_note(s, "%s: started (Ctrl-C cancels)", j->name);
+    return 0;
+}
+
+int cm_session_job_step(cm_session *s, double budget_s)
+{
+    if (!s->job)
+        return 0;
+    double end = now() + budget_s;
+    int rc;
+    do
+        rc = s->job->step(s->job);
+    while (rc == 1 && now() < end);
+    if (rc == 1)
+        return 1;
+    cm_job *j = s->job;
+    s->job = NULL;
+    j->free(j);
+    return 0;
+}
+
+void cm_session_job_progress(cm_session *s, char *buf, size_t n)
+{
+    if (!s->job) {
+        buf[0] = '\0';
+        return;
+    }
+    char p[128] = "";
+    if (s->job->progress)
+        s->job->progress(s->job, p, sizeof p);
+    snprintf(buf, n, "%s: %s (Ctrl-C cancels)", s->job->name, p);
+}
+
+int cm_session_job_cancel(cm_session *s)
+{
+    if (!s->job)
+        return 0;
+    cm_job *j = s->job;
+    s->job = NULL;
+    cm_note(s, "%s: cancelled", j->name);
+    j->free(j);
+    return 1;
 }

@@ -1,8 +1,11 @@
 /* tui.c — the console's event loop. One poll() waits on the keyboard, the live data, the
- * replay timer and a self-pipe that turns SIGINT, SIGTERM and SIGWINCH into events; no real
- * work happens in a signal handler. GNU readline runs through its callback interface inside
- * ncurses (as in ulfalizer/readline-and-ncurses): readline never touches the terminal, we
- * hand it each key and draw its line ourselves. */
+ * replay timer and a self-pipe that turns SIGINT, SIGTERM, SIGHUP, SIGQUIT and SIGWINCH into
+ * events; no real work happens in a signal handler. The session is stepped one cycle at a
+ * time, as the batch mode steps it, and a long command's job a slice at a time, so the
+ * screen keeps drawing. One key path: ncurses decodes every key (keypad on); resize,
+ * function and editing keys go to our own handlers, and only text bytes reach GNU readline,
+ * which runs through its callback interface (as in ulfalizer/readline-and-ncurses): it never
+ * touches the terminal, we draw its line and its completions ourselves. */
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
@@ -18,6 +21,7 @@
 #include <unistd.h>
 
 #include <curses.h>
+#include <sysexits.h>
 #include <readline/history.h>
 #include <readline/readline.h>
 
@@ -32,8 +36,6 @@
 
 struct tui {
     cm_session *s;
-    cm_analysis *an;
-    cm_rec *rec;
     int live, stdin_src, ended;
     double next_due; /* monotonic time of the next cycle [s] */
     int paused;
@@ -96,7 +98,12 @@ static void say_sink(void *ctx, const char *line)
         if (t->v.out_top > 0)
             t->v.out_top--;
     }
-    t->v.out[t->v.nout++] = strdup(line);
+    char *copy = strdup(line);
+    if (!copy) {
+        set_msg(t, 1, "out of memory: a line of output is lost");
+        return;
+    }
+    t->v.out[t->v.nout++] = copy;
     t->v.show_out = 1;
     set_msg(t, 0, line);
 }
@@ -111,30 +118,31 @@ static void clear_out(struct tui *t)
 
 /* --- the recording --------------------------------------------------------------------- */
 
+static int take_result(void *ctx, int which, const cm_result *r, const cm_cycle *last);
+
+/* (Re)open the session's recording. On failure nothing is open (the session steps nothing)
+ * and the exit status says why. */
 static int open_recording(struct tui *t)
 {
     cm_session *s = t->s;
-    if (t->rec)
-        cm_rec_close(t->rec);
-    t->rec = NULL;
     cm_storectl_end(s); /* another recording, or the same from elsewhere: another run */
     t->stdin_src = strcmp(s->recpath, "-") == 0;
     t->live = s->follow || t->stdin_src;
-    int st;
-    t->rec = cm_rec_open(s->recpath, &s->engine, t->live, &st);
-    if (!t->rec)
-        return -1;
-    if (t->stdin_src)
-        fcntl(0, F_SETFL, fcntl(0, F_GETFL) | O_NONBLOCK);
-    cm_analysis_reset(t->an);
-    cm_session_prepare(s, t->an);
     t->v.source = t->stdin_src ? "standard input" : s->recpath;
     t->v.live = t->live;
     t->v.have = 0;
     t->v.nhist = 0;
     t->v.have_dp = 0;
-    t->ended = t->v.ended = 0;
     t->next_due = now();
+    s->on_window = take_result;
+    s->on_window_ctx = t;
+    int st = cm_session_open(s);
+    t->status = st;
+    t->ended = t->v.ended = st != 0;
+    if (st)
+        return -1;
+    if (t->stdin_src)
+        fcntl(0, F_SETFL, fcntl(0, F_GETFL) | O_NONBLOCK);
     return 0;
 }
 
@@ -149,12 +157,16 @@ static void torque_trace(const cm_engine *e, const double *p, int np, double *ou
         out[j] -= a;
 }
 
-/* Fill the view from a window's result. */
-static void take_result(struct tui *t, const cm_result *r)
+/* Fill the view from a window's result of the main run. */
+static int take_result(void *ctx, int which, const cm_result *r, const cm_cycle *last)
 {
+    (void)which;
+    (void)last;
+    struct tui *t = ctx;
+    cm_analysis *an = t->s->an;
     cm_view *v = &t->v;
     const cm_engine *e = &t->s->engine;
-    const double *wm = cm_analysis_measured_speed(t->an);
+    const double *wm = cm_analysis_measured_speed(an);
     double m = 0;
     for (int k = 0; k < v->nt; k++)
         m += wm[k] / v->nt;
@@ -162,17 +174,17 @@ static void take_result(struct tui *t, const cm_result *r)
         v->wmeas[k] = wm[k] - m;
     v->has_model = isfinite(r->dw_rms) || isfinite(r->dw0_rms);
     if (v->has_model) {
-        const double *mm = cm_analysis_model_speed(t->an);
+        const double *mm = cm_analysis_model_speed(an);
         for (int k = 0; k < v->nt; k++)
             v->wmodel[k] = mm[k] - m;
     }
     v->has_tq_est = r->recon_ok;
     if (r->recon_ok) {
-        torque_trace(e, cm_recon_pressure(cm_analysis_recon(t->an)), v->np, v->tq_est);
+        torque_trace(e, cm_recon_pressure(cm_analysis_recon(an)), v->np, v->tq_est);
     }
     v->has_tq_meas = r->estimator >= 0;
     if (v->has_tq_meas) {
-        torque_trace(e, cm_analysis_window_pressure(t->an), v->np, v->tq_meas);
+        torque_trace(e, cm_analysis_window_pressure(an), v->np, v->tq_meas);
     }
     v->cycle = r->cycle;
     v->rpm = r->rpm;
@@ -188,7 +200,7 @@ static void take_result(struct tui *t, const cm_result *r)
     v->nhist++;
     v->have_dp = r->recon_ok;
     if (r->recon_ok) {
-        const cm_baseline *b = cm_analysis_baseline(t->an);
+        const cm_baseline *b = &t->s->baseline;
         double q[CM_MAX_CYL];
         cm_fdi_relative(r->dp, e->ncyl, q);
         for (int i = 0; i < e->ncyl; i++) {
@@ -200,8 +212,8 @@ static void take_result(struct tui *t, const cm_result *r)
         v->fault = r->fault;
         v->learning = b->learn_left > 0;
     }
-    cm_session_after_window(t->s, t->an, r);
     t->dirty = 1;
+    return 0;
 }
 
 /* Read and analyse one cycle; 1 if one was analysed, 0 if none is there yet (live) or the
@@ -209,33 +221,29 @@ static void take_result(struct tui *t, const cm_result *r)
 static int one_cycle(struct tui *t)
 {
     const cm_cycle *cy;
-    for (;;) {
-        int rc = cm_rec_next(t->rec, &cy);
-        if (rc == CM_REC_AGAIN)
-            return 0;
-        if (rc != CM_REC_CYCLE) {
-            if (!t->ended) {
-                const cm_rec_counts *k = cm_rec_counts_get(t->rec);
-                char m[256];
-                snprintf(m, sizeof m, "end of the recording: %ld cycles, %ld skipped as bad",
-                         k->cycles, k->skipped);
-                set_msg(t, rc < 0, m);
-            }
-            t->ended = t->v.ended = 1;
-            return 0;
+    int rc = cm_session_step(t->s, &cy);
+    if (rc == CM_REC_AGAIN)
+        return 0;
+    if (rc != CM_REC_CYCLE) {
+        if (!t->ended) {
+            cm_session_status st;
+            cm_session_status_get(t->s, &st);
+            char m[256];
+            snprintf(m, sizeof m, "end of the recording: %ld cycles, %ld skipped as bad",
+                     st.counts.cycles, st.counts.skipped);
+            set_msg(t, rc < 0, m);
+            if (rc < 0)
+                t->status = -rc;
         }
-        if (cy->cycle < t->s->seek)
-            continue;
-        cm_result r;
-        if (cm_analysis_cycle(t->an, cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm, &r))
-            take_result(t, &r);
-        /* the replay's clock: this cycle lasted period_s at rate 1 */
-        if (t->s->rate > 0)
-            t->next_due += cy->period_s / t->s->rate;
-        else
-            t->next_due = now();
-        return 1;
+        t->ended = t->v.ended = 1;
+        return 0;
     }
+    /* the replay's clock: this cycle lasted period_s at rate 1 */
+    if (t->s->rate > 0)
+        t->next_due += cy->period_s / t->s->rate;
+    else
+        t->next_due = now();
+    return 1;
 }
 
 /* --- readline glue ------------------------------------------------------------------ */
@@ -265,7 +273,7 @@ static void after_command(struct tui *t)
     cm_session *s = t->s;
     if (s->open_req || s->seek_req) {
         s->open_req = s->seek_req = 0;
-        if (open_recording(t))
+        if (open_recording(t) && !t->v.msg_error)
             set_msg(t, 1, "could not open the recording");
     }
     if (s->pause_req == 1)
@@ -280,8 +288,6 @@ static void after_command(struct tui *t)
         t->step_left = s->step_req;
         s->step_req = 0;
     }
-    /* settings, baseline and calibration take effect from the next cycle */
-    cm_session_prepare(s, t->an);
     t->v.rate = s->rate;
     t->v.paused = t->paused;
 }
@@ -349,6 +355,31 @@ static char **complete(const char *text, int start, int end)
     }
     g_words = cm_cmd_args(first);
     return g_words ? rl_completion_matches(text, complete_word) : NULL;
+}
+
+/* Tab-Tab: readline's matches in the output panel, in columns (never printed below the
+ * prompt, where they would scroll the screen away, and no --More--). */
+static void show_matches(char **matches, int num, int max_length)
+{
+    struct tui *t = g_t;
+    clear_out(t);
+    int w = max_length + 2, per = t->cols > w ? t->cols / w : 1;
+    char line[1024];
+    size_t len = 0;
+    line[0] = '\0';
+    for (int i = 1; i <= num; i++) {
+        int n = snprintf(line + len, sizeof line - len, "%-*s", w, matches[i]);
+        len = n < 0 ? len : fmin(sizeof line - 1, len + (size_t)n);
+        if (i % per == 0 || i == num) {
+            say_sink(t, line);
+            len = 0;
+            line[0] = '\0';
+        }
+    }
+    set_msg(t, 0, "");
+    t->v.out_top = 0;
+    t->dirty = 1;
+    rl_forced_update_display();
 }
 
 static void history_path(struct tui *t)
@@ -425,8 +456,19 @@ static int setup_terminal(struct tui *t)
     noecho();
     nonl();
     intrflush(stdscr, FALSE);
-    keypad(stdscr, FALSE); /* readline reads the escape sequences itself */
+    keypad(stdscr, TRUE); /* ncurses decodes every key; only text goes to readline */
+    set_escdelay(25);
     nodelay(stdscr, TRUE);
+    const char *cup = tigetstr("cup");
+    if (!cup || cup == (char *)-1) {
+        endwin();
+        delscreen(t->scr);
+        t->scr = NULL;
+        fprintf(stderr, "crankmon: the terminal (TERM=%s) cannot move the cursor: no console "
+                        "on it (use --batch)\n",
+                getenv("TERM") ? getenv("TERM") : "");
+        return -1;
+    }
     const char *nc = getenv("NO_COLOR");
     t->v.color = has_colors() && !(nc && *nc);
     if (t->v.color) {
@@ -451,6 +493,7 @@ static void setup_readline(struct tui *t)
     rl_input_available_hook = rl_avail_cb;
     rl_redisplay_function = redisplay;
     rl_attempted_completion_function = complete;
+    rl_completion_display_matches_hook = show_matches;
     rl_instream = t->tty_in;
     rl_outstream = t->tty_out;
     rl_variable_bind("enable-bracketed-paste", "off");
@@ -460,6 +503,82 @@ static void setup_readline(struct tui *t)
     if (t->histfile[0])
         read_history(t->histfile);
     rl_callback_handler_install(PROMPT, got_line);
+}
+
+/* A key from ncurses: ours (resize, redraw, paging, editing and function keys), or a byte
+ * of text for readline. */
+static void on_key(struct tui *t, int ch)
+{
+    int empty = !rl_line_buffer || !rl_line_buffer[0];
+    if (ch == KEY_RESIZE) { /* resizeterm's news of our own resize: the size only */
+        getmaxyx(stdscr, t->rows, t->cols);
+        rl_set_screen_size(1, t->cols);
+        t->dirty = 1;
+        return;
+    }
+    if (ch == 12) { /* Ctrl-L: the whole screen again */
+        clearok(curscr, TRUE);
+        t->dirty = 1;
+        return;
+    }
+    if (t->v.show_out && empty && (ch == ' ' || ch == KEY_NPAGE) && t->v.nout > t->v.out_rows &&
+        t->v.out_rows > 0) {
+        /* space pages a long answer, and from its end to its top again */
+        int next = t->v.out_top + t->v.out_rows;
+        t->v.out_top = next < t->v.nout ? next : 0;
+        t->dirty = 1;
+        return;
+    }
+    if (t->v.show_out && empty && ch != '\n' && ch != '\r' && ch != KEY_ENTER && ch != '\t') {
+        t->v.show_out = 0; /* any key: back to the history, and only that */
+        t->dirty = 1;
+        return;
+    }
+    if (ch >= KEY_MIN) {
+        switch (ch) {
+        case KEY_ENTER:
+            ch = '\r';
+            break; /* text */
+        case KEY_UP:
+            rl_get_previous_history(1, 0);
+            break;
+        case KEY_DOWN:
+            rl_get_next_history(1, 0);
+            break;
+        case KEY_LEFT:
+            rl_backward_char(1, 0);
+            break;
+        case KEY_RIGHT:
+            rl_forward_char(1, 0);
+            break;
+        case KEY_HOME:
+            rl_beg_of_line(1, 0);
+            break;
+        case KEY_END:
+            rl_end_of_line(1, 0);
+            break;
+        case KEY_BACKSPACE:
+            rl_rubout(1, 0);
+            break;
+        case KEY_DC:
+            rl_delete(1, 0);
+            break;
+        case KEY_MOUSE: {
+            MEVENT me;
+            getmouse(&me); /* no mouse actions: taken and dropped */
+            break;
+        }
+        default: /* function keys and the rest: nothing of ours, nothing in the line */
+            break;
+        }
+        if (ch != '\r') {
+            t->dirty = 1;
+            return;
+        }
+    }
+    t->input = ch;
+    t->input_avail = 1;
+    rl_callback_read_char();
 }
 
 int cm_tui_run(cm_session *s)
@@ -479,25 +598,33 @@ int cm_tui_run(cm_session *s)
     t->v.wmodel = calloc((size_t)t->v.nt, sizeof(double));
     t->v.tq_est = calloc((size_t)t->v.np, sizeof(double));
     t->v.tq_meas = calloc((size_t)t->v.np, sizeof(double));
-    t->an = cm_analysis_alloc(e);
-    if (!t->an || !t->v.wmeas || !t->v.wmodel || !t->v.tq_est || !t->v.tq_meas) {
+    int status = 0;
+    if (!t->v.wmeas || !t->v.wmodel || !t->v.tq_est || !t->v.tq_meas) {
         fprintf(stderr, "crankmon: out of memory\n");
-        return 71;
+        status = EX_SOFTWARE;
+        goto out;
     }
-    if (open_recording(t))
-        return 66;
+    s->console = 1;
+    if (open_recording(t)) {
+        status = t->status;
+        goto out;
+    }
     if (pipe(g_sigpipe) == 0) {
         fcntl(g_sigpipe[0], F_SETFL, O_NONBLOCK);
         fcntl(g_sigpipe[1], F_SETFL, O_NONBLOCK);
     }
-    if (setup_terminal(t))
-        return 64;
+    if (setup_terminal(t)) {
+        status = EX_USAGE;
+        goto out;
+    }
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL);
+    sigaction(SIGQUIT, &sa, NULL);
     sigaction(SIGWINCH, &sa, NULL);
     setup_readline(t);
     cm_diag_set_sink(diag_sink, t);
@@ -505,13 +632,12 @@ int cm_tui_run(cm_session *s)
     s->say_ctx = t;
     s->note = note_sink;
     s->note_ctx = t;
-    s->console = 1;
     t->v.rate = s->rate;
     set_msg(t, 0, "type 'help' for the commands, 'quit' to leave");
     after_command(t); /* -c pause, -c step N: the replay is held from its start */
     draw(t);
 
-    double last_draw = 0;
+    double last_draw = 0, last_progress = 0;
     while (!s->quit) {
         /* when is the next cycle due? */
         double tmo = -1;
@@ -522,6 +648,8 @@ int cm_tui_run(cm_session *s)
             else
                 tmo = fmax(0, t->next_due - now());
         }
+        if (s->job)
+            tmo = 0; /* a job to step */
         if (t->dirty) {
             double wait = last_draw + 1.0 / 12 - now(); /* at most 12 frames a second */
             if (tmo < 0 || tmo > wait)
@@ -532,8 +660,8 @@ int cm_tui_run(cm_session *s)
         pf[n++] = (struct pollfd){fileno(t->tty_in), POLLIN, 0};
         pf[n++] = (struct pollfd){g_sigpipe[0], POLLIN, 0};
         /* live: standard input, or inotify on the followed directory */
-        if (t->live && want_cycle && t->rec && cm_rec_fd(t->rec) >= 0)
-            pf[n++] = (struct pollfd){cm_rec_fd(t->rec), POLLIN, 0};
+        if (t->live && want_cycle && cm_session_fd(s) >= 0)
+            pf[n++] = (struct pollfd){cm_session_fd(s), POLLIN, 0};
         int rc = poll(pf, (nfds_t)n, tmo < 0 ? -1 : (int)ceil(tmo * 1000));
         if (rc < 0 && errno != EINTR)
             break;
@@ -542,45 +670,41 @@ int cm_tui_run(cm_session *s)
             while (read(g_sigpipe[0], &sig, 1) == 1) {
                 if (sig == SIGWINCH)
                     resize(t);
+                else if (sig == SIGINT && s->job)
+                    cm_session_job_cancel(s); /* Ctrl-C: the job, not the console */
                 else
-                    s->quit = 1;
+                    s->quit = 1; /* INT, TERM, HUP, QUIT: leave, the terminal restored */
             }
         }
         if (rc > 0 && (pf[0].revents & (POLLIN | POLLHUP))) {
             int ch;
-            while ((ch = wgetch(stdscr)) != ERR) {
-                if (t->v.show_out && !rl_line_buffer[0] && ch == ' ' && t->v.nout > t->v.out_rows &&
-                    t->v.out_rows > 0) {
-                    /* space pages a long answer, and from its end to its top again */
-                    int next = t->v.out_top + t->v.out_rows;
-                    t->v.out_top = next < t->v.nout ? next : 0;
-                    t->dirty = 1;
-                    continue;
-                }
-                if (t->v.show_out && !rl_line_buffer[0] && ch != '\n' && ch != '\r') {
-                    t->v.show_out = 0; /* any key: back to the history */
-                    t->dirty = 1;
-                }
-                t->input = ch;
-                t->input_avail = 1;
-                rl_callback_read_char();
-                if (s->quit)
-                    break;
-            }
+            while (!s->quit && (ch = wgetch(stdscr)) != ERR)
+                on_key(t, ch);
             if (pf[0].revents & POLLHUP && !(pf[0].revents & POLLIN))
                 s->quit = 1;
         }
         if (s->quit)
             break;
-        /* cycles that are due */
+        /* a slice of the running job, then the cycles that are due */
+        if (s->job) {
+            cm_session_job_step(s, 0.03);
+            if (s->job && now() - last_progress > 0.25) {
+                char m[256];
+                cm_session_job_progress(s, m, sizeof m);
+                set_msg(t, 0, m);
+                last_progress = now();
+            }
+            t->dirty = 1;
+        }
         if (want_cycle) {
             double start = now();
             if (t->live) {
-                char m[512];
-                if (cm_rec_check(t->rec, m, sizeof m))
-                    set_msg(t, 0, m);
+                if (cm_session_wait(s, 0) && !t->ended) {
+                    set_msg(t, 0, "end of standard input");
+                    t->ended = t->v.ended = 1;
+                }
                 /* what is waiting, but no more than a step asks for */
-                while ((!t->paused || t->step_left > 0) && one_cycle(t)) {
+                while (!t->ended && (!t->paused || t->step_left > 0) && one_cycle(t)) {
                     if (t->step_left > 0)
                         t->step_left--;
                     if (now() - start >= 0.05)
@@ -606,14 +730,18 @@ int cm_tui_run(cm_session *s)
         write_history(t->histfile);
     endwin();
     delscreen(t->scr);
+    status = t->status;
+out:
     cm_diag_set_sink(NULL, NULL);
     s->say = s->note = NULL;
+    s->on_window = NULL;
     clear_out(t);
-    cm_rec_close(t->rec);
-    cm_analysis_free(t->an);
+    int st = cm_session_close(s, 0);
+    if (status == 0 && st == EX_IOERR)
+        status = st; /* an export that could not be written */
     free(t->v.wmeas);
     free(t->v.wmodel);
     free(t->v.tq_est);
     free(t->v.tq_meas);
-    return t->status;
+    return status;
 }

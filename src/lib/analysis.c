@@ -23,10 +23,10 @@ struct cm_analysis {
     double *tmid;
     /* per cycle work */
     double *tq, *ygrid, *wdot, *yrow;
-    double *gw, *gdw; /* speed and its derivative on the pressure grid */
-    double *w2, *w3;  /* second and third derivative in theta at the tooth midpoints */
-    double *wheel;    /* the tooth wheel's interval errors, or NULL */
-    double *wcorr;    /* a cycle's speed with them taken out */
+    double *gw, *gdw;    /* speed and its derivative on the pressure grid */
+    double *w2, *w3;     /* second and third derivative in theta at the tooth midpoints */
+    const double *wheel; /* the tooth wheel's interval errors (the caller's), or NULL */
+    double *wcorr;       /* a cycle's speed with them taken out */
     /* window */
     int nwin, npwin;
     long windows; /* windows since the estimator started */
@@ -35,8 +35,9 @@ struct cm_analysis {
     double *bmeas, *bmodel; /* in the analysis band */
     cm_recon *rc;
     cm_fwd_result hint[2]; /* last solutions: nominal, identified */
-    cm_baseline base;
-    cm_calib cal;
+    cm_baseline own_base;  /* used until the caller hands in its own */
+    cm_baseline *base;     /* of the fault decision: the caller's (not copied) */
+    const cm_calib *cal;   /* the caller's drive-line calibration, or NULL */
 };
 
 void cm_settings_defaults(const cm_engine *e, cm_settings *s)
@@ -96,7 +97,8 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->wd = a->deriv ? cm_series_alloc(a->deriv) : NULL;
     a->id = cm_ident_alloc(e, a->nteeth);
     a->rc = cm_recon_alloc(e);
-    cm_baseline_defaults(e, &a->base);
+    cm_baseline_defaults(e, &a->own_base);
+    a->base = &a->own_base;
     a->gJ = malloc(np * sizeof(double));
     a->gK = malloc(np * sizeof(double));
     a->tmid = malloc(nt * sizeof(double));
@@ -149,7 +151,6 @@ void cm_analysis_free(cm_analysis *a)
     free(a->gdw);
     free(a->w2);
     free(a->w3);
-    free(a->wheel);
     free(a->wcorr);
     free(a->wdot);
     free(a->yrow);
@@ -329,7 +330,7 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
         return;
     }
     res->recon_ok = cm_recon_window(a->rc, a->deriv, &a->s.tpl, a->wavg, NAN,
-                                    a->cal.m ? &a->cal : NULL, p, &rr) == 0;
+                                    a->cal && a->cal->m ? a->cal : NULL, p, &rr) == 0;
     res->recon_why = rr.why;
     res->model = rr.model;
     res->model_note = rr.note;
@@ -353,26 +354,28 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
      * the template's amplitude under the thesis's */
     int stat = rr.model == CM_MODEL_COMBUSTION ? CM_STAT_IMEP : CM_STAT_DP;
     const double *v = stat == CM_STAT_IMEP ? rr.imep : rr.dp;
-    res->baseline_done = cm_baseline_feed(&a->base, v, res->rpm, stat);
-    res->fault = a->base.learn_left > 0 ? -1 : cm_fdi_decide(&a->base, a->s.k, v, stat, res->z);
+    res->baseline_done = cm_baseline_feed(a->base, v, res->rpm, stat);
+    res->fault = a->base->learn_left > 0 ? -1 : cm_fdi_decide(a->base, a->s.k, v, stat, res->z);
 }
 
 cm_baseline *cm_analysis_baseline(cm_analysis *a)
 {
-    return &a->base;
+    return a->base;
+}
+
+void cm_analysis_use_baseline(cm_analysis *a, cm_baseline *b)
+{
+    a->base = b ? b : &a->own_base;
 }
 
 void cm_analysis_set_calibration(cm_analysis *a, const cm_calib *cal)
 {
-    if (cal)
-        a->cal = *cal;
-    else
-        a->cal.m = 0;
+    a->cal = cal;
 }
 
 const cm_calib *cm_analysis_calibration(const cm_analysis *a)
 {
-    return &a->cal;
+    return a->cal;
 }
 
 cm_recon *cm_analysis_recon(cm_analysis *a)
@@ -382,17 +385,9 @@ cm_recon *cm_analysis_recon(cm_analysis *a)
 
 int cm_analysis_set_wheel(cm_analysis *a, const double *err)
 {
-    size_t nt = (size_t)a->nteeth;
-    if (!err) {
-        free(a->wheel);
-        a->wheel = NULL;
-        return 0;
-    }
-    if (!a->wheel && !(a->wheel = malloc(nt * sizeof *a->wheel)))
+    if (err && !a->wcorr && !(a->wcorr = malloc((size_t)a->nteeth * sizeof *a->wcorr)))
         return -1;
-    if (!a->wcorr && !(a->wcorr = malloc(nt * sizeof *a->wcorr)))
-        return -1;
-    memcpy(a->wheel, err, nt * sizeof *err);
+    a->wheel = err;
     return 0;
 }
 

@@ -78,12 +78,17 @@ int cm_analysis_pending(const cm_analysis *a);
 int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p, double rpm,
                       cm_result *res);
 
-/* The tooth wheel's interval errors (wheel.h; n_teeth of a cycle, copied), taken out of
- * every cycle's speed before anything else; NULL: none. 0, or -1 out of memory. */
+/* The tooth wheel's interval errors (wheel.h; n_teeth of a cycle), taken out of every
+ * cycle's speed before anything else; NULL: none. Not copied: the caller keeps them while
+ * they are in use. 0, or -1 out of memory. */
 int cm_analysis_set_wheel(cm_analysis *a, const double *err);
 
-/* The baseline of the fault decision, and the drive-line calibration (m = 0: none). */
+/* The baseline of the fault decision: the analysis's own (the engine file's) until the
+ * caller hands in one it owns with cm_analysis_use_baseline (NULL: back to its own); the
+ * analysis learns into and decides from that one, and keeps no copy. The drive-line
+ * calibration likewise is the caller's (NULL or m = 0: none), not copied. */
 cm_baseline *cm_analysis_baseline(cm_analysis *a);
+void cm_analysis_use_baseline(cm_analysis *a, cm_baseline *b);
 void cm_analysis_set_calibration(cm_analysis *a, const cm_calib *cal);
 const cm_calib *cm_analysis_calibration(const cm_analysis *a);
 /* Harmonics of the last window with pressures, for learning a calibration. */
