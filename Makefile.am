@@ -163,7 +163,7 @@ tests_pickup_edges_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
 
-SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/combustion.sh tests/console.sh tests/follow.sh \
+SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/combustion.sh tests/console.sh tests/session.sh tests/follow.sh \
 	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
 SH_TESTS += tests/pickup.sh
 SH_TESTS += tests/integrity.sh tests/live.sh
@@ -178,7 +178,7 @@ AM_TESTS_ENVIRONMENT = \
 	srcdir='$(abs_top_srcdir)'; export srcdir; \
 	LC_ALL=C; export LC_ALL;
 
-EXTRA_DIST = $(SH_TESTS) tests/lib.sh README.md .clang-format .ci/run tests/bad \
+EXTRA_DIST = $(SH_TESTS) tests/lib.sh tests/tmux.sh README.md .clang-format .ci/run tests/bad \
 	tests/fuzz/corpus tests/fuzz/run-fuzz.sh tests/lsan.supp tests/bench.sh
 
 # --- fuzzing with clang's libFuzzer: make fuzz [FUZZ_SECONDS=600] -------------------------

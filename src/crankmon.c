@@ -183,7 +183,8 @@ static int run(int argc, char **argv)
     cm_pickup_opts po;
     cm_pickup_defaults(&po);
 
-    gsl_set_error_handler_off(); /* every GSL status is checked where it is returned */
+    gsl_set_error_handler_off();     /* every GSL status is checked where it is returned */
+    cm_diag_set_program("crankmon"); /* messages on standard error: "crankmon: FILE:LINE: ..." */
     opterr = 0;
     while ((c = getopt_long(argc, argv, ":e:bfr:o:c:x:hV", opts, NULL)) != -1) {
         switch (c) {
@@ -227,8 +228,10 @@ static int run(int argc, char **argv)
             break;
         case 'T':
             if ((po.format = cm_pickup_format_parse(optarg)) < 0) {
-                fprintf(stderr, "crankmon: --pickup-format: '%s' is not S16_LE, S24_3LE, S32_LE "
-                        "or FLOAT_LE\n", optarg);
+                fprintf(stderr,
+                        "crankmon: --pickup-format: '%s' is not S16_LE, S24_3LE, S32_LE "
+                        "or FLOAT_LE\n",
+                        optarg);
                 return EX_USAGE;
             }
             break;
@@ -240,8 +243,8 @@ static int run(int argc, char **argv)
             double v = strtod(optarg, &end);
             double hi = c == 'R' ? 1e7 : 64, lo = c == 'R' || c == 'N' ? 1 : 0;
             if (!*optarg || *end || !(v >= lo && v <= hi) || (c != 'R' && v != floor(v))) {
-                fprintf(stderr, "crankmon: %s: '%s' is not a %s from %g to %g\n",
-                        argv[optind - 1], optarg, c == 'R' ? "number" : "whole number", lo, hi);
+                fprintf(stderr, "crankmon: %s: '%s' is not a %s from %g to %g\n", argv[optind - 1],
+                        optarg, c == 'R' ? "number" : "whole number", lo, hi);
                 return EX_USAGE;
             }
             if (c == 'R')
@@ -310,7 +313,7 @@ static int run(int argc, char **argv)
             recpath = po.path; /* no pressures */
         else if (strcmp(recpath, "-") == 0 && strcmp(po.path, "-") == 0) {
             fprintf(stderr, "crankmon: the pickup and the recording cannot both be standard "
-                    "input\n");
+                            "input\n");
             return EX_USAGE;
         }
         cm_pickup_configure(&po);
@@ -360,8 +363,8 @@ static int run(int argc, char **argv)
     if (st)
         return st;
     for (int i = 0; i < ncmds && !s.quit; i++) {
-        int rc = cmds[i].file ? cm_cmd_file(&s, cmds[i].text)
-                              : cm_cmd_exec(&s, cmds[i].text, "crankmon: -c", 0);
+        int rc =
+            cmds[i].file ? cm_cmd_file(&s, cmds[i].text) : cm_cmd_exec(&s, cmds[i].text, "-c", 0);
         if (rc) {
             cm_session_free(&s);
             return EX_DATAERR;

@@ -92,4 +92,43 @@ expect_status 64 "bad format"
 run_cm -b -o /nonexistent/dir/out.csv "$T/fine"
 expect_status 74 "unwritable output"
 expect_err "/nonexistent/dir/out.csv: cannot write results" "unwritable output"
+
+# standard output holds data, standard error the messages, each with the program's name
+run_cm -b "$T/nonexistent"
+expect_status 66 "a recording that is not there"
+check "no header before the input has opened" test ! -s "$T/out"
+check "the message says whose it is ($(head -c 200 "$T/err"))" grep -q "^crankmon: $T/nonexistent: " "$T/err"
+run_cm -b -c "calibrate save $T/c.ini" "$srcdir/data/healthy"
+expect_status 0 "calibrate save, then the results"
+check "calibrate save: standard output starts with the CSV header" \
+    sh -c "head -n 1 '$T/out' | grep -q '^cycle,rpm,estimator,'"
+check "the calibration's news on standard error" \
+    grep -q '^crankmon: calibration learned from 30 windows' "$T/err"
+
+# export writes beside -o, in batch as at the console
+run_cm -b -c "export results $T/x.csv" -o /dev/null "$T/fine"
+expect_status 0 "export results beside -o"
+expect_rows "$T/x.csv" 5 "export results with -o /dev/null"
+run_cm -b -c "export results $T/x2.csv" -o "$T/o2.csv" "$T/fine"
+check "export and -o: the same rows" cmp -s "$T/x2.csv" "$T/o2.csv"
+run_cm -b -c "export results -" "$T/fine"
+expect_status 65 "export to standard output"
+expect_err "export: FILE must be a file" "export to standard output"
+
+# commands without a meaning in batch mode say so, and change nothing
+run_cm -b -c pause -c "step 3" -o "$T/p.csv" "$T/fine"
+expect_status 0 "pause and step in batch"
+expect_err "pause: the batch mode has no replay to pause" "pause in batch"
+expect_err "step: the batch mode has no replay to step" "step in batch"
+expect_rows "$T/p.csv" 5 "pause and step in batch: every cycle still"
+
+# a baseline is saved only once learned: never windows = 0
+run_cm -b -c "baseline save $T/b0.ini" "$T/fine"
+expect_status 65 "baseline save with nothing learned"
+expect_err "baseline save: no baseline learned to save" "baseline save with nothing learned"
+check "no file" test ! -e "$T/b0.ini"
+run_cm -b -c "baseline learn 3" -c "show params" -c "lambda 0.99" -c help \
+    -c "baseline save $T/b3.ini" -o /dev/null "$T/fine"
+expect_status 0 "baseline learn 3, other commands, baseline save"
+check "the baseline from 3 windows" grep -qx "windows = 3" "$T/b3.ini"
 summary

@@ -7,44 +7,7 @@ command -v tmux >/dev/null 2>&1 || { echo "tmux missing: skipped"; exit 77; }
 mkdir -p "$T/dd" "$T/state"
 ln -s "$srcdir/share/engines" "$T/dd/engines"
 ln -s "$srcdir/data" "$T/dd/data"
-TM="tmux -L crankmon-test-$$ -f /dev/null"
-trap '$TM kill-server 2>/dev/null; rm -rf "$T"' EXIT
-screen() { $TM capture-pane -p -t cm; }
-# No check depends on how far the replay has got by the time it runs: a loaded machine
-# (make -j2 check beside the valgrind test) may be seconds late.  Waits are long, but each
-# returns as soon as its text is there.
-# wait_for TEXT: up to 30 s for TEXT to appear on the screen
-wait_for() {
-    i=0
-    while [ $i -lt 300 ]; do
-        screen | grep -qF -- "$1" && return 0
-        sleep 0.1
-        i=$((i + 1))
-    done
-    return 1
-}
-# retry CMD...: up to 30 s for CMD to succeed (a loaded machine redraws late)
-retry() {
-    i=0
-    while [ $i -lt 300 ]; do
-        "$@" && return 0
-        sleep 0.1
-        i=$((i + 1))
-    done
-    return 1
-}
-# a failed check leaves the screen it saw in the log
-check() {
-    local d=$1
-    shift
-    if "$@"; then ok; else bad "$d"; echo "--- screen:" >&2; screen >&2; echo "---" >&2; fi
-}
-status_line() { screen | head -1; }
-# status_has [GREP-OPTION] PATTERN: the status line matches
-status_has() { status_line | grep -q "$@"; }
-# cycle_now: the cycle number in the status line; cycle_past N: it is above N
-cycle_now() { status_line | sed -n 's/.* cycle \([0-9][0-9]*\) .*/\1/p'; }
-cycle_past() { [ "$(cycle_now)" -gt "$1" ] 2>/dev/null; }
+. "$srcdir/tests/tmux.sh"
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
      '$CRANKMON' --rate 0.5; echo crankmon-exited-\$?; sleep 60"
@@ -136,13 +99,18 @@ check "resume: PLAYING again" wait_for " PLAYING cycle "
 check "resume: the cycles go on" retry cycle_past $((n + 3))
 $TM send-keys -t cm "quit" Enter
 
-# NO_COLOR: the state still reads from the characters
+# NO_COLOR: the state still reads from the characters. underfuel-2R is a faulty recording:
+# with the commissioning of the healthy one (calibration and baseline) 2R is found
+"$CRANKMON" -b -c "average 10" -c "calibrate save $T/cal.ini" -c "baseline learn 3" \
+    -c "baseline save $T/base.ini" -o /dev/null "$srcdir/data/healthy" 2>/dev/null || exit 99
 $TM rename-session -t cm cm-old
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm NO_COLOR=1 CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
-     '$CRANKMON' --rate 0 '$srcdir/data/underfuel-2R'; sleep 60"
+     '$CRANKMON' --rate 0 -c 'average 10' --calibration '$T/cal.ini' --baseline '$T/base.ini' \
+     '$srcdir/data/underfuel-2R'; sleep 60"
 $TM kill-session -t cm-old
 check "NO_COLOR: runs" wait_for "ENDED"
-check "the verdict line reads without colour" wait_for "healthy ('|' is each cylinder's"
+check "the verdict line reads without colour: 2R under-fuelled" \
+    wait_for "FAULT: cylinder 4 2R under-fuel"
 $TM send-keys -t cm "quit" Enter
 summary

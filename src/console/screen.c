@@ -193,7 +193,7 @@ static void output(cm_view *v, int y0, int x0, int h, int w)
         snprintf(t, sizeof t, "output %d-%d of %d (space: %s; any key: back)", first + 1, last,
                  v->nout, last < v->nout ? "more" : "from the top");
     else
-        snprintf(t, sizeof t, "output (any key: back to the history)");
+        snprintf(t, sizeof t, "output (typing: back to the history)");
     title(v, y0, x0, w, t);
     for (int k = first; k < last; k++)
         clip_print(y0 + 1 + (k - first), x0, w, v->out[k]);

@@ -288,8 +288,7 @@ int cm_pass_close(cm_pass *p, int status)
     } else if (pending > 0) {
         /* a window is analysed when it is full: say what was left over, never drop it mute */
         cm_diag(sp, 0, "%s%d cycles at the end, fewer than a window of %d (average): not analysed",
-                p->results ? "" : "no result: ", pending,
-                cm_analysis_settings(p->an[0])->average);
+                p->results ? "" : "no result: ", pending, cm_analysis_settings(p->an[0])->average);
         if (status == 0 && p->results == 0)
             status = EX_DATAERR;
     }
@@ -338,8 +337,8 @@ static int main_window(void *ctx, int which, const cm_result *r, const cm_cycle 
     cm_baseline *b = &s->baseline;
     cm_note(s, "baseline learned from %ld windows at %.0f rpm", b->windows, b->rpm);
     if (s->baseline_save[0]) {
-        int rc = cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b,
-                                  s->settings.average);
+        int rc =
+            cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b, s->settings.average);
         if (rc == 0) {
             cm_note(s, "baseline saved to %s", s->baseline_save);
             cm_storectl_saved(s, "baseline", s->baseline_save);
@@ -384,8 +383,8 @@ int cm_session_open(cm_session *s)
     if (s->pass)
         cm_session_close(s, 0);
     if (!s->an) {
-        s->an = cm_session_analysis(s, &s->settings, &s->baseline, &s->calib, s->wheel,
-                                    s->recpath, 0);
+        s->an =
+            cm_session_analysis(s, &s->settings, &s->baseline, &s->calib, s->wheel, s->recpath, 0);
         if (!s->an)
             return EX_SOFTWARE;
     }
@@ -394,7 +393,8 @@ int cm_session_open(cm_session *s)
     if (!s->pass)
         return st;
     /* the outputs only once the input is there */
-    if ((s->export_results[0] && open_export(s, 0)) || (s->export_pressure[0] && open_export(s, 1))) {
+    if ((s->export_results[0] && open_export(s, 0)) ||
+        (s->export_pressure[0] && open_export(s, 1))) {
         cm_session_close(s, 0);
         return EX_IOERR;
     }
@@ -491,8 +491,10 @@ void cm_job_pass_progress(const cm_pass *p, char *buf, size_t n)
     long done = 0, total = 0;
     if (p)
         cm_pass_progress(p, &done, &total);
-    if (total > 0)
+    if (total == done)
         snprintf(buf, n, "%ld/%ld cycles", done, total);
+    else if (total > 0)
+        snprintf(buf, n, "%ld/~%ld cycles", done, total);
     else
         snprintf(buf, n, "%ld cycles", done);
 }

@@ -28,8 +28,8 @@ typedef struct cm_pass cm_pass;
 /* A long command, stepped until done. */
 typedef struct cm_job cm_job;
 struct cm_job {
-    const char *name;              /* "report", "calibrate save", "wheel learn" */
-    int (*step)(cm_job *j);        /* a bit more: 1 more to do, 0 done, -1 failed (reported) */
+    const char *name;       /* "report", "calibrate save", "wheel learn" */
+    int (*step)(cm_job *j); /* a bit more: 1 more to do, 0 done, -1 failed (reported) */
     void (*progress)(cm_job *j, char *buf, size_t n); /* "412/3000 cycles" */
     void (*free)(cm_job *j);
 };
@@ -160,7 +160,7 @@ typedef struct cm_job_snap {
 int cm_job_snap_take(cm_job_snap *j, const cm_session *s, const char *name, int reads_source,
                      const char *where, long line);
 void cm_job_snap_free(cm_job_snap *j);
-/* "412/3000 cycles" of a pass. */
+/* "412/~3000 cycles" of a pass (the total estimated from how far into the file it is). */
 void cm_job_pass_progress(const cm_pass *p, char *buf, size_t n);
 
 /* Start a job. Batch: run it to its end now (0, or -1 as it failed). Console: keep it in

@@ -45,6 +45,7 @@ struct tui {
     FILE *tty_in, *tty_out;
     SCREEN *scr;
     int input, input_avail; /* the key handed to readline */
+    int matches;            /* the output panel shows Tab-Tab's matches */
     char histfile[4200];
     int status;
 };
@@ -378,6 +379,7 @@ static void show_matches(char **matches, int num, int max_length)
     }
     set_msg(t, 0, "");
     t->v.out_top = 0;
+    t->matches = 1;
     t->dirty = 1;
     rl_forced_update_display();
 }
@@ -464,8 +466,9 @@ static int setup_terminal(struct tui *t)
         endwin();
         delscreen(t->scr);
         t->scr = NULL;
-        fprintf(stderr, "crankmon: the terminal (TERM=%s) cannot move the cursor: no console "
-                        "on it (use --batch)\n",
+        fprintf(stderr,
+                "crankmon: the terminal (TERM=%s) cannot move the cursor: no console "
+                "on it (use --batch)\n",
                 getenv("TERM") ? getenv("TERM") : "");
         return -1;
     }
@@ -521,6 +524,11 @@ static void on_key(struct tui *t, int ch)
         t->dirty = 1;
         return;
     }
+    if (t->matches) { /* the matches go with the next key, which goes on to the line */
+        t->matches = 0;
+        t->v.show_out = 0;
+        t->dirty = 1;
+    }
     if (t->v.show_out && empty && (ch == ' ' || ch == KEY_NPAGE) && t->v.nout > t->v.out_rows &&
         t->v.out_rows > 0) {
         /* space pages a long answer, and from its end to its top again */
@@ -530,9 +538,13 @@ static void on_key(struct tui *t, int ch)
         return;
     }
     if (t->v.show_out && empty && ch != '\n' && ch != '\r' && ch != KEY_ENTER && ch != '\t') {
-        t->v.show_out = 0; /* any key: back to the history, and only that */
+        /* back to the history: a long answer's "any key" does only that; after a short one
+         * the key goes on to the line */
+        int paged = t->v.nout > t->v.out_rows && t->v.out_rows > 0;
+        t->v.show_out = 0;
         t->dirty = 1;
-        return;
+        if (paged)
+            return;
     }
     if (ch >= KEY_MIN) {
         switch (ch) {

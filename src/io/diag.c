@@ -7,6 +7,12 @@
 static cm_diag_sink g_sink;
 static void *g_ctx;
 static long g_count;
+static const char *g_program;
+
+void cm_diag_set_program(const char *name)
+{
+    g_program = name;
+}
 
 void cm_diag_set_sink(cm_diag_sink sink, void *ctx)
 {
@@ -41,6 +47,8 @@ void cm_diag(const char *file, long line, const char *fmt, ...)
     if (g_sink)
         g_sink(g_ctx, msg);
     else {
+        if (g_program)
+            fprintf(stderr, "%s: ", g_program);
         fputs(msg, stderr);
         fputc('\n', stderr);
         fflush(stderr);

@@ -23,10 +23,11 @@ struct cm_analysis {
     double *tmid;
     /* per cycle work */
     double *tq, *ygrid, *wdot, *yrow;
-    double *gw, *gdw;    /* speed and its derivative on the pressure grid */
-    double *w2, *w3;     /* second and third derivative in theta at the tooth midpoints */
-    const double *wheel; /* the tooth wheel's interval errors (the caller's), or NULL */
-    double *wcorr;       /* a cycle's speed with them taken out */
+    double *gw, *gdw; /* speed and its derivative on the pressure grid */
+    double *w2, *w3;  /* second and third derivative in theta at the tooth midpoints */
+    double *wcorr;    /* a cycle's speed with the wheel's errors taken out */
+    /* the tooth wheel's interval errors (the caller's), or NULL */
+    const double *wheel;
     /* window */
     int nwin, npwin;
     long windows; /* windows since the estimator started */
@@ -35,9 +36,10 @@ struct cm_analysis {
     double *bmeas, *bmodel; /* in the analysis band */
     cm_recon *rc;
     cm_fwd_result hint[2]; /* last solutions: nominal, identified */
-    cm_baseline own_base;  /* used until the caller hands in its own */
-    cm_baseline *base;     /* of the fault decision: the caller's (not copied) */
-    const cm_calib *cal;   /* the caller's drive-line calibration, or NULL */
+    /* the baseline of the fault decision: the caller's (not copied), or own_base; the
+     * caller's drive-line calibration, or NULL */
+    cm_baseline own_base, *base;
+    const cm_calib *cal;
 };
 
 void cm_settings_defaults(const cm_engine *e, cm_settings *s)

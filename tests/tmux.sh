@@ -1,0 +1,40 @@
+# tmux.sh — helpers for the console tests (sourced after lib.sh): a private tmux server,
+# what its pane shows, and waits that return as soon as the text is there.
+TM="tmux -L crankmon-test-$$ -f /dev/null"
+trap '$TM kill-server 2>/dev/null; rm -rf "$T"' EXIT
+screen() { $TM capture-pane -p -t cm; }
+# No check depends on how far the replay has got by the time it runs: a loaded machine
+# (make -j2 check beside the valgrind test) may be seconds late.  Waits are long, but each
+# returns as soon as its text is there.
+# wait_for TEXT: up to 30 s for TEXT to appear on the screen
+wait_for() {
+    i=0
+    while [ $i -lt 300 ]; do
+        screen | grep -qF -- "$1" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
+# retry CMD...: up to 30 s for CMD to succeed (a loaded machine redraws late)
+retry() {
+    i=0
+    while [ $i -lt 300 ]; do
+        "$@" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
+# a failed check leaves the screen it saw in the log
+check() {
+    local d=$1
+    shift
+    if "$@"; then ok; else bad "$d"; echo "--- screen:" >&2; screen >&2; echo "---" >&2; fi
+}
+status_line() { screen | head -1; }
+# status_has [GREP-OPTION] PATTERN: the status line matches
+status_has() { status_line | grep -q "$@"; }
+# cycle_now: the cycle number in the status line; cycle_past N: it is above N
+cycle_now() { status_line | sed -n 's/.* cycle \([0-9][0-9]*\) .*/\1/p'; }
+cycle_past() { [ "$(cycle_now)" -gt "$1" ] 2>/dev/null; }
