@@ -95,7 +95,7 @@ start "$ENV '$CRANKMON' '$T/vlong'; echo crankmon-exited-\$?; sleep 60"
 check "started" wait_for " PLAYING cycle "
 $TM send-keys -t cm "report" Enter
 check "report: progress in cycles" \
-    retry sh -c "$TM capture-pane -p -t cm | grep -qE 'report: [0-9]+/~?(29[0-9][0-9]|30[0-9][0-9]) cycles'"
+    retry sh -c "$TM capture-pane -p -t cm | grep -qE 'report: [0-9]+/3000 cycles'"
 $TM send-keys -t cm C-c
 check "Ctrl-C: the report cancelled" wait_for "report: cancelled"
 check "the console goes on" retry sh -c "! $TM capture-pane -p -t cm | grep -q crankmon-exited"

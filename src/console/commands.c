@@ -346,8 +346,9 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
         if (cm_baseline_load(argv[2], &s->engine, s->engine_name, &avg, &b))
             return fail(c, "baseline load: not loaded");
         if (avg != s->settings.average)
-            return fail(c, "baseline load: %s was learned over windows of %d cycles, the "
-                           "analysis averages %d (command average)",
+            return fail(c,
+                        "baseline load: %s was learned over windows of %d cycles, the "
+                        "analysis averages %d (command average)",
                         argv[2], avg, s->settings.average);
         s->baseline = b; /* a learning under way ends */
         s->baseline_save[0] = '\0';

@@ -7,7 +7,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <sysexits.h>
 #include <time.h>
 #include <unistd.h>
@@ -153,9 +152,33 @@ struct cm_pass {
     int n, live, checked, stdin_src;
     long seek;
     long results, before_seek, last; /* to say what an empty run was */
+    long total;                      /* cycles the file holds (not live), or 0 */
     cm_result_fn fn;
     void *ctx;
 };
+
+/* The cycles a speed.csv holds: its rows (lines but the header and the '#' lines) over the
+ * intervals of a cycle; 0 when it cannot be read. A quick count for a job's progress. */
+static long count_cycles(const char *path, int nt)
+{
+    FILE *fp = fopen(path, "r");
+    if (!fp)
+        return 0;
+    char buf[65536];
+    size_t n;
+    long lines = 0, comments = 0;
+    int at_start = 1;
+    while ((n = fread(buf, 1, sizeof buf, fp)) > 0)
+        for (size_t i = 0; i < n; i++) {
+            if (at_start && buf[i] == '#')
+                comments++;
+            at_start = buf[i] == '\n';
+            lines += at_start;
+        }
+    fclose(fp);
+    long rows = lines - comments - 1;
+    return rows > 0 && nt > 0 ? rows / nt : 0;
+}
 
 cm_pass *cm_pass_open(const cm_session *s, const char *path, int live, cm_analysis **an, int n,
                       cm_result_fn fn, void *ctx, int *status)
@@ -181,6 +204,8 @@ cm_pass *cm_pass_open(const cm_session *s, const char *path, int live, cm_analys
     p->live = live;
     p->stdin_src = strcmp(path, "-") == 0;
     p->seek = s->seek;
+    if (!live && !p->stdin_src)
+        p->total = count_cycles(cm_rec_speed_path(p->rec), cm_engine_cycle_teeth(&s->engine));
     p->fn = fn;
     p->ctx = ctx;
     for (int i = 0; i < n; i++)
@@ -248,12 +273,7 @@ static int pass_wait(cm_pass *p, int ms)
 void cm_pass_progress(const cm_pass *p, long *done, long *total)
 {
     *done = cm_rec_counts_get(p->rec)->cycles;
-    *total = 0;
-    struct stat st;
-    int fd = cm_rec_fd(p->rec);
-    off_t pos = fd >= 0 ? lseek(fd, 0, SEEK_CUR) : -1;
-    if (fd >= 0 && pos > 0 && fstat(fd, &st) == 0 && S_ISREG(st.st_mode))
-        *total = pos >= st.st_size ? *done : (long)((double)*done * st.st_size / pos + 0.5);
+    *total = p->total > *done ? p->total : p->total ? *done : 0;
 }
 
 const cm_rec_counts *cm_pass_counts(const cm_pass *p)
@@ -491,10 +511,8 @@ void cm_job_pass_progress(const cm_pass *p, char *buf, size_t n)
     long done = 0, total = 0;
     if (p)
         cm_pass_progress(p, &done, &total);
-    if (total == done)
+    if (total > 0)
         snprintf(buf, n, "%ld/%ld cycles", done, total);
-    else if (total > 0)
-        snprintf(buf, n, "%ld/~%ld cycles", done, total);
     else
         snprintf(buf, n, "%ld cycles", done);
 }

@@ -136,8 +136,8 @@ cm_pass *cm_pass_open(const cm_session *s, const char *path, int live, cm_analys
                       cm_result_fn fn, void *ctx, int *status);
 /* One cycle through every analysis: as cm_session_step. */
 int cm_pass_step(cm_pass *p, const cm_cycle **cy);
-/* Cycles handed out so far, and an estimate of all the file holds (from how far into it the
- * reader is; 0 when not known). */
+/* Cycles handed out so far, and all the file holds (counted from its rows when the pass
+ * opened; 0 when not known: live, standard input). */
 void cm_pass_progress(const cm_pass *p, long *done, long *total);
 const cm_rec_counts *cm_pass_counts(const cm_pass *p);
 /* The summary, and status (EX_DATAERR for no whole cycle when status is 0). */
@@ -160,7 +160,7 @@ typedef struct cm_job_snap {
 int cm_job_snap_take(cm_job_snap *j, const cm_session *s, const char *name, int reads_source,
                      const char *where, long line);
 void cm_job_snap_free(cm_job_snap *j);
-/* "412/~3000 cycles" of a pass (the total estimated from how far into the file it is). */
+/* "412/3000 cycles" of a pass. */
 void cm_job_pass_progress(const cm_pass *p, char *buf, size_t n);
 
 /* Start a job. Batch: run it to its end now (0, or -1 as it failed). Console: keep it in
