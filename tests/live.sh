@@ -50,18 +50,26 @@ check "deleted: it says so" wait_err "$T/later/speed.csv deleted: waiting for it
 check "deleted: it waits" kill -0 $pid
 { head -n 5 "$S"; speed_cycles 0 2; } >"$T/later/speed.csv"
 check "back again: two more results" wait_rows "$T/later.csv" 5
-# rewritten in place (the same inode), larger, between two looks of the reader: another
-# run's file, whose start differs
-kill -STOP $pid
-{ echo "# run: 2"; head -n 5 "$S"; speed_cycles 0 6; } >"$T/later/speed.csv"
-kill -CONT $pid
-check "rewritten larger: six more results" wait_rows "$T/later.csv" 11
-check "rewritten: it says so" grep -qE "speed.csv (rewritten from its start|truncated)" "$T/ferr"
-check "rewritten: no row read from the middle" test -z "$(grep -E 'short row|too many fields|must increase' "$T/ferr")"
-check "rewritten: the new run's cycles 0-5" test "$(tail -n 6 "$T/later.csv" | cut -d, -f1 | tr '\n' ' ')" = "0 1 2 3 4 5 "
 kill -TERM $pid
 wait $pid
 check "SIGTERM ends it with status 0" test $? -eq 0
+# rewritten in place (the same inode), larger, between two looks of the reader: another
+# run's file, whose start differs
+mkdir "$T/rw"
+{ head -n 5 "$S"; speed_cycles 0 3; } >"$T/rw/speed.csv"
+"$CRANKMON" -b --follow -o "$T/rw.csv" "$T/rw" 2>"$T/ferr" &
+pid=$!
+check "rewritten: three results first" wait_rows "$T/rw.csv" 3
+kill -STOP $pid
+{ echo "# run: 2"; head -n 5 "$S"; speed_cycles 0 6; } >"$T/rw/speed.csv"
+kill -CONT $pid
+check "rewritten larger: six more results" wait_rows "$T/rw.csv" 9
+check "rewritten: it says so" grep -qE "speed.csv (rewritten from its start|truncated)" "$T/ferr"
+check "rewritten: no row read from the middle" test -z "$(grep -E 'short row|too many fields|must increase' "$T/ferr")"
+check "rewritten: cycles 0-2, then the new run's 0-5" \
+    test "$(tail -n +2 "$T/rw.csv" | cut -d, -f1 | tr '\n' ' ')" = "0 1 2 0 1 2 3 4 5 "
+kill -TERM $pid
+wait $pid
 
 # --- 3: pressures that come after their speed rows are waited for ------------------------
 mkdir "$T/cell"
