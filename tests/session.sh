@@ -69,6 +69,20 @@ check "Ctrl-L: the prompt on the last line, with what was typed" \
 $TM send-keys -t cm C-u "quit" Enter
 check "quit: status 0" wait_for "crankmon-exited-0"
 
+# the same in a UTF-8 locale, where a resize cut to one byte (0x9A) would land in the line
+if locale -a 2>/dev/null | grep -qix 'c.utf-\?8'; then
+    start "env LC_ALL=C.UTF-8 TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
+        '$CRANKMON' '$T/long'; sleep 60"
+    check "UTF-8: started" wait_for " PLAYING cycle "
+    $TM send-keys -t cm "sho"
+    check "UTF-8: half a command" wait_for "crankmon> sho"
+    $TM resize-window -t cm -x 120 -y 40 2>/dev/null || $TM resize-pane -t cm -x 120 -y 40
+    check "UTF-8: resized" retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon> sho'"
+    $TM send-keys -t cm "w engine" Enter
+    check "UTF-8: the command typed across the resize runs" wait_for "teeth      118"
+    $TM send-keys -t cm "q" C-u "quit" Enter
+fi
+
 # --- a report under --follow: the screen goes on, the prompt answers -------------------
 # (1000 cycles: the report takes seconds, during which the live cycles must go on)
 "$MKREC" "$T/vlong" "$ENGINE" 3000 ticks 1e7 >/dev/null || exit 99
