@@ -89,4 +89,36 @@ run_cm -b --wheel "$T/bad.ini" "$T/a"
 expect_err "t17: missing (errors t0 to t117 needed)" "a missing interval"
 run_cm -b --wheel "$T/nonesuch.ini" "$T/a"
 expect_status 66 "no wheel file"
+sed 's/^mode_Hz = .*/mode_Hz = 3/' "$T/w.ini" >"$T/bad.ini"
+run_cm -b --wheel "$T/bad.ini" "$T/a"
+expect_err "mode_Hz: out of range (0, or 10 to 100000 Hz)" "a crank mode of 3 Hz"
+
+# The crank as the commissioning finds it: a softer crank than the engine file says (a
+# damper pulley and three throws, its first mode at 520 Hz against the file's 670). The
+# wheel's points show the mode; it is used from then on, and show engine says where the
+# figure comes from. J_E comes out nearer the truth with it than with the file's.
+for p in "1 " "2 --load 600" "3 --rpm 1500 --load 800"; do
+    set -- $p
+    n=$1
+    shift
+    "$CRANKMON_SIM" -n 30 -s $((7300 + n)) --crank-hz 520 "$@" "$T/k$n" >/dev/null || exit 99
+done
+run_cm -b -c "wheel learn $T/wk.ini $T/k1 $T/k2 $T/k3" -c "show engine" -c quit "$T/k1"
+expect_status 0 "wheel learn, crank at 520 Hz"
+mode=$(sed -n 's/^mode_Hz = //p' "$T/wk.ini")
+check "the points show the crank mode: $mode Hz (520)" within "$mode" 450 650
+check "show engine: the learned mode in force, and where from" \
+    grep -q "^crank      first mode against the flywheel $(printf %.0f "$mode") Hz (learned by wheel learn, $T/wk.ini)" "$T/out"
+check "show engine: the engine file's figure beside it" grep -q "the engine file's crank_mode_Hz: 670 Hz" "$T/out"
+run_cm -b --wheel "$T/wk.ini" -c "wheel off" -c "show engine" -c quit "$T/k1"
+check "wheel off: the engine file's mode again" grep -q '^crank      first mode against the flywheel 670 Hz (engine file)' "$T/out"
+je=$(sed -n 's/^# JE_kgm2: //p' "$T/k1/truth.csv")
+run_cm -b --wheel "$T/wk.ini" -c report "$T/k1"
+je_learned=$(je_of "$T/out" 1)
+sed 's/^mode_Hz = .*/mode_Hz = 0/' "$T/wk.ini" >"$T/wk0.ini"
+run_cm -b --wheel "$T/wk0.ini" -c report "$T/k1"
+je_file=$(je_of "$T/out" 1)
+check "J_E with the learned mode ($je_learned) within 1.5 % of $je" near "$je_learned" "$je" 0.015
+check "J_E nearer the truth with the learned mode ($je_learned) than with the file's ($je_file)" \
+    awk -v a="$je_learned" -v b="$je_file" -v t="$je" 'BEGIN { da = a - t; db = b - t; exit !(da * da < db * db) }'
 summary

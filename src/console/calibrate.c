@@ -318,6 +318,9 @@ static int wheel_done(struct wheel_job *W)
         return -1;
     }
     cm_session_set_wheel(s, err);
+    char src[4200];
+    snprintf(src, sizeof src, "learned by wheel learn, %s", W->path);
+    cm_session_set_crank(s, fit.mode_hz, src);
     cm_note(s, "wheel learned from %d operating points (%ld cycles), saved to %s", W->npts,
             W->total, W->path);
     cm_note(s, "  interval errors %.4f deg rms (first order left out)", fit.rms_deg);

@@ -170,6 +170,28 @@ static double mean_deg(const double *v, int n)
     return m * 180 / M_PI;
 }
 
+/* The crank's first mode in force, where it comes from, and how far the analysis band
+ * reaches towards it at the recording's speed (the one-spring model holds to about 0.7). */
+static void show_crank(cm_session *s)
+{
+    const cm_engine *e = &s->engine;
+    if (e->crank_mode_hz > 0)
+        cm_say(s, "crank      first mode against the flywheel %.0f Hz (%s)", e->crank_mode_hz,
+               s->crank_src);
+    else
+        cm_say(s, "crank      rigid (no crank_mode_Hz)");
+    if (strcmp(s->crank_src, "engine file") && s->crank_file_hz > 0)
+        cm_say(s, "           the engine file's crank_mode_Hz: %.0f Hz", s->crank_file_hz);
+    if (e->crank_mode_hz > 0) {
+        /* the band's top order at 1800 rpm, the highest speed the calibrations serve */
+        double top = s->settings.deriv_orders * 1800 / 60.0;
+        cm_say(s, "           the analysis band's top (%g orders) reaches %.2f of it at 1800 rpm, "
+                  "%.2f at 1200%s",
+               s->settings.deriv_orders, top / e->crank_mode_hz, top / 1.5 / e->crank_mode_hz,
+               top / e->crank_mode_hz > 0.7 ? ": above 0.7 the one-spring model is doubtful" : "");
+    }
+}
+
 static void show_params(cm_session *s)
 {
     const cm_settings *st = &s->settings;
@@ -214,10 +236,7 @@ static void show_engine(cm_session *s)
     cm_say(s, "engine     %s (%s)", e->name, s->engine_path);
     cm_say(s, "cylinders  %d, %d-stroke, cycle %g deg", e->ncyl, e->strokes, 180.0 * e->strokes);
     cm_say(s, "J_E        %.4f kg m^2   b %.3f N m s", e->je, e->b);
-    if (e->crank_mode_hz > 0)
-        cm_say(s, "crank      first mode against the flywheel %.0f Hz", e->crank_mode_hz);
-    else
-        cm_say(s, "crank      rigid (no crank_mode_Hz)");
+    show_crank(s);
     cm_say(s, "teeth      %d, tooth 0 at %.2f deg", e->teeth, e->tooth0 * 180 / M_PI);
     for (int i = 0; i < e->ncyl; i++)
         cm_say(s, "  %d %-4s   phase %6.1f deg", i + 1, e->label[i], e->phase[i] * 180 / M_PI);
@@ -392,6 +411,7 @@ static int c_wheel(struct ctx *c, int argc, char **argv)
         return cm_session_load_wheel(s, argv[2]) ? fail(c, "wheel load: not loaded") : 0;
     if (argc == 2 && strcmp(argv[1], "off") == 0) {
         cm_session_set_wheel(s, NULL);
+        cm_session_set_crank(s, 0, NULL);
         return 0;
     }
     return fail(c, "usage: %s", usage);

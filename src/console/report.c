@@ -161,8 +161,8 @@ static int report_tables(struct report *R)
     cm_say(s, "mean speed %.1f rpm; lambda %g; gain %g", acc[2].rpm / fmax(1, (double)acc[2].n),
            st->ident.lambda, st->ident.gain);
     if (s->engine.crank_mode_hz > 0)
-        cm_say(s, "crank: first mode against the flywheel %.0f Hz (engine file)",
-               s->engine.crank_mode_hz);
+        cm_say(s, "crank: first mode against the flywheel %.0f Hz (%s)", s->engine.crank_mode_hz,
+               s->crank_src);
     else
         cm_say(s, "crank: rigid");
     if (acc[0].n + acc[1].n + acc[2].n == 0) {

@@ -33,6 +33,7 @@ int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
     cm_settings_defaults(&s->engine, &s->settings);
     cm_baseline_defaults(&s->engine, &s->baseline);
     s->format = CM_FMT_CSV;
+    cm_session_set_crank(s, 0, NULL);
     s->rate = 1.0;
     s->seek = LONG_MIN;
     return 0;
@@ -107,13 +108,30 @@ int cm_session_load_wheel(cm_session *s, const char *path)
         cm_diag(path, 0, "out of memory");
         return -1;
     }
-    if (cm_wheel_load(path, &s->engine, s->engine_name, err) ||
+    double mode;
+    if (cm_wheel_load(path, &s->engine, s->engine_name, err, &mode) ||
         (s->an && cm_analysis_set_wheel(s->an, err))) {
         free(err);
         return -1;
     }
     cm_session_set_wheel(s, err);
+    char src[4200];
+    snprintf(src, sizeof src, "learned by wheel learn, %s", path);
+    cm_session_set_crank(s, mode, src);
     return 0;
+}
+
+void cm_session_set_crank(cm_session *s, double hz, const char *src)
+{
+    if (!s->crank_src[0])
+        s->crank_file_hz = s->engine.crank_mode_hz; /* the first call: the engine file's */
+    if (hz > 0) {
+        s->engine.crank_mode_hz = hz;
+        snprintf(s->crank_src, sizeof s->crank_src, "%s", src);
+    } else {
+        s->engine.crank_mode_hz = s->crank_file_hz;
+        snprintf(s->crank_src, sizeof s->crank_src, "engine file");
+    }
 }
 
 int cm_session_set(cm_session *s, const cm_settings *ns, const char **why)

@@ -45,6 +45,9 @@ typedef struct cm_session {
     cm_calib calib;           /* drive-line calibration (m = 0: none) */
     double *wheel;            /* tooth-wheel errors (a cycle's intervals), or NULL */
     int format;               /* CM_FMT_* of results files (--format) */
+    double crank_file_hz;     /* the engine file's crank_mode_Hz (engine.crank_mode_hz is the
+                               * figure in force) */
+    char crank_src[4200];     /* where the figure in force comes from */
     char export_results[4096], export_pressure[4096];
     int quit;       /* a quit command was given */
     int reported;   /* a report was printed */
@@ -84,6 +87,9 @@ int cm_session_load_wheel(cm_session *s, const char *path);
 void cm_session_set_wheel(cm_session *s, double *err);
 /* Replace the settings when they fit the engine: 0, or -1 with a reason in *why. */
 int cm_session_set(cm_session *s, const cm_settings *ns, const char **why);
+/* The crank's first mode in force from now on: hz > 0 as the commissioning found it (src
+ * says where), else the engine file's again. */
+void cm_session_set_crank(cm_session *s, double hz, const char *src);
 /* printf-like output through s->say. */
 void cm_say(cm_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* News that is not a command's answer (baseline learned, ...): standard error in batch. */

@@ -177,6 +177,7 @@ struct rd {
     double *wheel; /* [teeth] relative interval errors */
     long *wseen;   /* [teeth] line where given, 0: not yet */
     double wteeth; /* teeth = */
+    double wmode;  /* mode_Hz = */
 };
 
 static void rd_err(struct rd *r, const char *key, const char *what)
@@ -415,6 +416,11 @@ static int rd_handler(void *user, const char *section, const char *name, const c
             r->wteeth = v;
             if (v != r->e->teeth)
                 rd_err(r, name, "not the engine's number of teeth");
+        } else if (strcmp(name, "mode_Hz") == 0 && num(r, name, value, &v) == 0) {
+            /* the crank's first mode the commissioning points showed; 0: none found */
+            if (v != 0 && !(v >= 10 && v <= 1e5))
+                rd_err(r, name, "out of range (0, or 10 to 100000 Hz)");
+            r->wmode = v;
         }
         return 1;
     }
@@ -628,7 +634,8 @@ int cm_wheel_save(const char *path, const char *engine_name, const cm_engine *e,
     return cm_atomic_commit(&a);
 }
 
-int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name, double *err)
+int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name, double *err,
+                  double *mode_hz)
 {
     struct rd r = {0};
     r.path = path;
@@ -656,6 +663,8 @@ int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name,
     int nt = cm_engine_cycle_teeth(e);
     for (int k = 0; k < nt; k++)
         err[k] = r.wheel[k % e->teeth];
+    if (mode_hz)
+        *mode_hz = r.wmode;
     rc = 0;
 out:
     free(r.wheel);

@@ -26,7 +26,9 @@ int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name,
  * intervals (cm_engine_cycle_teeth), the file one wheel's. */
 int cm_wheel_save(const char *path, const char *engine_name, const cm_engine *e, const double *err,
                   const cm_wheel_fit *fit, int points);
-int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name, double *err);
+/* mode_hz (may be NULL) gets the crank mode the wheel's points showed, 0 when none. */
+int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name, double *err,
+                  double *mode_hz);
 
 /* Open a temporary file beside PATH for writing; on commit flush, fsync and rename it to
  * PATH, so that a crash leaves the old file or the new, never half of one. A PATH that is

@@ -63,7 +63,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         break;
     }
     default:
-        if (cm_wheel_load(path, &e, name, err) == 0)
+        if (cm_wheel_load(path, &e, name, err, NULL) == 0)
             for (int k = 0; k < cm_engine_cycle_teeth(&e); k++)
                 if (!(fabs(err[k]) <= 0.1))
                     abort();
