@@ -154,6 +154,13 @@ run_cm -b -c "model diesel" "$T/h1"
 expect_status 65 "model diesel"
 expect_err "model: 'diesel' is not thesis or combustion" "model diesel"
 
+# the report: Table 5.1 with the thesis's template, then the combustion model's table
+analyse -c report "$T/f1" >"$T/rep" 2>"$T/err"
+check "report: Table 5.1 and the combustion model's table" \
+    sh -c "grep -q 'Table 5.1' '$T/rep' && grep -q 'Combustion model from speed alone (3 windows' '$T/rep'"
+check "report: the combustion model's decision names $(label 1) in 3 windows" \
+    grep -q "decision on IMEP: healthy in 0 windows, $(label 1) faulty in 3" "$T/rep"
+
 # export pressure: the combustion model's traces, read back by the recording reader
 analyse -c "export pressure $T/p.csv" -o /dev/null "$T/f1" 2>"$T/err"
 mkdir -p "$T/back" && cp "$T/f1/speed.csv" "$T/back/" && cp "$T/p.csv" "$T/back/pressure.csv"

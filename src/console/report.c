@@ -13,7 +13,7 @@ struct acc {
     long ncyc;
     /* reconstruction (the same for every estimator: kept in acc[0]) */
     long nr, nrp, faults[CM_MAX_CYL + 1];
-    double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL];
+    double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL], ca50[CM_MAX_CYL];
     double tp_rms, tp_rsr, p_rms, p_rsr, fitpk;
 };
 
@@ -21,13 +21,15 @@ static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *las
 {
     (void)last;
     struct acc *a = (struct acc *)ctx + which;
-    if (which == 0 && r->recon_ok) {
+    /* the reconstruction: the thesis model's in acc[0], the combustion model's in acc[3] */
+    if ((which == 0 || which == 3) && r->recon_ok) {
         a->nr++;
         for (int i = 0; i < r->ncyl; i++) {
             a->dp[i] += r->dp[i];
             a->pmax[i] += r->pmax[i];
             a->thpk[i] += r->thpk[i];
             a->imep[i] += r->imep[i];
+            a->ca50[i] += r->ca50[i];
         }
         if (r->fault >= 0)
             a->faults[r->fault]++;
@@ -39,7 +41,7 @@ static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *las
             a->p_rsr += r->p_rsr;
         }
     }
-    if (r->estimator < 0)
+    if (r->estimator < 0 || which == 3)
         return 0;
     if (!isfinite(r->je)) {
         a->nfail++;
@@ -65,8 +67,10 @@ struct report {
     cm_job job;
     cm_session *s;
     cm_job_snap snap;
-    cm_analysis *an[3];
-    struct acc acc[3];
+    cm_analysis *an[4]; /* the three estimators with the template; the combustion model */
+    struct acc acc[4];
+    int nan;
+    cm_baseline comb_base; /* the combustion model's decision's baseline */
     cm_pass *pass;
     cm_rec_counts k;
 };
@@ -75,7 +79,7 @@ static void report_free(cm_job *j)
 {
     struct report *R = (struct report *)j;
     cm_pass_close(R->pass, -1);
-    for (int i = 0; i < 3; i++)
+    for (int i = 0; i < 4; i++)
         cm_analysis_free(R->an[i]);
     cm_job_snap_free(&R->snap);
     free(R);
@@ -116,8 +120,11 @@ int cm_report(cm_session *s, const char *where, long line)
     int st;
     if (cm_job_snap_take(&R->snap, s, "report", 1, where, line))
         goto fail;
-    /* and its decision: on a baseline learned on the template's dP, else on the engine
+    /* each model's decision on a baseline learned on its own statistic, else on the engine
      * file's figures (the thesis's mu_h, sigma_h) */
+    R->comb_base = R->snap.base;
+    if (R->comb_base.windows > 0 && R->comb_base.stat != CM_STAT_IMEP)
+        cm_baseline_defaults(&s->engine, &R->comb_base);
     if (R->snap.base.windows > 0 && R->snap.base.stat != CM_STAT_DP)
         cm_baseline_defaults(&s->engine, &R->snap.base);
     for (int i = 0; i < 3; i++) {
@@ -130,7 +137,18 @@ int cm_report(cm_session *s, const char *where, long line)
         if (!R->an[i])
             goto fail;
     }
-    R->pass = cm_pass_open(s, s->recpath, 0, R->an, 3, collect, R->acc, &st);
+    /* and, once commissioned, the combustion model (its own table beside 5.1) */
+    R->nan = 3;
+    if (R->snap.cal.comb.ok) {
+        cm_settings one = s->settings;
+        one.tpl.model = CM_MODEL_COMBUSTION;
+        R->an[3] =
+            cm_session_analysis(s, &one, &R->comb_base, &R->snap.cal, R->snap.wheel, where, line);
+        if (!R->an[3])
+            goto fail;
+        R->nan = 4;
+    }
+    R->pass = cm_pass_open(s, s->recpath, 0, R->an, R->nan, collect, R->acc, &st);
     if (!R->pass) {
         cm_diag(where, line, "report: the recording could not be read through");
         goto fail;
@@ -139,6 +157,46 @@ int cm_report(cm_session *s, const char *where, long line)
 fail:
     report_free(&R->job);
     return -1;
+}
+
+/* One table of the reconstruction's figures per cylinder, its decision and its errors
+ * against the measured pressures, from the sums in a. */
+static void recon_table(cm_session *s, const struct acc *a, int comb)
+{
+    const cm_engine *e = &s->engine;
+    double n = (double)a->nr;
+    cm_say(s, "%s", "");
+    if (comb)
+        cm_say(s, "Combustion model from speed alone (%ld windows, commissioned at %.0f rpm)", a->nr,
+               s->calib.comb.rpm);
+    else
+        cm_say(s, "Table 5.1  Pressure variation dP from speed alone (%ld windows%s)", a->nr,
+               s->calib.m ? ", drive-line calibration applied" : "");
+    cm_say(s, "  cylinder      %s   pmax [MPa]  thpk [deg]  IMEP [MPa]%s", comb ? "heat" : "  dP",
+           comb ? "  CA50 [deg]" : "");
+    for (int i = 0; i < e->ncyl; i++) {
+        char extra[32] = "";
+        if (comb)
+            snprintf(extra, sizeof extra, "   %9.2f", a->ca50[i] / n * 180 / M_PI);
+        cm_say(s, "  %d %-4s     %7.4f   %9.3f   %9.2f   %9.4f%s", i + 1, e->label[i],
+               a->dp[i] / n, a->pmax[i] / n / 1e6, a->thpk[i] / n * 180 / M_PI,
+               a->imep[i] / n / 1e6, extra);
+    }
+    char buf[512];
+    int len = snprintf(buf, sizeof buf, "  decision%s: healthy in %ld windows",
+                       comb ? " on IMEP" : "", a->faults[0]);
+    for (int i = 1; i <= e->ncyl; i++)
+        if (a->faults[i] && len < (int)sizeof buf)
+            len += snprintf(buf + len, sizeof buf - (size_t)len, ", %s faulty in %ld",
+                            e->label[i - 1], a->faults[i]);
+    cm_say(s, "%s", buf);
+    if (a->nrp) {
+        double m = (double)a->nrp;
+        cm_say(s,
+               "  against the measured pressures: torque RMS %.1f N m (RSR %.1f %%), "
+               "pressure RMS %.3f MPa (RSR %.1f %%)",
+               a->tp_rms / m, a->tp_rsr / m, a->p_rms / m / 1e6, a->p_rsr / m);
+    }
 }
 
 static int report_tables(struct report *R)
@@ -205,33 +263,10 @@ static int report_tables(struct report *R)
         if (acc[i].nfail)
             cm_say(s, "%s: %ld windows without an estimate", cm_est_name(i), acc[i].nfail);
 table51:
-    if (acc[0].nr) {
-        const struct acc *a = &acc[0];
-        const cm_engine *e = &s->engine;
-        double n = (double)a->nr;
-        cm_say(s, "%s", "");
-        cm_say(s, "Table 5.1  Pressure variation dP from speed alone (%ld windows%s)", a->nr,
-               s->calib.m ? ", drive-line calibration applied" : "");
-        cm_say(s, "  cylinder        dP   pmax [MPa]  thpk [deg]  IMEP [MPa]");
-        for (int i = 0; i < e->ncyl; i++)
-            cm_say(s, "  %d %-4s     %7.4f   %9.3f   %9.2f   %9.4f", i + 1, e->label[i],
-                   a->dp[i] / n, a->pmax[i] / n / 1e6, a->thpk[i] / n * 180 / M_PI,
-                   a->imep[i] / n / 1e6);
-        char buf[512];
-        int len = snprintf(buf, sizeof buf, "  decision: healthy in %ld windows", a->faults[0]);
-        for (int i = 1; i <= e->ncyl; i++)
-            if (a->faults[i] && len < (int)sizeof buf)
-                len += snprintf(buf + len, sizeof buf - (size_t)len, ", %s faulty in %ld",
-                                e->label[i - 1], a->faults[i]);
-        cm_say(s, "%s", buf);
-        if (a->nrp) {
-            double m = (double)a->nrp;
-            cm_say(s,
-                   "  against the measured pressures: torque RMS %.1f N m (RSR %.1f %%), "
-                   "pressure RMS %.3f MPa (RSR %.1f %%)",
-                   a->tp_rms / m, a->tp_rsr / m, a->p_rms / m / 1e6, a->p_rsr / m);
-        }
-    }
+    if (acc[0].nr)
+        recon_table(s, &acc[0], 0);
+    if (R->nan == 4 && acc[3].nr)
+        recon_table(s, &acc[3], 1);
     s->reported = 1;
     return 0;
 }
