@@ -112,5 +112,7 @@ $TM kill-session -t cm-old
 check "NO_COLOR: runs" wait_for "ENDED"
 check "the verdict line reads without colour: 2R under-fuelled" \
     wait_for "FAULT: cylinder 4 2R under-fuel"
+check "commissioned: the bars are the combustion model's IMEP over the median" \
+    wait_for "IMEP / median per cylinder"
 $TM send-keys -t cm "quit" Enter
 summary

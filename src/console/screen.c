@@ -108,7 +108,9 @@ static void plot(const cm_view *v, int y0, int x0, int h, int w, const double *a
 static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h, int w)
 {
     char t[160];
-    snprintf(t, sizeof t, "dP per cylinder (k %.3g)%s", st->k, v->learning ? "  learning" : "");
+    snprintf(t, sizeof t, "%s per cylinder (k %.3g)%s%s",
+             v->model == CM_MODEL_COMBUSTION ? "IMEP / median" : "dP", st->k,
+             v->learning ? "  learning" : "", v->timing_held ? "  timing fit failed: held" : "");
     title(v, y0, x0, w, t);
     if (!v->have_dp) {
         clip_print(y0 + 1, x0, w, "  no reconstruction yet");
@@ -207,14 +209,17 @@ void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
     const char *src = strrchr(v->source, '/');
     src = src && src[1] ? src + 1 : v->source;
     /* the source last: on a narrow terminal it is what gets cut */
-    snprintf(s, sizeof s, " %s cycle %ld %.0f rpm | %s lambda=%g gain=%g w=%g rate %g | %s%s%s",
+    char late[64] = "";
+    if (v->pressure_late)
+        snprintf(late, sizeof late, "%ld speed-only (pressures late) | ", v->pressure_late);
+    snprintf(s, sizeof s, " %s cycle %ld %.0f rpm | %s lambda=%g gain=%g w=%g rate %g | %s%s%s%s",
              v->ended    ? "ENDED"
              : v->paused ? "PAUSED"
              : v->live   ? "LIVE"
                          : "PLAYING",
              v->have ? v->cycle : 0, v->have ? v->rpm : 0.0, cm_est_name(st->ident.estimator),
              st->ident.lambda, st->ident.gain, st->tpl.w, v->rate,
-             v->store_state ? v->store_state : "", v->store_state ? " | " : "", src);
+             v->store_state ? v->store_state : "", v->store_state ? " | " : "", late, src);
     attron(A_REVERSE);
     mvhline(0, 0, ' ', cols);
     clip_print(0, 0, cols, s);

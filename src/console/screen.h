@@ -38,6 +38,9 @@ typedef struct cm_view {
     const char (*labels)[CM_LABEL_MAX];
     double dp[CM_MAX_CYL], z[CM_MAX_CYL], limit[CM_MAX_CYL], mu[CM_MAX_CYL];
     int fault, have_dp, learning;
+    int model;          /* CM_MODEL_* of the bars: dP (thesis) or IMEP over the median */
+    int timing_held;    /* combustion model: the timing fit failed, the last estimate held */
+    long pressure_late; /* live: cycles whose pressures did not come in time */
     /* message line and command output */
     char msg[512];
     int msg_error;

@@ -200,15 +200,20 @@ static int take_result(void *ctx, int which, const cm_result *r, const cm_cycle 
     h->fault = r->fault;
     v->nhist++;
     v->have_dp = r->recon_ok;
+    v->model = r->model;
+    v->timing_held = r->timing_flag == 1;
     if (r->recon_ok) {
         const cm_baseline *b = &t->s->baseline;
         double q[CM_MAX_CYL];
-        cm_fdi_relative(r->dp, e->ncyl, q);
+        int comb = r->model == CM_MODEL_COMBUSTION;
+        /* the bars show the decision's statistic: the combustion model's IMEP over the
+         * window's median (its limit as it is), or the template's dP (its limit scaled back
+         * by the window's median) */
+        cm_fdi_relative(comb ? r->imep : r->dp, e->ncyl, q);
         for (int i = 0; i < e->ncyl; i++) {
-            v->dp[i] = r->dp[i];
+            v->dp[i] = comb ? q[i] : r->dp[i];
             v->z[i] = r->z[i];
-            /* the limit in dP: baseline mean - k s, scaled back by the window's median */
-            v->limit[i] = cm_fdi_limit(b, t->s->settings.k, i) * r->dp[i] / q[i];
+            v->limit[i] = cm_fdi_limit(b, t->s->settings.k, i) * (comb ? 1 : r->dp[i] / q[i]);
         }
         v->fault = r->fault;
         v->learning = b->learn_left > 0;
@@ -424,6 +429,9 @@ static void draw(struct tui *t)
     t->v.rate = t->s->rate;
     t->v.paused = t->paused;
     t->v.store_state = cm_storectl_state(t->s);
+    cm_session_status st;
+    cm_session_status_get(t->s, &st);
+    t->v.pressure_late = st.counts.pressure_late;
     cm_screen_draw(&t->v, &t->s->settings, t->rows, t->cols);
     redisplay();
     t->dirty = 0;
