@@ -955,7 +955,7 @@ static int solve(cm_comb_fit *f, const cm_comb *c, const cm_comb_est *l, double 
     int n = f->n, m = f->m;
     f->dur_sd = dsd;
     gsl_vector_set(f->x, 0, (l ? l->pman : c->pman) / XP);
-    gsl_vector_set(f->x, 1, l ? l->scale : 1.0);
+    gsl_vector_set(f->x, 1, l && dsd >= c->dur_sd ? l->scale : 1.0);
     for (int i = 0; i < n; i++) {
         gsl_vector_set(f->x, (size_t)(2 + i), (l ? l->q[i] : c->q[i]) / XQ);
         gsl_vector_set(f->x, (size_t)(2 + n + i), (l ? l->soc[i] : c->soc[i]) / XS);
@@ -1035,10 +1035,16 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
     }
     f->y = y;
     cm_comb_est e;
-    /* from the last good estimate, else from the commissioning; where that fails (a
-     * misfire can draw the duration scale out of its range), once more from the
-     * commissioning with the duration held at it */
-    int good = solve(f, c, f->have_est ? &f->last : NULL, c->dur_sd, &e);
+    /* from the last good estimate (a Gauss-Newton), else from the commissioning (the
+     * trust region); where that fails (a misfire, or a speed that the model fits badly,
+     * can draw the duration scale out of its range), the same with the durations held at
+     * the commissioning's */
+    const cm_comb_est *l = f->have_est ? &f->last : NULL;
+    int good = solve(f, c, l, c->dur_sd, &e);
+    if (!good && l) /* the same with the durations held: a badly fitting window */
+        good = solve(f, c, l, 0.02 * c->dur_sd, &e);
+    if (!good && l)
+        good = solve(f, c, NULL, c->dur_sd, &e);
     if (!good)
         good = solve(f, c, NULL, 0.02 * c->dur_sd, &e);
     if (!good) {
