@@ -78,24 +78,26 @@ t0=$(date +%s.%N)
 t1=$(date +%s.%N)
 awk -v a="$t0" -v b="$t1" 'BEGIN { printf "with pressures, identification and forward models on, 2000 cycles: %.2f s, %.0f cycles/s\n", b - a, 2000 / (b - a) }'
 
+# pane_cpu TMUX PANE SECONDS: the processor time of the pane's process over SECONDS, in
+# per cent of one core
+pane_cpu() {
+    pid=$($1 list-panes -t "$2" -F '#{pane_pid}')
+    t0=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
+    sleep "$3"
+    t1=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
+    awk -v a="$t0" -v b="$t1" -v t="$(getconf CLK_TCK)" -v s="$3" 'BEGIN { printf "%.2f", 100 * (b - a) / t / s }'
+}
+
 # the console replaying at real time: its processor time over 5 s
 if command -v tmux >/dev/null 2>&1; then
     "$MKREC" "$B/long" "$ENGINE" 300 ticks 1e7 >/dev/null
     TM="tmux -L crankmon-bench-$$ -f /dev/null"
     $TM new-session -d -s b -x 100 -y 32 "env TERM=xterm CRANKMON_DATADIR='$srcdir/share' '$CRANKMON' --rate 1 '$B/long'"
     sleep 1
-    pid=$($TM list-panes -t b -F '#{pane_pid}')
-    t0=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
-    sleep 5
-    t1=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
-    tck=$(getconf CLK_TCK)
-    awk -v a="$t0" -v b="$t1" -v t="$tck" 'BEGIN { printf "console replaying at real time (1200 rpm, 20 cycles/s): %.1f %% of one core\n", 100 * (b - a) / t / 5 }'
+    echo "console replaying at real time (1200 rpm, 20 cycles/s): $(pane_cpu "$TM" b 5) % of one core"
     $TM send-keys -t b "pause" Enter
     sleep 1
-    t0=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
-    sleep 3
-    t1=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
-    awk -v a="$t0" -v b="$t1" -v t="$tck" 'BEGIN { printf "console paused (idle): %.2f %% of one core\n", 100 * (b - a) / t / 3 }'
+    echo "console paused (idle): $(pane_cpu "$TM" b 3) % of one core"
     $TM kill-server
 fi
 
@@ -121,11 +123,7 @@ if [ -n "${CRANKMON_SIM:-}" ]; then
         TM="tmux -L crankmon-bench-c$$ -f /dev/null"
         $TM new-session -d -s b -x 100 -y 32 "env TERM=xterm CRANKMON_DATADIR='$srcdir/share' '$CRANKMON' --no-store --calibration '$B/cal.ini' --rate 1 '$B/c20k'"
         sleep 2
-        pid=$($TM list-panes -t b -F '#{pane_pid}')
-        t0=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
-        sleep 5
-        t1=$(awk '{ print $14 + $15 }' /proc/"$pid"/stat)
-        awk -v a="$t0" -v b="$t1" -v t="$(getconf CLK_TCK)" 'BEGIN { printf "console replaying at real time with the combustion model: %.1f %% of one core\n", 100 * (b - a) / t / 5 }'
+        echo "console replaying at real time with the combustion model: $(pane_cpu "$TM" b 5) % of one core"
         $TM kill-server
     fi
 fi
