@@ -73,6 +73,7 @@ struct report {
     cm_baseline comb_base; /* the combustion model's decision's baseline */
     cm_pass *pass;
     cm_rec_counts k;
+    cm_settings st; /* the settings it runs with (commands may change the session's) */
 };
 
 static void report_free(cm_job *j)
@@ -117,6 +118,7 @@ int cm_report(cm_session *s, const char *where, long line)
     }
     R->job = (cm_job){"report", report_step, report_progress, report_free};
     R->s = s;
+    R->st = s->settings;
     int st;
     if (cm_job_snap_take(&R->snap, s, "report", 1, where, line))
         goto fail;
@@ -167,8 +169,8 @@ static void recon_table(cm_session *s, const struct acc *a, int comb)
     double n = (double)a->nr;
     cm_say(s, "%s", "");
     if (comb)
-        cm_say(s, "Combustion model from speed alone (%ld windows, commissioned at %.0f rpm)", a->nr,
-               s->calib.comb.rpm);
+        cm_say(s, "Combustion model from speed alone (%ld windows, commissioned at %.0f rpm)",
+               a->nr, s->calib.comb.rpm);
     else
         cm_say(s, "Table 5.1  Pressure variation dP from speed alone (%ld windows%s)", a->nr,
                s->calib.m ? ", drive-line calibration applied" : "");
@@ -178,9 +180,8 @@ static void recon_table(cm_session *s, const struct acc *a, int comb)
         char extra[32] = "";
         if (comb)
             snprintf(extra, sizeof extra, "   %9.2f", a->ca50[i] / n * 180 / M_PI);
-        cm_say(s, "  %d %-4s     %7.4f   %9.3f   %9.2f   %9.4f%s", i + 1, e->label[i],
-               a->dp[i] / n, a->pmax[i] / n / 1e6, a->thpk[i] / n * 180 / M_PI,
-               a->imep[i] / n / 1e6, extra);
+        cm_say(s, "  %d %-4s     %7.4f   %9.3f   %9.2f   %9.4f%s", i + 1, e->label[i], a->dp[i] / n,
+               a->pmax[i] / n / 1e6, a->thpk[i] / n * 180 / M_PI, a->imep[i] / n / 1e6, extra);
     }
     char buf[512];
     int len = snprintf(buf, sizeof buf, "  decision%s: healthy in %ld windows",
@@ -210,7 +211,7 @@ static int report_tables(struct report *R)
         cm_diag(where, line, "report: no window could be analysed");
         return -1;
     }
-    const cm_settings *st = &s->settings;
+    const cm_settings *st = &R->st;
     const char *hdr = "                                 SLS        GE      LSEF";
     cm_say(s, "crankmon report: %s, engine %s", s->recpath, s->engine_name);
     cm_say(s, "%ld cycles read, windows of %d cycle%s; derivative cut-off %g orders; %s form",

@@ -46,6 +46,12 @@ struct tui {
     SCREEN *scr;
     int input, input_avail; /* the key handed to readline */
     int matches;            /* the output panel shows Tab-Tab's matches */
+    double out_shown;       /* when the output panel's answer came on the screen, or 0 */
+    int out_paged;          /* and space has paged it */
+    int out_stale;          /* a command ran: its first line of output replaces the panel's */
+    int in_job;             /* the running job is being stepped: what it says is its answer */
+    int job_said;           /* the job's answer has begun in the panel */
+    int out_lost;           /* lines of the answer beyond CM_OUT_LINES, not kept */
     char histfile[4200];
     int status;
 };
@@ -89,15 +95,35 @@ static void note_sink(void *ctx, const char *msg)
     set_msg(ctx, 0, msg);
 }
 
+static void clear_out(struct tui *t);
+
+/* Has the output panel's answer been on the screen long enough to be read (a second)? Keys
+ * and commands typed before that were meant for the line, not to take the answer away. */
+static int out_read(const struct tui *t)
+{
+    return t->out_paged || (t->out_shown > 0 && now() - t->out_shown >= 1.0);
+}
+
+/* A line of an answer into the output panel. An answer shows from its first line: a job's
+ * replaces what the commands typed while it ran said (it comes when the job ends, and is
+ * what was waited for), and a command's first line replaces the answer before it (a command
+ * that says nothing leaves that answer where it was). Past CM_OUT_LINES the answer's end is
+ * what is lost, never its start. */
 static void say_sink(void *ctx, const char *line)
 {
     struct tui *t = ctx;
+    if (t->in_job ? !t->job_said : t->out_stale) {
+        clear_out(t);
+        t->job_said = t->in_job;
+        t->out_stale = 0;
+    }
+    char lost[96];
     if (t->v.nout == CM_OUT_LINES) {
-        free(t->v.out[0]);
-        memmove(t->v.out, t->v.out + 1, (CM_OUT_LINES - 1) * sizeof *t->v.out);
+        t->out_lost++;
+        snprintf(lost, sizeof lost, "(and %d more lines, not kept)", t->out_lost + 1);
+        free(t->v.out[CM_OUT_LINES - 1]);
         t->v.nout--;
-        if (t->v.out_top > 0)
-            t->v.out_top--;
+        line = lost;
     }
     char *copy = strdup(line);
     if (!copy) {
@@ -115,6 +141,9 @@ static void clear_out(struct tui *t)
         free(t->v.out[i]);
     t->v.nout = 0;
     t->v.out_top = 0;
+    t->out_shown = 0;
+    t->out_paged = 0;
+    t->out_lost = 0;
 }
 
 /* --- the recording --------------------------------------------------------------------- */
@@ -307,8 +336,11 @@ static void got_line(char *line)
     }
     if (*line) {
         add_history(line);
-        clear_out(t);
-        t->v.show_out = 0;
+        /* the answer before goes with this command's first line of output; an answer not
+         * yet on the screen (a job's, just ended) stays in view */
+        t->out_stale = 1;
+        if (out_read(t))
+            t->v.show_out = 0;
         t->v.msg[0] = '\0';
         if (cm_cmd_exec(t->s, line, "command", 0) == 0 && !t->v.msg[0])
             set_msg(t, 0, "");
@@ -433,6 +465,8 @@ static void draw(struct tui *t)
     cm_session_status_get(t->s, &st);
     t->v.pressure_late = st.counts.pressure_late;
     cm_screen_draw(&t->v, &t->s->settings, t->rows, t->cols);
+    if (t->v.show_out && t->v.nout && !t->out_shown)
+        t->out_shown = now();
     redisplay();
     t->dirty = 0;
 }
@@ -542,12 +576,15 @@ static void on_key(struct tui *t, int ch)
         /* space pages a long answer, and from its end to its top again */
         int next = t->v.out_top + t->v.out_rows;
         t->v.out_top = next < t->v.nout ? next : 0;
+        t->out_paged = 1;
         t->dirty = 1;
         return;
     }
-    if (t->v.show_out && empty && ch != '\n' && ch != '\r' && ch != KEY_ENTER && ch != '\t') {
+    if (t->v.show_out && empty && out_read(t) && ch != '\n' && ch != '\r' && ch != KEY_ENTER &&
+        ch != '\t') {
         /* back to the history: a long answer's "any key" does only that; after a short one
-         * the key goes on to the line */
+         * the key goes on to the line. Not before the answer could be read: a key typed as
+         * it came (a job's, ending) was meant for the line, and leaves the answer in view. */
         int paged = t->v.nout > t->v.out_rows && t->v.out_rows > 0;
         t->v.show_out = 0;
         t->dirty = 1;
@@ -690,9 +727,10 @@ int cm_tui_run(cm_session *s)
             while (read(g_sigpipe[0], &sig, 1) == 1) {
                 if (sig == SIGWINCH)
                     resize(t);
-                else if (sig == SIGINT && s->job)
+                else if (sig == SIGINT && s->job) {
                     cm_session_job_cancel(s); /* Ctrl-C: the job, not the console */
-                else
+                    t->job_said = 0;
+                } else
                     s->quit = 1; /* INT, TERM, HUP, QUIT: leave, the terminal restored */
             }
         }
@@ -707,7 +745,10 @@ int cm_tui_run(cm_session *s)
             break;
         /* a slice of the running job, then the cycles that are due */
         if (s->job) {
-            cm_session_job_step(s, 0.03);
+            t->in_job = 1;
+            if (!cm_session_job_step(s, 0.03))
+                t->job_said = 0; /* ended: the next job's answer starts afresh */
+            t->in_job = 0;
             if (s->job && now() - last_progress > 0.25) {
                 char m[256];
                 cm_session_job_progress(s, m, sizeof m);
