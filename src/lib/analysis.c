@@ -321,7 +321,6 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     res->baseline_done = 0;
     res->tp_rms = res->tp_rsr = res->p_rms = res->p_rsr = res->peak = NAN;
     res->model = -1;
-    res->model_note = NULL;
     res->timing_flag = -1;
     res->pman = NAN;
     for (int i = 0; i < n; i++)
@@ -335,7 +334,6 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
                                     a->cal && a->cal->m ? a->cal : NULL, p, &rr) == 0;
     res->recon_why = rr.why;
     res->model = rr.model;
-    res->model_note = rr.note;
     res->timing_flag = rr.timing_flag;
     if (!res->recon_ok)
         return;

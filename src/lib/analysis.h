@@ -50,7 +50,6 @@ typedef struct cm_result {
     double ca50[CM_MAX_CYL]; /* combustion model: 50 % of the heat released [rad after TDC] */
     double pman;             /* combustion model: manifold pressure, gauge [Pa] */
     int model;               /* CM_MODEL_* of the reconstruction, -1 none */
-    const char *model_note;  /* why the combustion model did not serve, or NULL */
     int timing_flag;         /* 1: the timing fit failed, the last good estimate held; 0 ok;
                               * -1 not the combustion model */
     int fault;            /* 0 healthy, else firing index; -1 no decision */

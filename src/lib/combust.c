@@ -182,28 +182,6 @@ static void to_theta(const geom *g, const double *tr, double phi, double *out)
     }
 }
 
-void cm_comb_pressure(const cm_engine *e, const cm_comb *c, int i, double pman, double q,
-                      double soc, double *p)
-{
-    geom g;
-    int np = cm_engine_cycle_points(e);
-    double *F = malloc((size_t)np * 4 * sizeof *F);
-    if (!F || geom_init(&g, e)) {
-        for (int k = 0; k < np; k++)
-            p[k] = NAN;
-        free(F);
-        geom_free(&g);
-        return;
-    }
-    double *M = F + np, *C = M + np, *t = C + np;
-    parts(&g, c, soc, 1.0, F, M, C);
-    for (int j = 0; j < np; j++)
-        t[j] = F[j] + pman * M[j] + q * C[j];
-    to_theta(&g, t, e->phase[i], p);
-    free(F);
-    geom_free(&g);
-}
-
 /* ---------------------------------------------------------------------------------------
  * Learning from measured pressures */
 
@@ -577,12 +555,6 @@ void cm_comb_fit_free(cm_comb_fit *f)
     free(f->prec);
     free(f->ftr);
     free(f);
-}
-
-void cm_comb_fit_reset(cm_comb_fit *f)
-{
-    f->have_est = 0;
-    f->prec_valid = 0;
 }
 
 /* the torque harmonics of one cylinder of phase 0 whose psi-grid pressure is tr: the

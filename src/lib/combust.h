@@ -75,9 +75,6 @@ typedef struct cm_comb_est {
  * -1 with *why set, c unchanged. */
 int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *c, const char **why);
 
-/* Cylinder i's model pressure on the recording's grid (np gauge [Pa]). */
-void cm_comb_pressure(const cm_engine *e, const cm_comb *c, int i, double pman, double q,
-                      double soc, double *p);
 /* Angle after TDC at which half of the heat is released, for start soc [rad]. */
 double cm_comb_ca50(const cm_comb *c, double soc);
 
@@ -93,7 +90,5 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
                        int m, cm_comb_est *est, const char **why);
 /* The pressures of the last estimate (ncyl * np gauge [Pa]). */
 const double *cm_comb_fit_pressure(cm_comb_fit *f);
-/* Forget the last estimate (a new recording). */
-void cm_comb_fit_reset(cm_comb_fit *f);
 
 #endif

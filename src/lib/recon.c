@@ -477,11 +477,10 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
         res->why = "no torque fluctuation in the speed";
         return -1;
     }
-    if (t->model == CM_MODEL_COMBUSTION) {
-        if (cal && cal->comb.ok)
-            return comb_window(r, d, cal, p, res);
-        res->note = "the combustion model is not commissioned: the thesis template serves";
-    }
+    /* the combustion model once commissioned; before that the thesis template serves (the
+     * model column says which) */
+    if (t->model == CM_MODEL_COMBUSTION && cal && cal->comb.ok)
+        return comb_window(r, d, cal, p, res);
 
     /* theta_pk: the candidate with the smallest residual, refined by a parabola */
     int best = (CAND_LO == 0 || !t->estimate_peak) ? -(int)CAND_LO : 0;

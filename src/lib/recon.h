@@ -65,7 +65,6 @@ typedef struct cm_recon_result {
     double pman;             /* combustion model: manifold pressure, gauge [Pa] */
     int timing_flag;         /* combustion model: 1 when the timing fit did not converge and
                               * the last good estimate is held; 0 when it did; -1 n/a */
-    const char *note;        /* why the combustion model was not used, or NULL */
 } cm_recon_result;
 
 typedef struct cm_recon cm_recon;
