@@ -140,8 +140,10 @@ check "each cylinder its own peak angle ($angles distinct of 6)" test "$angles" 
 # --- the columns, and what the model says of itself ---------------------------------------
 hdr=$(head -1 "$T/h1.csv")
 check "ca50 columns right after the IMEP columns" \
-    sh -c "echo '$hdr' | grep -q 'imep6_MPa,ca501_deg,ca502_deg,ca503_deg,ca504_deg,ca505_deg,ca506_deg,model,timing_flag,pman_MPa,fault,fault_label$'"
+    sh -c "echo '$hdr' | grep -q 'imep6_MPa,ca501_deg,ca502_deg,ca503_deg,ca504_deg,ca505_deg,ca506_deg,model,timing_flag,pman_MPa,fault,fault_label,judgement,calibrated$'"
 check "the model column says combustion" test "$(col "$T/h1.csv" model 1)" = combustion
+check "commissioned: the window is judged (healthy) and calibrated" \
+    test "$(col "$T/h1.csv" judgement 1) $(col "$T/h1.csv" calibrated 1)" = "healthy 1"
 check "the timing fit converged (timing_flag 0)" test "$(col "$T/h1.csv" timing_flag 1)" = 0
 run_cm -b --wheel "$T/w.ini" --calibration "$T/cal.ini" -c "average 10" -c "model thesis" -o "$T/th.csv" "$T/h1"
 check "model thesis: the template's figures, no CA50" \

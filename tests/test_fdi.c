@@ -15,6 +15,7 @@ int main(void)
     cm_baseline_defaults(&e, &b);
     b.floor = 0.004;
     b.mu[5] = 1.02;
+    b.windows = 10; /* as if learned: a baseline of the engine's own */
     /* s = sqrt(0.003^2 + 0.004^2) = 0.005: limit mu - 2 s */
     CHECK_NEAR(cm_fdi_spread(&b, 0), 0.005, 1e-15, "spread sqrt(sd^2 + floor^2)");
     CHECK_NEAR(cm_fdi_limit(&b, 2.0, 0), 0.99, 1e-15, "limit mu - k s, mu 1");
@@ -28,6 +29,17 @@ int main(void)
     dp[5] = 1.02;
     dp[2] = 0.99 - 1e-6;
     CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 3, "cylinder 3 just under 0.99: faulty");
+    /* without a baseline (the engine file's figures: windows 0, not set by hand) nothing is
+     * called healthy; a cylinder beyond the engine file's limits is still flagged */
+    b.windows = 0;
+    CHECK(!cm_baseline_judges(&b), "the engine file's figures are no baseline");
+    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 3, "no baseline: beyond the limit, flagged");
+    dp[2] = 0.99 + 1e-6;
+    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == CM_FDI_UNJUDGED,
+          "no baseline: within the limits, not judged (never healthy)");
+    b.given = 1;
+    CHECK(cm_baseline_judges(&b), "a baseline set by hand judges");
+    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 0, "set by hand: within the limits, healthy");
     /* a baseline learned on IMEP: windows of another statistic are not learned from, and
      * a decision on another statistic is refused (-1), never made against the wrong one */
     cm_baseline_defaults(&e, &b);

@@ -59,7 +59,8 @@ expect_status 0 "bundled: calibration and baseline with the wheel"
 run_cm -b --wheel "$T/bw.ini" -c "average 10" --calibration "$T/bcal.ini" \
     --baseline "$T/bbase.ini" -o "$T/b3L.csv" "$D/underfuel-3L"
 check "bundled: 3L isolated in every window ($(col "$T/b3L.csv" fault 1) ...)" \
-    test "$(awk -F, 'NR > 1 { printf "%s ", $(NF - 1) }' "$T/b3L.csv")" = "3 3 3 "
+    test "$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "fault") c = i }
+        NR > 1 { printf "%s ", $c }' "$T/b3L.csv")" = "3 3 3 "
 
 # what it refuses
 run_cm -b -c "wheel learn $T/w1.ini $T/a" "$T/a"

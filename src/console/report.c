@@ -12,7 +12,7 @@ struct acc {
     double je, je2, jm, js, ts, tc, rms, rsr, rms0, rsr0, rpm;
     long ncyc;
     /* reconstruction (the same for every estimator: kept in acc[0]) */
-    long nr, nrp, faults[CM_MAX_CYL + 1];
+    long nr, nrp, faults[CM_MAX_CYL + 1], unjudged;
     double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL], ca50[CM_MAX_CYL];
     double tp_rms, tp_rsr, p_rms, p_rsr, fitpk;
 };
@@ -33,6 +33,8 @@ static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *las
         }
         if (r->fault >= 0)
             a->faults[r->fault]++;
+        else if (r->judgement == CM_JUDGE_UNJUDGED)
+            a->unjudged++;
         if (isfinite(r->tp_rms)) {
             a->nrp++;
             a->tp_rms += r->tp_rms;
@@ -190,7 +192,12 @@ static void recon_table(cm_session *s, const struct acc *a, int comb)
         if (a->faults[i] && len < (int)sizeof buf)
             len += snprintf(buf + len, sizeof buf - (size_t)len, ", %s faulty in %ld",
                             e->label[i - 1], a->faults[i]);
+    if (a->unjudged && len < (int)sizeof buf)
+        snprintf(buf + len, sizeof buf - (size_t)len,
+                 ", not judged in %ld (no baseline learned with this model)", a->unjudged);
     cm_say(s, "%s", buf);
+    if (!s->calib.m)
+        cm_say(s, "  UNCALIBRATED (no calibrate save): pmax and IMEP of the engine file's template");
     if (a->nrp) {
         double m = (double)a->nrp;
         cm_say(s,

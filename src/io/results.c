@@ -10,7 +10,7 @@
 #include "inputs.h"
 #include "results.h"
 
-enum { T_DBL, T_LONG, T_EST, T_FLAG, T_CYL, T_LABEL, T_MODEL };
+enum { T_DBL, T_LONG, T_EST, T_FLAG, T_CYL, T_LABEL, T_MODEL, T_JUDGE };
 
 struct col {
     const char *name; /* for T_CYL: the part before the cylinder number */
@@ -53,6 +53,8 @@ static const struct col cols[] = {
     {"pman_MPa", C(pman), T_DBL, 4, 1e-6, ""},
     {"fault", C(fault), T_FLAG, 0, 1, ""},
     {"fault_label", C(fault), T_LABEL, 0, 1, ""},
+    {"judgement", C(judgement), T_JUDGE, 0, 1, ""},
+    {"calibrated", C(calibrated), T_FLAG, 0, 1, ""},
 };
 #define NCOLS (sizeof cols / sizeof cols[0])
 
@@ -153,11 +155,14 @@ int cm_out_row(cm_out *o, const cm_result *r)
             rc = fprintf(o->fp, "%s", sep);
         if (rc < 0)
             break;
-        if (c->type == T_MODEL) {
+        if (c->type == T_MODEL || c->type == T_JUDGE) {
             int v = *(const int *)p;
-            if (v >= 0)
-                rc = fprintf(o->fp, "%s%s%s", json ? "\"" : "",
-                             v == CM_MODEL_COMBUSTION ? "combustion" : "thesis", json ? "\"" : "");
+            const char *name = c->type == T_JUDGE ? cm_judge_name(v)
+                               : v < 0            ? NULL
+                               : v == CM_MODEL_COMBUSTION ? "combustion"
+                                                          : "thesis";
+            if (name)
+                rc = fprintf(o->fp, "%s%s%s", json ? "\"" : "", name, json ? "\"" : "");
             else if (json)
                 rc = fputs("null", o->fp);
             continue;
@@ -238,6 +243,14 @@ int cm_result_value(const cm_result *r, const cm_engine *e, int i, int cyl, doub
     case T_EST: {
         int k = *(const int *)p;
         *s = k >= 0 ? cm_est_name(k) : NULL;
+        return k >= 0 ? 2 : 0;
+    }
+    case T_JUDGE:
+        *s = cm_judge_name(*(const int *)p);
+        return *s ? 2 : 0;
+    case T_MODEL: {
+        int k = *(const int *)p;
+        *s = k < 0 ? NULL : k == CM_MODEL_COMBUSTION ? "combustion" : "thesis";
         return k >= 0 ? 2 : 0;
     }
     default: { /* T_LABEL */

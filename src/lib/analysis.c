@@ -318,6 +318,8 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     int n = a->e->ncyl;
     res->ncyl = n;
     res->fault = -1;
+    res->judgement = CM_JUDGE_NONE;
+    res->calibrated = -1;
     res->baseline_done = 0;
     res->tp_rms = res->tp_rsr = res->p_rms = res->p_rsr = res->peak = NAN;
     res->model = -1;
@@ -337,6 +339,7 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     res->timing_flag = rr.timing_flag;
     if (!res->recon_ok)
         return;
+    res->calibrated = a->cal && a->cal->m ? 1 : 0;
     res->tp_rms = rr.tp_rms;
     res->tp_rsr = rr.tp_rsr;
     res->p_rms = rr.p_rms;
@@ -355,7 +358,19 @@ static void reconstruct(cm_analysis *a, const double *p, cm_result *res)
     int stat = rr.model == CM_MODEL_COMBUSTION ? CM_STAT_IMEP : CM_STAT_DP;
     const double *v = stat == CM_STAT_IMEP ? rr.imep : rr.dp;
     res->baseline_done = cm_baseline_feed(a->base, v, res->rpm, stat);
-    res->fault = a->base->learn_left > 0 ? -1 : cm_fdi_decide(a->base, a->s.k, v, stat, res->z);
+    if (a->base->learn_left > 0) {
+        res->judgement = CM_JUDGE_LEARNING;
+        return;
+    }
+    int d = cm_fdi_decide(a->base, a->s.k, v, stat, res->z);
+    res->fault = d >= 0 ? d : -1;
+    res->judgement = d > 0 ? CM_JUDGE_FAULT : d == 0 ? CM_JUDGE_HEALTHY : CM_JUDGE_UNJUDGED;
+}
+
+const char *cm_judge_name(int judgement)
+{
+    static const char *const names[] = {"healthy", "fault", "unjudged", "learning"};
+    return judgement >= 0 && judgement <= CM_JUDGE_LEARNING ? names[judgement] : NULL;
 }
 
 cm_baseline *cm_analysis_baseline(cm_analysis *a)

@@ -27,6 +27,17 @@ void cm_settings_defaults(const cm_engine *e, cm_settings *s);
 /* 0 when the settings fit the engine, else -1 with a reason in *why. */
 int cm_settings_check(const cm_engine *e, const cm_settings *s, const char **why);
 
+/* What a window's decision could say (the results' judgement column). */
+enum {
+    CM_JUDGE_NONE = -1, /* no reconstruction, no decision */
+    CM_JUDGE_HEALTHY,   /* judged against the baseline: none below its limit */
+    CM_JUDGE_FAULT,     /* a cylinder below its limit (fault) */
+    CM_JUDGE_UNJUDGED,  /* no baseline of the engine's own (or one of the other statistic) */
+    CM_JUDGE_LEARNING   /* the baseline is being learned */
+};
+/* "healthy", "fault", "unjudged", "learning", or NULL for CM_JUDGE_NONE. */
+const char *cm_judge_name(int judgement);
+
 /* One row of results (crankmon-files(5)). NAN marks a value not computed for this window. */
 typedef struct cm_result {
     long cycle;              /* last cycle of the window */
@@ -53,6 +64,9 @@ typedef struct cm_result {
     int timing_flag;         /* 1: the timing fit failed, the last good estimate held; 0 ok;
                               * -1 not the combustion model */
     int fault;            /* 0 healthy, else firing index; -1 no decision */
+    int judgement;        /* CM_JUDGE_* */
+    int calibrated;       /* the reconstruction had a drive-line calibration: 1, 0 not (its
+                           * IMEP and peaks are the engine file's template's), -1 none */
     double z[CM_MAX_CYL]; /* decision statistic per cylinder */
     int baseline_done;    /* the baseline learning ended with this window */
     int ncyl;

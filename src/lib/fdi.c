@@ -17,6 +17,11 @@ void cm_baseline_defaults(const cm_engine *e, cm_baseline *b)
     b->floor = 0.01;
 }
 
+int cm_baseline_judges(const cm_baseline *b)
+{
+    return b->windows > 0 || b->given;
+}
+
 void cm_baseline_learn(cm_baseline *b, long n)
 {
     b->learn_left = n;
@@ -104,5 +109,5 @@ int cm_fdi_decide(const cm_baseline *b, double k, const double *dp, int stat, do
             fault = i + 1;
         }
     }
-    return fault;
+    return fault == 0 && !cm_baseline_judges(b) ? CM_FDI_UNJUDGED : fault;
 }

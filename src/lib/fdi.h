@@ -10,7 +10,13 @@
  * the pattern moves between operating points (measured on crankmon-sim from 1000 to 1800
  * rpm with a baseline and calibration learned at 1200: up to 1.2 %), so a floor (default
  * 1 %, `baseline floor`) is added. A baseline learned over a run that spans the operating
- * range learns that spread itself. */
+ * range learns that spread itself.
+ *
+ * Without a baseline (only the engine file's thesis figures, neither learned, loaded nor set
+ * by hand) the engine is never called healthy: the thesis's spread of the template's dP
+ * holds for no engine in particular, and a cylinder 10 % down sits inside it. A cylinder
+ * beyond the engine file's limits (a misfire, a fuel cut of a third or more) is still
+ * flagged; every other window is not judged (CM_FDI_UNJUDGED). */
 #ifndef CM_FDI_H
 #define CM_FDI_H
 
@@ -24,6 +30,7 @@ typedef struct cm_baseline {
     int n;
     int stat;     /* CM_STAT_* it was learned on (the defaults serve either) */
     long windows; /* learned from this many windows; 0: engine-file defaults */
+    int given;    /* set by hand (baseline set): the technician's limits */
     double mu[CM_MAX_CYL], sd[CM_MAX_CYL];
     double rpm;   /* mean speed where it was learned */
     double floor; /* added to the spread (relative) */
@@ -35,6 +42,9 @@ typedef struct cm_baseline {
 
 /* The engine file's baseline: mu = 1, sd = sigma / mu of its [baseline]. */
 void cm_baseline_defaults(const cm_engine *e, cm_baseline *b);
+/* 1 when the decision has a baseline of this engine's own: learned (or loaded) or set by
+ * hand; 0 for the engine file's figures. */
+int cm_baseline_judges(const cm_baseline *b);
 /* Learn from the next n windows (replacing the baseline when done). */
 void cm_baseline_learn(cm_baseline *b, long n);
 /* Feed one window's statistic v (CM_STAT_*) during learning; returns 1 when learning
@@ -50,7 +60,9 @@ double cm_fdi_limit(const cm_baseline *b, double k, int i);
 void cm_fdi_relative(const double *dp, int n, double *q);
 /* The decision on statistic v (CM_STAT_*): 0 healthy, else the firing index (1-based) of
  * the faulty cylinder, -1 when the baseline was learned on another statistic (no
- * decision); z[i] (may be NULL) gets (q_i - mu_i) / sd_i. */
+ * decision), CM_FDI_UNJUDGED without a baseline (cm_baseline_judges) when no cylinder is
+ * beyond the engine file's limits; z[i] (may be NULL) gets (q_i - mu_i) / sd_i. */
+#define CM_FDI_UNJUDGED (-2)
 int cm_fdi_decide(const cm_baseline *b, double k, const double *v, int stat, double *z);
 
 #endif
