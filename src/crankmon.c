@@ -346,6 +346,10 @@ static int run(int argc, char **argv)
     }
     if (wheelfile && cm_session_load_wheel(&s, wheelfile))
         return access(wheelfile, R_OK) ? EX_NOINPUT : EX_DATAERR;
+    if (basefile)
+        cm_session_file(&s, CM_FILE_BASE, basefile);
+    if (calfile)
+        cm_session_file(&s, CM_FILE_CALIB, calfile);
     /* the store: asked for, or the console's default */
     char defstore[4200] = "";
     if (!store && !batch && !no_store && cm_storectl_datadir(defstore, 4096) == 0)

@@ -11,7 +11,7 @@ ln -s "$srcdir/data" "$T/dd/data"
 $TM new-session -d -s cm -x 80 -y 24 \
     "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state' \
      '$CRANKMON' --rate 0.5; echo crankmon-exited-\$?; sleep 60"
-check "the console starts on the bundled recording" wait_for "| healthy"
+check "the console starts, and says it is not commissioned" wait_for " rpm | UNCOMMISSIONED | "
 check "delta-omega panel" wait_for "delta omega"
 check "gas-torque panel" wait_for "T_p "
 check "cylinder panel, with labels" wait_for "dP per cylinder"
@@ -19,8 +19,9 @@ check "the bars come with the first window" wait_for " 6 1R "
 check "every cylinder has a bar" test "$(screen | grep -cE '^.* [1-6] (1L|3R|3L|2R|2L|1R) ')" -eq 6
 check "J_E and harmonic-torque history" wait_for "J_E kg m2"
 check "the prompt" wait_for "crankmon>"
-check "the status line: estimator, lambda, gain, w, rate" \
-    retry status_has 'lsef lambda=0.995 gain=0.1 w=5.5 rate 0.5'
+# (at 80 columns the rate is cut: checked at 120 below)
+check "the status line: estimator, lambda, gain, w" \
+    retry status_has 'lsef lambda=0.995 gain=0.1 w=5.5'
 check "the cycle and its speed show" \
     retry status_has -E ' cycle [0-9]+ 1[12][0-9][0-9] rpm '
 
@@ -54,6 +55,8 @@ check "resize: the prompt is on the last line (40)" \
     retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon>'"
 check "resize: the screen is redrawn at 120 columns" \
     status_has 'rate 4'
+check "resize: the status line ends with the rate and the bundled recording" \
+    status_has 'sls lambda=0.95 gain=0.1 w=6 rate 4 | healthy$'
 check "resize: the panels fill the width" \
     retry sh -c "$TM capture-pane -p -t cm | grep 'dP per cylinder' | awk '{ exit !(index(\$0, \"dP per\") > 60) }'"
 $TM send-keys -t cm "quit" Enter

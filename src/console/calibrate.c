@@ -120,6 +120,7 @@ static int calib_done(struct calib_job *C)
     }
     s->calib = cal;
     s->calibrated = 1;
+    cm_session_file(s, CM_FILE_CALIB, C->path);
     double gmin = INFINITY, gmax = 0, phmax = 0;
     for (int h = 1; h <= cal.m; h++) {
         double g = hypot(cal.re[h], cal.im[h]), ph = fabs(atan2(cal.im[h], cal.re[h]));
@@ -318,6 +319,7 @@ static int wheel_done(struct wheel_job *W)
         return -1;
     }
     cm_session_set_wheel(s, err);
+    cm_session_file(s, CM_FILE_WHEEL, W->path);
     char src[4200];
     snprintf(src, sizeof src, "learned by wheel learn, %s", W->path);
     cm_session_set_crank(s, fit.mode_hz, src);

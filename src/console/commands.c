@@ -247,9 +247,12 @@ static void show_faults(cm_session *s)
     const cm_baseline *b = &s->baseline;
     if (b->windows)
         cm_say(s, "baseline   learned from %ld windows at %.0f rpm", b->windows, b->rpm);
+    else if (b->given)
+        cm_say(s, "baseline   set by hand (baseline set)");
     else
-        cm_say(s, "baseline   the engine file's: mu %g, sigma %g", s->engine.base.mu,
-               s->engine.base.sigma);
+        cm_say(s, "baseline   none learned: the engine file's mu %g, sigma %g flag a cylinder "
+                  "beyond them, and no window is called healthy (not judged)",
+               s->engine.base.mu, s->engine.base.sigma);
     cm_say(s, "threshold  faulty below mu - %g s, s = sqrt(sd^2 + %g^2)", s->settings.k, b->floor);
     for (int i = 0; i < b->n; i++)
         cm_say(s, "  %d %-4s   mu %.4f  sd %.4f  limit %.4f", i + 1, s->engine.label[i], b->mu[i],
@@ -311,6 +314,7 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
         /* in the session's baseline, which the analysis learns into: no other command
          * touches it but the baseline commands */
         cm_baseline_learn(&s->baseline, n);
+        cm_session_file(s, CM_FILE_BASE, NULL); /* the file is no longer what decides */
         cm_note(s, "baseline: learning from the next %ld windows", n);
         return 0;
     }
@@ -325,8 +329,10 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
         cm_baseline_defaults(&s->engine, &b);
         for (int i = 0; i < b.n; i++)
             b.sd[i] = sd / mu;
+        b.given = 1; /* the technician's limits: judged against them */
         s->baseline = b; /* a learning under way ends */
         s->baseline_save[0] = '\0';
+        cm_session_file(s, CM_FILE_BASE, NULL);
         return 0;
     }
     if (strcmp(argv[1], "floor") == 0) {
@@ -354,6 +360,7 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
         if (cm_baseline_save(argv[2], &s->engine, s->engine_name, &s->baseline,
                              s->settings.average))
             return fail(c, "baseline save: not saved");
+        cm_session_file(s, CM_FILE_BASE, argv[2]);
         cm_note(s, "baseline saved to %s", argv[2]);
         return 0;
     }
@@ -371,6 +378,7 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
                         argv[2], avg, s->settings.average);
         s->baseline = b; /* a learning under way ends */
         s->baseline_save[0] = '\0';
+        cm_session_file(s, CM_FILE_BASE, argv[2]);
         return 0;
     }
     return fail(c, "usage: %s", usage);
@@ -392,6 +400,7 @@ static int c_calibrate(struct ctx *c, int argc, char **argv)
         if (apply(c, "calibrate load", &ns))
             return -1;
         s->calib = cal; /* the analysis reads the session's */
+        cm_session_file(s, CM_FILE_CALIB, argv[2]);
         return 0;
     }
     return fail(c, "usage: %s", usage);
@@ -411,6 +420,7 @@ static int c_wheel(struct ctx *c, int argc, char **argv)
         return cm_session_load_wheel(s, argv[2]) ? fail(c, "wheel load: not loaded") : 0;
     if (argc == 2 && strcmp(argv[1], "off") == 0) {
         cm_session_set_wheel(s, NULL);
+        cm_session_file(s, CM_FILE_WHEEL, NULL);
         cm_session_set_crank(s, 0, NULL);
         return 0;
     }

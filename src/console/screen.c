@@ -108,9 +108,10 @@ static void plot(const cm_view *v, int y0, int x0, int h, int w, const double *a
 static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h, int w)
 {
     char t[160];
-    snprintf(t, sizeof t, "%s per cylinder (k %.3g)%s%s",
-             v->model == CM_MODEL_COMBUSTION ? "IMEP / median" : "dP", st->k,
-             v->learning ? "  learning" : "", v->timing_held ? "  timing fit failed: held" : "");
+    snprintf(t, sizeof t, "%s per cylinder%s (k %.3g)%s%s",
+             v->model == CM_MODEL_COMBUSTION ? "IMEP / median" : "dP",
+             v->calibrated == 0 ? " UNCALIBRATED" : "", st->k, v->learning ? "  learning" : "",
+             v->timing_held ? "  timing fit failed: held" : "");
     title(v, y0, x0, w, t);
     if (!v->have_dp) {
         clip_print(y0 + 1, x0, w, "  no reconstruction yet");
@@ -124,9 +125,14 @@ static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h,
     int barw = w - 20;
     for (int i = 0; i < v->ncyl && i + 1 < h; i++) {
         int y = y0 + 1 + i;
-        int state = v->fault == i + 1 ? 2 : (isfinite(v->z[i]) && v->z[i] < -0.5 * st->k) ? 1 : 0;
-        static const char mark[] = {' ', '?', '!'};
-        static const int pair[] = {C_OK, C_WARN, C_FAULT};
+        /* 3: not judged (no baseline, or one of the other statistic): never green */
+        int state = v->fault == i + 1                                   ? 2
+                    : (isfinite(v->z[i]) && v->z[i] < -0.5 * st->k)     ? 1
+                    : v->judgement == CM_JUDGE_UNJUDGED || v->learning ? 3
+                                                                        : 0;
+        static const char mark[] = {' ', '?', '!', ' '};
+        static const char fill[] = {'=', '+', '#', '~'};
+        static const int pair[] = {C_OK, C_WARN, C_FAULT, C_TITLE};
         char head[32];
         snprintf(head, sizeof head, "%c%d %-4s", mark[state], i + 1, v->labels[i]);
         on(v, pair[state]);
@@ -135,7 +141,7 @@ static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h,
         clip_print(y, x0, w, head);
         int len = barw > 0 ? (int)lround((v->dp[i] - lo) / (hi - lo) * barw) : 0;
         for (int x = 0; x < barw; x++)
-            mvaddch(y, x0 + 8 + x, x < len ? (state == 2 ? '#' : state == 1 ? '+' : '=') : ' ');
+            mvaddch(y, x0 + 8 + x, x < len ? fill[state] : ' ');
         attroff(A_BOLD);
         off(v, pair[state]);
         snprintf(head, sizeof head, " %6.3f", v->dp[i]);
@@ -149,16 +155,23 @@ static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h,
     }
     int y = y0 + 1 + v->ncyl;
     if (y < y0 + h) {
-        on(v, v->fault > 0 ? C_FAULT : C_OK);
+        int pr = v->fault > 0 ? C_FAULT : v->judgement == CM_JUDGE_HEALTHY ? C_OK : C_WARN;
+        on(v, pr);
         if (v->fault > 0)
-            snprintf(t, sizeof t, "FAULT: cylinder %d %s under-fuelled", v->fault,
-                     v->labels[v->fault - 1]);
-        else if (v->fault == 0)
+            snprintf(t, sizeof t, "FAULT: cylinder %d %s under-fuelled%s", v->fault,
+                     v->labels[v->fault - 1],
+                     v->base_judges ? "" : " (no baseline: the engine file's limits)");
+        else if (v->judgement == CM_JUDGE_HEALTHY)
             snprintf(t, sizeof t, "healthy ('|' is each cylinder's limit)");
+        else if (v->judgement == CM_JUDGE_UNJUDGED)
+            snprintf(t, sizeof t, "not judged (%s)",
+                     v->base_judges ? "baseline of the other model" : "no baseline");
+        else if (v->judgement == CM_JUDGE_LEARNING)
+            snprintf(t, sizeof t, "not judged (learning the baseline)");
         else
             snprintf(t, sizeof t, "no decision yet");
         clip_print(y, x0, w, t);
-        off(v, v->fault > 0 ? C_FAULT : C_OK);
+        off(v, pr);
     }
 }
 
@@ -212,12 +225,14 @@ void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
     char late[64] = "";
     if (v->pressure_late)
         snprintf(late, sizeof late, "%ld speed-only (pressures late) | ", v->pressure_late);
-    snprintf(s, sizeof s, " %s cycle %ld %.0f rpm | %s lambda=%g gain=%g w=%g rate %g | %s%s%s%s",
+    snprintf(s, sizeof s,
+             " %s cycle %ld %.0f rpm | %s | %s lambda=%g gain=%g w=%g rate %g | %s%s%s%s",
              v->ended    ? "ENDED"
              : v->paused ? "PAUSED"
              : v->live   ? "LIVE"
                          : "PLAYING",
-             v->have ? v->cycle : 0, v->have ? v->rpm : 0.0, cm_est_name(st->ident.estimator),
+             v->have ? v->cycle : 0, v->have ? v->rpm : 0.0, v->commission,
+             cm_est_name(st->ident.estimator),
              st->ident.lambda, st->ident.gain, st->tpl.w, v->rate,
              v->store_state ? v->store_state : "", v->store_state ? " | " : "", late, src);
     attron(A_REVERSE);

@@ -81,6 +81,44 @@ void cm_say(cm_session *s, const char *fmt, ...)
     va_end(ap);
 }
 
+void cm_session_file(cm_session *s, int kind, const char *path)
+{
+    snprintf(s->files[kind], sizeof s->files[kind], "%s", path ? path : "");
+}
+
+/* A file's short name: its base name without ".ini". */
+static void short_name(const char *path, char *buf, size_t n)
+{
+    const char *b = strrchr(path, '/');
+    snprintf(buf, n, "%s", b && b[1] ? b + 1 : path);
+    size_t k = strlen(buf);
+    if (k > 4 && strcmp(buf + k - 4, ".ini") == 0)
+        buf[k - 4] = '\0';
+}
+
+void cm_session_commissioning(const cm_session *s, char *buf, size_t n)
+{
+    const cm_baseline *b = &s->baseline;
+    int have[CM_NFILES] = {s->wheel != NULL, s->calib.m > 0,
+                           cm_baseline_judges(b) || b->learn_left > 0};
+    if (!have[0] && !have[1] && !have[2]) {
+        snprintf(buf, n, "UNCOMMISSIONED");
+        return;
+    }
+    char part[CM_NFILES][128];
+    for (int k = 0; k < CM_NFILES; k++) {
+        if (!have[k])
+            snprintf(part[k], sizeof part[k], "-");
+        else if (k == CM_FILE_BASE && b->learn_left > 0)
+            snprintf(part[k], sizeof part[k], "learning");
+        else if (s->files[k][0])
+            short_name(s->files[k], part[k], sizeof part[k]);
+        else
+            snprintf(part[k], sizeof part[k], k == CM_FILE_BASE && !b->windows ? "set" : "learned");
+    }
+    snprintf(buf, n, "W:%s C:%s B:%s", part[0], part[1], part[2]);
+}
+
 static volatile sig_atomic_t g_stop;
 
 void cm_session_stop(void)
@@ -115,6 +153,7 @@ int cm_session_load_wheel(cm_session *s, const char *path)
         return -1;
     }
     cm_session_set_wheel(s, err);
+    cm_session_file(s, CM_FILE_WHEEL, path);
     char src[4200];
     snprintf(src, sizeof src, "learned by wheel learn, %s", path);
     cm_session_set_crank(s, mode, src);
@@ -378,6 +417,7 @@ static int main_window(void *ctx, int which, const cm_result *r, const cm_cycle 
         int rc =
             cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b, s->settings.average);
         if (rc == 0) {
+            cm_session_file(s, CM_FILE_BASE, s->baseline_save);
             cm_note(s, "baseline saved to %s", s->baseline_save);
             cm_storectl_saved(s, "baseline", s->baseline_save);
         }

@@ -34,6 +34,9 @@ struct cm_job {
     void (*free)(cm_job *j);
 };
 
+/* The commissioning's files (cm_session_file). */
+enum { CM_FILE_WHEEL, CM_FILE_CALIB, CM_FILE_BASE, CM_NFILES };
+
 typedef struct cm_session {
     cm_engine engine;
     char engine_path[4096];
@@ -49,6 +52,7 @@ typedef struct cm_session {
                                * figure in force) */
     char crank_src[4200];     /* where the figure in force comes from */
     char export_results[4096], export_pressure[4096];
+    char files[CM_NFILES][4096]; /* the wheel, calibration and baseline files in use, or "" */
     int quit;       /* a quit command was given */
     int reported;   /* a report was printed */
     int calibrated; /* a calibration was learned */
@@ -90,6 +94,13 @@ int cm_session_set(cm_session *s, const cm_settings *ns, const char **why);
 /* The crank's first mode in force from now on: hz > 0 as the commissioning found it (src
  * says where), else the engine file's again. */
 void cm_session_set_crank(cm_session *s, double hz, const char *src);
+/* The file of the wheel, calibration or baseline now in use (loaded, learned and saved);
+ * NULL or "": none (learned and not saved, or gone). */
+void cm_session_file(cm_session *s, int kind, const char *path);
+/* For the status line: "UNCOMMISSIONED" when there is no wheel, calibration nor baseline
+ * of the engine's own; else each by its file's short name (W:wheel C:cal B:base, "-" when
+ * missing, B:learning, B:learned when not saved, B:set by hand). */
+void cm_session_commissioning(const cm_session *s, char *buf, size_t n);
 /* printf-like output through s->say. */
 void cm_say(cm_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* News that is not a command's answer (baseline learned, ...): standard error in batch. */

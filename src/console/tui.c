@@ -247,6 +247,8 @@ static int take_result(void *ctx, int which, const cm_result *r, const cm_cycle 
         v->fault = r->fault;
         v->learning = b->learn_left > 0;
     }
+    v->judgement = r->judgement;
+    v->calibrated = r->calibrated;
     t->dirty = 1;
     return 0;
 }
@@ -461,6 +463,8 @@ static void draw(struct tui *t)
     t->v.rate = t->s->rate;
     t->v.paused = t->paused;
     t->v.store_state = cm_storectl_state(t->s);
+    cm_session_commissioning(t->s, t->v.commission, sizeof t->v.commission);
+    t->v.base_judges = cm_baseline_judges(&t->s->baseline);
     cm_session_status st;
     cm_session_status_get(t->s, &st);
     t->v.pressure_late = st.counts.pressure_late;
@@ -651,6 +655,8 @@ int cm_tui_run(cm_session *s)
     t->v.ncyl = e->ncyl;
     t->v.labels = (const char(*)[CM_LABEL_MAX])e->label;
     t->v.fault = -1;
+    t->v.judgement = CM_JUDGE_NONE;
+    t->v.calibrated = -1;
     t->v.wmeas = calloc((size_t)t->v.nt, sizeof(double));
     t->v.wmodel = calloc((size_t)t->v.nt, sizeof(double));
     t->v.tq_est = calloc((size_t)t->v.np, sizeof(double));
