@@ -56,8 +56,10 @@ awk -F, '$1 == 1 && ($2 == 57 || $2 == 60) { t[$2] = $3 } END { print t[60] - t[
 check "the gap spans 3 pitches at 1200 rpm (2.5 ms)" within "$(cat "$T/span")" 0.00245 0.00255
 
 # 3. a glitch every 1000 teeth (in turn a narrow spike pair, a lost tooth, a doubled tooth):
-# each caught (spikes rejected, two per glitch; lost and doubled teeth lose sync), the wheel
-# re-synced each time at the next gap with one cycle lost, and every edge handed out right
+# each caught: the spikes rejected (two pulses); the lost tooth filled in, marked and
+# counted, its cycle kept (the next edge is where the one after it is due); the doubled
+# tooth loses sync, the wheel re-synced at the next gap with one cycle lost; every edge
+# handed out right
 "$SIM" -e "$I6" -n 30 --no-pressure --pickup-glitch 1000 --pickup-out "$T/g.wav" "$T/g" || exit 99
 ng=$(sed -n 's/^# glitches: //p' "$T/g/edges.csv")
 "$EDGES" "$I6" "$T/g.wav" >"$T/g.det" 2>"$T/g.err"
@@ -65,14 +67,26 @@ set -- $(edge_stats "$T/g/edges.csv" "$T/g.det")
 check "3 glitches injected ($ng)" test "$ng" -eq 3
 check "the spike pair rejected ($(counts "$T/g.err" glitches) pulses)" \
     test "$(counts "$T/g.err" glitches)" -eq 2
-check "the lost and the doubled tooth caught ($(counts "$T/g.err" sync_lost))" \
-    test "$(counts "$T/g.err" sync_lost)" -eq 2
-check "one cycle lost each: 28 of 30 ($(counts "$T/g.err" cycles))" \
-    test "$(counts "$T/g.err" cycles)" -eq 28
-check "every edge handed out where the truth has it: $1 of $((28 * 114)), $4 stray" \
-    sh -c "test '$4' -eq 0 && test '$1' -eq $((28 * 114))"
+check "the lost tooth filled in ($(counts "$T/g.err" lost_filled))" \
+    test "$(counts "$T/g.err" lost_filled)" -eq 1
+check "the doubled tooth caught ($(counts "$T/g.err" sync_lost))" \
+    test "$(counts "$T/g.err" sync_lost)" -eq 1
+check "one cycle lost: 29 of 30 ($(counts "$T/g.err" cycles))" \
+    test "$(counts "$T/g.err" cycles)" -eq 29
+# the lost tooth's two intervals marked in its own cycle, beside the wheel's 6 a cycle
+check "filled intervals: 6 a cycle and the lost tooth's 2 ($(awk -F, '$4 == 1' "$T/g.det" | wc -l))" \
+    test "$(awk -F, '$4 == 1' "$T/g.det" | wc -l)" -eq $((29 * 6 + 2))
+check "every edge handed out where the truth has it: $1 of $((29 * 114 - 2)), $4 stray" \
+    sh -c "test '$4' -eq 0 && test '$1' -eq $((29 * 114 - 2))"
 check "every edge handed out within $3 us of the truth (under 3)" below "$3" 3
-check "the lost tooth reported with its sample" grep -q "sample [0-9]* (.* s): a tooth edge missing" "$T/g.err"
+# the lost tooth's own edge, interpolated: within 5 us of the truth
+lost=$(awk -F, 'FNR == NR { if ($1 ~ /^[0-9]+$/) t[$1 "," $2] = $3; next }
+    $4 == 1 && prev4 == 1 && $2 != 58 && $2 != 59 && $2 != 118 && $2 != 119 {
+        d = ($3 - t[$1 "," $2]) * 1e6; print (d < 0 ? -d : d); exit }
+    { prev4 = $4 }' "$T/g/edges.csv" "$T/g.det")
+check "the lost tooth's filled-in edge within 5 us of the truth (${lost:-none} us)" below "${lost:-99}" 5
+check "the lost tooth reported with its sample" \
+    grep -q "sample [0-9]* (.* s): a tooth edge missing (a lost tooth) after tooth [0-9]* of cycle [0-9]*: filled in" "$T/g.err"
 check "the doubled tooth reported" grep -q "an extra tooth edge" "$T/g.err"
 
 # 4. a cam channel gives the four-stroke's phase: the cycles as the truth numbers them

@@ -55,7 +55,7 @@ static void recovery2(const cm_engine *e0, double f1, double fa, int est, int fo
     CHECK(cm_analysis_set(a, &s) == 0, "%s: settings", name);
     cm_result r = {0};
     for (int c = 0; c < 40; c++)
-        cm_analysis_cycle(a, c, w, p, 1200, &r);
+        cm_analysis_cycle(a, c, w, NULL, p, 1200, &r);
     char what[160];
     if (f1 != fa) { /* the rigid model on a flexible crank: J_E (f / f1)^2 low */
         CHECK(r.je > 0.95 * je && r.je < 0.985 * je, "%s: J_E %.4f is 1.5-5 %% low", name, r.je);
@@ -211,6 +211,85 @@ static void ill_posed(const cm_engine *e)
     cm_ident_free(id);
 }
 
+/* The rows of tooth intervals a cycle marks filled in (a lost tooth the reader filled) take
+ * no part: invented values there give the answer of clean ones, to rounding; unmarked,
+ * they spoil it. */
+static void filled_rows(const cm_engine *e)
+{
+    enum { N = 120 };
+    double theta[N], x[N], y[N];
+    unsigned char f[N] = {0};
+    cm_ident *id = cm_ident_alloc(e, N);
+    cm_ident_settings s = *cm_ident_get(id);
+    s.estimator = CM_EST_SLS;
+    s.form = CM_FORM_TORQUE;
+    cm_ident_set(id, &s);
+    cm_ident_result clean, spoiled, unmarked;
+    rows(N, 4.5, theta, x, y);
+    f[17] = f[18] = 1;
+    cm_ident_set_skip(id, f);
+    cm_ident_cycle(id, theta, x, y, &clean);
+    y[17] += 5e4, x[18] *= 3;
+    cm_ident_reset(id);
+    cm_ident_cycle(id, theta, x, y, &spoiled);
+    cm_ident_reset(id);
+    cm_ident_set_skip(id, NULL); /* the engine's pattern: none on this wheel */
+    cm_ident_cycle(id, theta, x, y, &unmarked);
+    CHECK_NEAR(clean.je, 4.5, 1e-9, "filled rows: J_E from the rest exact");
+    CHECK_NEAR(spoiled.je, clean.je, 1e-9, "filled rows: invented values change nothing");
+    CHECK(fabs(unmarked.je - 4.5) > 0.01, "filled rows: unmarked, they spoil J_E (%.4f)",
+          unmarked.je);
+    cm_ident_free(id);
+}
+
+/* The analysis skips what the cycle marks: marks of a 60-2 wheel's filled intervals on an
+ * engine file without the pattern give the very J_E of the engine file with it (the
+ * pattern's default), and a mark more (a lost tooth) changes the rows. */
+static void filled_marks(const cm_engine *e4)
+{
+    cm_engine eg = *e4;
+    eg.nmissing = 2;
+    eg.missing[0] = 58;
+    eg.missing[1] = 59;
+    int nt = cm_engine_cycle_teeth(e4), np = cm_engine_cycle_points(e4);
+    double *p = malloc((size_t)np * e4->ncyl * sizeof *p), *tq = malloc((size_t)np * sizeof *tq);
+    double *w = malloc((size_t)nt * sizeof *w);
+    unsigned char *f = calloc((size_t)nt, 1);
+    pressures(e4, p, np);
+    cm_gas_torque_table(e4, p, (size_t)np, tq);
+    cm_fwd *fw = cm_fwd_alloc(e4);
+    cm_fwd_params truth = {4.5, e4->b, 100, 50};
+    cm_fwd_result fr;
+    CHECK(cm_fwd_set_torque_table(fw, tq, (size_t)np) == 0 &&
+              cm_fwd_periodic(fw, &truth, 125.66, w, &fr) == 0,
+          "filled marks: forward model");
+    for (int k = 0; k < nt; k++)
+        f[k] = (unsigned char)cm_engine_interval_filled(&eg, k);
+    double je[3];
+    for (int run = 0; run < 3; run++) {
+        cm_analysis *a = cm_analysis_alloc(run == 0 ? &eg : e4);
+        cm_settings s = *cm_analysis_settings(a);
+        s.ident.estimator = CM_EST_SLS;
+        cm_analysis_set(a, &s);
+        if (run == 2)
+            f[20] = f[21] = 1;
+        cm_result r = {0};
+        cm_analysis_cycle(a, 0, w, run == 0 ? NULL : f, p, 1200, &r);
+        je[run] = r.je;
+        cm_analysis_free(a);
+    }
+    CHECK(fabs(je[1] - je[0]) <= 1e-12 * je[0],
+          "filled marks: the cycle's marks skip as the pattern does (%.12g, %.12g)", je[1], je[0]);
+    CHECK(je[2] != je[1] && fabs(je[2] - 4.5) < 0.02 * 4.5,
+          "filled marks: a lost tooth's marks take two more rows out (J_E %.6f, %.6f)", je[2],
+          je[1]);
+    cm_fwd_free(fw);
+    free(p);
+    free(tq);
+    free(w);
+    free(f);
+}
+
 int main(void)
 {
     gsl_set_error_handler_off();
@@ -239,5 +318,7 @@ int main(void)
     ge_convergence(&e);
     ill_posed(&e);
     form_change(&e);
+    filled_rows(&e);
+    filled_marks(&e4);
     return check_summary("test_ident");
 }

@@ -71,7 +71,8 @@ static void run(const cm_engine *ep, const char *name)
         point(&e, sc[s], om[s], 1.05 * e.je, th[s], gam[s], ecc, p[s], w[s]);
     }
     cm_wheel_fit fit;
-    CHECK(cm_wheel_learn(&e, 3, (const double *const *)w, (const double *const *)p, got, &fit) == 0,
+    CHECK(cm_wheel_learn(&e, 3, (const double *const *)w, (const double *const *)p, NULL, got,
+                         &fit) == 0,
           "%s, three points: learned (%s)", name, fit.why ? fit.why : "");
     double worst = 0;
     for (int k = 0; k < nt; k++)
@@ -98,7 +99,7 @@ static void run(const cm_engine *ep, const char *name)
           worst);
     /* one point cannot tell the wheel from the engine on a two-stroke */
     if (e.strokes == 2)
-        CHECK(cm_wheel_learn(&e, 1, (const double *const *)w, (const double *const *)p, got,
+        CHECK(cm_wheel_learn(&e, 1, (const double *const *)w, (const double *const *)p, NULL, got,
                              &fit) == -1 &&
                   fit.why && strstr(fit.why, "must differ in load or speed"),
               "one point is refused: %s", fit.why ? fit.why : "(accepted)");
@@ -150,7 +151,8 @@ static void exact(const cm_engine *e, const char *name)
         point(e, sc[s], om[s], e->je, 0, 0, x, p[s], w[s]);
     }
     cm_wheel_fit fit;
-    CHECK(cm_wheel_learn(e, 2, (const double *const *)w, (const double *const *)p, got, &fit) == 0,
+    CHECK(cm_wheel_learn(e, 2, (const double *const *)w, (const double *const *)p, NULL, got,
+                         &fit) == 0,
           "%s, exact data: learned (%s)", name, fit.why ? fit.why : "");
     double worst = 0;
     for (int k = 0; k < nt; k++)
@@ -194,8 +196,8 @@ static void gap_wheel(const cm_engine *ep)
                 for (int k = 0; k < nt; k++)
                     if (cm_engine_interval_filled(&e, k))
                         w[s][k] *= 1.02;
-        CHECK(cm_wheel_learn(&e, 3, (const double *const *)w, (const double *const *)p, got[pass],
-                             &fit) == 0,
+        CHECK(cm_wheel_learn(&e, 3, (const double *const *)w, (const double *const *)p, NULL,
+                             got[pass], &fit) == 0,
               "60-2 wheel: learned (%s)", fit.why ? fit.why : "");
     }
     double diff = 0, filled = 0;
@@ -215,6 +217,71 @@ static void gap_wheel(const cm_engine *ep)
     free(ew);
 }
 
+/* A lost tooth the reader filled in, in one point only: the point's own marks keep it out.
+ * Spoiled there by 5 %, the wheel learned with the marks is the one learned from clean data
+ * with the same marks; that tooth is still learned from the other points (and both turns),
+ * and without the marks the spoiled interval moves the answer. */
+static void own_marks(const cm_engine *ep)
+{
+    cm_engine e = *ep;
+    e.nmissing = 2;
+    e.missing[0] = 58;
+    e.missing[1] = 59;
+    int np = cm_engine_cycle_points(&e), nt = cm_engine_cycle_teeth(&e);
+    double *ew = calloc((size_t)nt, sizeof *ew), *got[3], *p[3], *w[3];
+    unsigned char *f[3];
+    for (int k = 0; k < nt; k++)
+        ew[k] = cm_engine_interval_filled(&e, k) ? 0 : 1e-3 * sin(2.7 * (k % 60) * (k % 60));
+    const double sc[3] = {1.0, 0.6, 0.8}, om[3] = {125.66, 157.08, 104.72};
+    for (int s = 0; s < 3; s++) {
+        p[s] = malloc((size_t)np * e.ncyl * sizeof *p[s]);
+        w[s] = malloc((size_t)nt * sizeof *w[s]);
+        f[s] = malloc((size_t)nt);
+        point(&e, sc[s], om[s], e.je, 100, s, ew, p[s], w[s]);
+        for (int k = 0; k < nt; k++)
+            f[s][k] = (unsigned char)cm_engine_interval_filled(&e, k);
+    }
+    f[1][20] = f[1][21] = 1; /* point 1: tooth 21 of the first turn lost and filled in */
+    cm_wheel_fit fit;
+    /* pass 0: clean, marked; 1: spoiled, marked; 2: spoiled, the pattern's marks only;
+     * 3: clean, the pattern's marks only */
+    double *got3 = malloc((size_t)nt * sizeof *got3);
+    CHECK(cm_wheel_learn(&e, 3, (const double *const *)w, (const double *const *)p, NULL, got3,
+                         &fit) == 0,
+          "lost tooth, clean: learned (%s)", fit.why ? fit.why : "");
+    for (int pass = 0; pass < 3; pass++) {
+        got[pass] = malloc((size_t)nt * sizeof *got[pass]);
+        if (pass == 1)
+            w[1][20] *= 1.05, w[1][21] *= 0.95;
+        CHECK(cm_wheel_learn(&e, 3, (const double *const *)w, (const double *const *)p,
+                             pass < 2 ? (const unsigned char *const *)f : NULL, got[pass],
+                             &fit) == 0,
+              "lost tooth, pass %d: learned (%s)", pass, fit.why ? fit.why : "");
+    }
+    double diff = 0, moved = 0;
+    for (int k = 0; k < nt; k++) {
+        diff = fmax(diff, fabs(got[1][k] - got[0][k]));
+        moved = fmax(moved, fabs(got[2][k] - got[0][k]));
+    }
+    CHECK(diff < 1e-12, "lost tooth: the spoiled, marked intervals change nothing (%.2g)", diff);
+    CHECK(moved > 1e-4, "lost tooth: unmarked, they move the wheel learned (%.2g)", moved);
+    /* (point 1's mean speed, over its measured intervals, moves a little with the marks: the
+     * whole pattern moves by some 1e-4) */
+    CHECK(fabs(got[0][20] - got3[20]) < 2.5e-4 && fabs(got[0][20]) > 3e-4,
+          "lost tooth: interval 20 still learned from the rest (%.3g; from all rows %.3g)",
+          got[0][20], got3[20]);
+    free(got3);
+    CHECK(got[0][58] == 0 && got[0][118] == 0, "lost tooth: none learned across the gap");
+    for (int s = 0; s < 3; s++) {
+        free(p[s]);
+        free(w[s]);
+        free(f[s]);
+    }
+    for (int pass = 0; pass < 3; pass++)
+        free(got[pass]);
+    free(ew);
+}
+
 int main(void)
 {
     gsl_set_error_handler_off();
@@ -227,5 +294,6 @@ int main(void)
     exact(&e, "two-stroke V6, crank mode 670 Hz");
     exact(&e4, "four-stroke inline six, rigid");
     gap_wheel(&e4);
+    own_marks(&e4);
     return check_summary("test_wheel");
 }

@@ -267,7 +267,9 @@ struct wheel_job {
     int npts, i; /* points, the one being read */
     char **recs;
     double **w, **p;
-    long n, total; /* cycles with pressures of point i, of all */
+    long *nk;          /* [nt] cycles of point i that measured interval k */
+    unsigned char **f; /* [npts][nt] 1: interval k measured in no cycle of the point */
+    long n, total;     /* cycles with pressures of point i, of all */
     cm_rec *rec;
 };
 
@@ -283,7 +285,11 @@ static void wheel_free(cm_job *j)
             free(W->p[i]);
         if (W->recs)
             free(W->recs[i]);
+        if (W->f)
+            free(W->f[i]);
     }
+    free(W->f);
+    free(W->nk);
     free(W->w);
     free(W->p);
     free(W->recs);
@@ -307,8 +313,8 @@ static int wheel_done(struct wheel_job *W)
         cm_diag(W->where, W->line, "wheel learn: out of memory");
         return -1;
     }
-    if (cm_wheel_learn(e, W->npts, (const double *const *)W->w, (const double *const *)W->p, err,
-                       &fit)) {
+    if (cm_wheel_learn(e, W->npts, (const double *const *)W->w, (const double *const *)W->p,
+                       (const unsigned char *const *)W->f, err, &fit)) {
         cm_diag(W->where, W->line, "wheel learn: %s", fit.why);
         free(err);
         return -1;
@@ -349,6 +355,7 @@ static int wheel_step(cm_job *j)
     if (!W->rec) {
         W->rec = cm_rec_open(path, e, 0, &st);
         W->n = 0;
+        memset(W->nk, 0, (size_t)nt * sizeof *W->nk);
         if (!W->rec) {
             cm_diag(W->where, W->line, "wheel learn: %s: cannot be read", path);
             return -1;
@@ -358,8 +365,12 @@ static int wheel_step(cm_job *j)
     int rc = cm_rec_next(W->rec, &cy);
     if (rc == CM_REC_CYCLE) {
         if (cy->has_p) {
+            /* what the reader filled in (a missing or a lost tooth) is not averaged in */
             for (int k = 0; k < nt; k++)
-                W->w[W->i][k] += cy->omega[k];
+                if (cy->filled ? !cy->filled[k] : !cm_engine_interval_filled(e, k)) {
+                    W->w[W->i][k] += cy->omega[k];
+                    W->nk[k]++;
+                }
             for (size_t q = 0; q < pn; q++)
                 W->p[W->i][q] += cy->p[q];
             W->n++;
@@ -379,8 +390,10 @@ static int wheel_step(cm_job *j)
                 path);
         return -1;
     }
-    for (int k = 0; k < nt; k++)
-        W->w[W->i][k] /= W->n;
+    for (int k = 0; k < nt; k++) {
+        W->f[W->i][k] = W->nk[k] == 0;
+        W->w[W->i][k] = W->nk[k] ? W->w[W->i][k] / W->nk[k] : 0;
+    }
     for (size_t q = 0; q < pn; q++)
         W->p[W->i][q] /= W->n;
     W->total += W->n;
@@ -432,7 +445,9 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
     W->w = calloc((size_t)npts, sizeof *W->w);
     W->p = calloc((size_t)npts, sizeof *W->p);
     W->recs = calloc((size_t)npts, sizeof *W->recs);
-    if (!W->w || !W->p || !W->recs)
+    W->f = calloc((size_t)npts, sizeof *W->f);
+    W->nk = calloc((size_t)nt, sizeof *W->nk);
+    if (!W->w || !W->p || !W->recs || !W->f || !W->nk)
         goto oom;
     for (int i = 0; i < npts; i++) {
         if (s->console && strcmp(recs[i], "-") == 0 && strcmp(s->recpath, "-") == 0) {
@@ -445,7 +460,8 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
         W->w[i] = calloc((size_t)nt, sizeof *W->w[i]);
         W->p[i] = calloc(pn, sizeof *W->p[i]);
         W->recs[i] = strdup(recs[i]);
-        if (!W->w[i] || !W->p[i] || !W->recs[i])
+        W->f[i] = calloc((size_t)nt, 1);
+        if (!W->w[i] || !W->p[i] || !W->recs[i] || !W->f[i])
             goto oom;
     }
     return cm_session_start_job(s, &W->job, where, line);

@@ -294,8 +294,8 @@ int cm_pass_step(cm_pass *p, const cm_cycle **cyp)
     }
     for (int i = 0; i < p->n; i++) {
         cm_result r;
-        if (!cm_analysis_cycle(p->an[i], cy->cycle, cy->omega, cy->has_p ? cy->p : NULL, cy->rpm,
-                               &r))
+        if (!cm_analysis_cycle(p->an[i], cy->cycle, cy->omega, cy->filled, cy->has_p ? cy->p : NULL,
+                               cy->rpm, &r))
             continue;
         if (r.why && i == 0)
             cm_diag(cm_rec_speed_path(p->rec), cy->line, "cycle %ld: no identification: %s",

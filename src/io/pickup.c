@@ -87,6 +87,7 @@ struct cm_pickup {
     double P, N, mid, env, width;
     long long ip, in, last_pulse;
     long long prev_j; /* the sample before the last edge, or -1 */
+    double per;       /* samples from one edge to the next, smoothed; 0: not yet */
     int env_set;
     struct trig ref, cam;
     /* the wheel */
@@ -101,8 +102,10 @@ struct cm_pickup {
     double t_rev0; /* last tooth 0 of revolution 0 [samples], or -1 */
     int cam_have;  /* a cam pulse at cam_t not yet taken */
     double cam_t;
-    /* the cycle being built: edge times by cycle position, offset Z */
+    /* the cycle being built: edge times by cycle position, offset Z; tf: 1 where the edge
+     * was filled in (a missing or a lost tooth), not found */
     double *tt;
+    unsigned char *tf;
     int active, cpos, pend_a, pend_c;
     double pend_u; /* pitch before the pending gap */
     long cyc_no;
@@ -116,6 +119,7 @@ struct cm_pickup {
     long out_no;
     long long out_samp;
     double *out_t;
+    unsigned char *out_f; /* [nt + 1] its edges filled in */
     cm_pickup_counts counts;
     int nmsg;
     int fatal;
@@ -317,14 +321,16 @@ static void lose_sync(cm_pickup *p, double t, const char *what)
 static void fill_gap(cm_pickup *p, int a, int c, double u0, double u1)
 {
     double *tt = p->tt + p->Z;
+    unsigned char *tf = p->tf + p->Z;
     int m = c - a;
-    double w[CM_MAX_MISSING + 2], sum = 0;
+    double w[CM_MAX_MISSING + 4], sum = 0;
     for (int j = 1; j <= m; j++)
         sum += w[j] = u0 + (u1 - u0) * j / (m + 1.0);
     double span = tt[c] - tt[a], acc = 0;
     for (int j = 1; j < m; j++) {
         acc += w[j];
         tt[a + j] = tt[a] + span * acc / sum;
+        tf[a + j] = 1;
     }
 }
 
@@ -333,8 +339,10 @@ static void finish_cycle(cm_pickup *p, int cend)
 {
     double *tt = p->tt + p->Z;
     int nt = p->nt;
-    for (int k = 0; k <= nt; k++)
+    for (int k = 0; k <= nt; k++) {
         p->out_t[k] = tt[k] / p->fs;
+        p->out_f[k] = p->tf[p->Z + k];
+    }
     p->out_no = p->cyc_no;
     p->out_samp = p->cyc_samp;
     p->ready = 1;
@@ -343,6 +351,7 @@ static void finish_cycle(cm_pickup *p, int cend)
     p->prev_cyc_no = p->cyc_no;
     /* positions nt - Z .. cend become -Z .. cend - nt */
     memmove(p->tt, p->tt + nt, (size_t)(p->Z + cend - nt + 1) * sizeof *tt);
+    memmove(p->tf, p->tf + nt, (size_t)(p->Z + cend - nt + 1));
     p->cpos = cend - nt;
     if (p->pend_a >= 0) {
         p->pend_a -= nt;
@@ -358,6 +367,7 @@ static void record(cm_pickup *p, double t, double u_before)
 {
     int c = p->rev * p->Z + p->pos;
     double *tt = p->tt + p->Z;
+    unsigned char *tf = p->tf + p->Z;
     if (!p->active) {
         if (c != 0)
             return;
@@ -365,6 +375,7 @@ static void record(cm_pickup *p, double t, double u_before)
         p->cpos = 0;
         p->pend_a = p->pend_c = -1;
         tt[0] = t;
+        tf[0] = 0;
         long no = 0;
         if (p->t_prev_cyc0 >= 0) {
             double per = p->prev_period > 0 ? p->prev_period : p->u * p->nt;
@@ -390,6 +401,7 @@ static void record(cm_pickup *p, double t, double u_before)
         p->pend_u = u_before;
     }
     tt[c] = t;
+    tf[c] = 0;
     p->cpos = c;
     if (c > p->nt && !(p->pend_a >= 0 && p->pend_a < p->nt))
         finish_cycle(p, c);
@@ -515,6 +527,21 @@ static void on_edge(cm_pickup *p, double t)
     double I = t - p->last_t;
     int m = p->mult[p->pos];
     double r = p->u > 0 ? I / (p->u * m) : 1; /* the first after a reference: any */
+    int m2 = p->mult[(p->pos + m) % p->Z];
+    double r2 = p->u > 0 ? I / (p->u * (m + m2)) : 0;
+    if (r > 1 + TOL && r2 > 1 - TOL && r2 < 1 + TOL && m + m2 <= CM_MAX_MISSING + 2) {
+        /* one tooth lost: the next is where the one after it is due. Its edge is filled in
+         * like a missing tooth's and marked, so that nothing learns from it; the count goes on */
+        p->counts.filled++;
+        if (p->active)
+            pk_msg(p, t, "a tooth edge missing (a lost tooth) after tooth %d of cycle %ld: "
+                   "filled in by interpolation and marked", p->cpos, p->cyc_no);
+        else
+            pk_msg(p, t, "a tooth edge missing (a lost tooth): filled in by interpolation and "
+                   "marked");
+        m += m2;
+        r = r2;
+    }
     if (r < 1 - TOL || r > 1 + TOL) {
         char what[160];
         snprintf(what, sizeof what, "%s: %.2f times the interval expected",
@@ -575,7 +602,15 @@ static void on_pulse(cm_pickup *p)
         p->counts.glitches++;
         return;
     }
-    if (p->prev_j >= 0 && j - p->prev_j > 2 && j - p->prev_j < RING / 2) {
+    /* (over one tooth period only: across a gap or a lost tooth, the half lobe a missing
+     * tooth leaves would move the mean) */
+    long long dj = p->prev_j >= 0 ? j - p->prev_j : 0;
+    int one_pitch = p->per == 0 || (double)dj < 1.4 * p->per;
+    if (dj > 0 && dj < RING / 2)
+        p->per = one_pitch && p->per > 0 ? 0.8 * p->per + 0.2 * (double)dj
+                 : p->per > 0           ? p->per
+                                        : (double)dj;
+    if (p->prev_j >= 0 && dj > 2 && dj < RING / 2 && one_pitch) {
         double sum = 0;
         for (long long k = p->prev_j + 1; k <= j; k++)
             sum += p->ring[k & (RING - 1)];
@@ -671,7 +706,7 @@ int cm_pickup_next(cm_pickup *p, long *cycle, long *pos, double *omega, unsigned
             for (int k = 0; k < p->nt; k++) {
                 double dt = p->out_t[k + 1] - p->out_t[k];
                 omega[k] = pitch / dt;
-                filled[k] = (unsigned char)cm_engine_interval_filled(p->e, k);
+                filled[k] = p->out_f[k] || p->out_f[k + 1]; /* to or from a filled edge */
                 if (!(omega[k] >= 1.0 && omega[k] <= 1.0e4))
                     bad = 1;
             }
@@ -791,11 +826,14 @@ cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *stat
     trig_init(&p->cam, p->revs > 1 && cam > 0 ? cam - 1 : -1);
     p->mult = calloc((size_t)p->Z, sizeof *p->mult);
     p->tt = calloc((size_t)(p->nt + 2 * p->Z + 2), sizeof *p->tt);
+    p->tf = calloc((size_t)(p->nt + 2 * p->Z + 2), 1);
     p->out_t = calloc((size_t)(p->nt + 1), sizeof *p->out_t);
+    p->out_f = calloc((size_t)(p->nt + 1), 1);
     p->blk = malloc((size_t)BLOCK * (size_t)p->nch * sizeof *p->blk);
     if (p->raw)
         p->rawbuf = malloc((size_t)BLOCK * (size_t)p->nch * 4);
-    if (!p->mult || !p->tt || !p->out_t || !p->blk || (p->raw && !p->rawbuf)) {
+    if (!p->mult || !p->tt || !p->tf || !p->out_t || !p->out_f || !p->blk ||
+        (p->raw && !p->rawbuf)) {
         *status = CM_REC_EIO;
         cm_pickup_close(p);
         return NULL;
@@ -865,13 +903,15 @@ void cm_pickup_close(cm_pickup *p)
     if (p->counts.clipped)
         cm_diag(p->path, 0, "%ld samples at full scale (clipped); edges are timed at the midline",
                 p->counts.clipped);
-    if (p->counts.glitches || p->counts.sync_lost)
-        cm_diag(p->path, 0, "%ld tooth edges, %ld glitches rejected, sync lost %ld times (%ld "
-                "cycles skipped)", p->counts.edges, p->counts.glitches, p->counts.sync_lost,
-                p->counts.skipped);
+    if (p->counts.glitches || p->counts.sync_lost || p->counts.filled)
+        cm_diag(p->path, 0, "%ld tooth edges, %ld glitches rejected, %ld lost teeth filled in, "
+                "sync lost %ld times (%ld cycles skipped)", p->counts.edges, p->counts.glitches,
+                p->counts.filled, p->counts.sync_lost, p->counts.skipped);
     free(p->mult);
     free(p->tt);
+    free(p->tf);
     free(p->out_t);
+    free(p->out_f);
     free(p->blk);
     free(p->pre);
     free(p->rawbuf);

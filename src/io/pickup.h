@@ -8,10 +8,12 @@
  * crossing placed by a straight line fitted to the samples around it, and pulses narrower
  * than a third of the last ones rejected as glitches. Numbering: from the wheel's gap
  * (engine file, pattern or missing_teeth) or from the reference channel. Every interval is
- * checked against the one before: an extra or a lost edge after sync is reported with its
- * sample position, the cycle skipped and counted, and the wheel re-synced at the next gap
- * or reference. Missing teeth are filled in by interpolation and flagged (the analysis does
- * not learn from them: cm_engine_interval_filled). Out come the cycles of recording.h. */
+ * checked against the one before: an extra edge, or more than one tooth lost, after sync is
+ * reported with its sample position, the cycle skipped and counted, and the wheel re-synced
+ * at the next gap or reference; one lost tooth (an interval of the next two pitches) is
+ * reported and filled in. Missing and lost teeth are filled in by interpolation and their
+ * intervals marked in the cycle's own filled[] (the analysis does not learn from them).
+ * Out come the cycles of recording.h. */
 #ifndef CM_PICKUP_H
 #define CM_PICKUP_H
 
@@ -47,7 +49,8 @@ typedef struct cm_pickup cm_pickup;
 typedef struct cm_pickup_counts {
     long edges;     /* tooth edges found */
     long glitches;  /* pulses rejected as glitches */
-    long sync_lost; /* extra or lost edges after sync (each reported) */
+    long filled;    /* single lost teeth after sync, filled in and marked (each reported) */
+    long sync_lost; /* extra edges, or more than one tooth lost, after sync (each reported) */
     long skipped;   /* cycles skipped: sync lost in them */
     long clipped;   /* samples at full scale */
 } cm_pickup_counts;
@@ -55,7 +58,7 @@ typedef struct cm_pickup_counts {
 /* Status values are those of recording.h (CM_REC_*). NULL with *status < 0 after reporting. */
 cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *status);
 /* Next whole cycle: omega [cycle teeth] tooth speeds [rad/s], filled [cycle teeth] 1 for
- * an interval filled in (missing tooth); *cycle its number (counted in cycles of time from
+ * an interval filled in (to or from a missing or a lost tooth); *cycle its number (counted in cycles of time from
  * the first), *pos the sample index of its tooth 0. CM_REC_CYCLE, CM_REC_END or < 0. */
 int cm_pickup_next(cm_pickup *p, long *cycle, long *pos, double *omega, unsigned char *filled);
 /* The edge times of the last cycle handed out, teeth 0 .. n [s from the first sample]. */

@@ -406,8 +406,8 @@ int cm_analysis_set_wheel(cm_analysis *a, const double *err)
     return 0;
 }
 
-int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p, double rpm,
-                      cm_result *res)
+int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const unsigned char *filled,
+                      const double *p, double rpm, cm_result *res)
 {
     size_t nt = (size_t)a->nteeth, pn = (size_t)a->np * (size_t)a->e->ncyl;
     if (a->wheel) {
@@ -440,6 +440,7 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const dou
             memset(&ir, 0, sizeof ir);
             ir.why = "the analysis band reaches the crank's first mode (crank_mode_Hz)";
         } else {
+            cm_ident_set_skip(a->id, filled);
             cm_ident_cycle(a->id, a->tmid, a->wdot, a->yrow, &ir);
             /* a J_E ten times off the engine file's is no engine: the speed does not follow
              * the torque (a broken sensor, a slipping coupling), not a number to print */

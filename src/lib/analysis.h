@@ -86,10 +86,12 @@ void cm_analysis_reset(cm_analysis *a);
 int cm_analysis_pending(const cm_analysis *a);
 
 /* Add one cycle: omega [nteeth] tooth-averaged speeds [rad/s] (interval k starts at tooth
- * edge k); p [ncyl * np] gauge pressures [Pa] or NULL; rpm its mean speed. Returns 1 and
- * fills res when the cycle completes a window, else 0. */
-int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const double *p, double rpm,
-                      cm_result *res);
+ * edge k); filled [nteeth] the reader's marks of intervals filled in, not measured (1: no
+ * identification row from it), or NULL for the engine's wheel pattern; p [ncyl * np] gauge
+ * pressures [Pa] or NULL; rpm its mean speed. Returns 1 and fills res when the cycle
+ * completes a window, else 0. */
+int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const unsigned char *filled,
+                      const double *p, double rpm, cm_result *res);
 
 /* The tooth wheel's interval errors (wheel.h; n_teeth of a cycle), taken out of every
  * cycle's speed before anything else; NULL: none. Not copied: the caller keeps them while

@@ -24,7 +24,7 @@ struct cm_ident {
     gsl_multifit_linear_workspace *mw;
     int mw_rows;
     double *traj;
-    unsigned char *skip; /* [nsamp] rows at filled tooth intervals (missing teeth), or NULL */
+    unsigned char *skip; /* [nsamp] 1: no row from this tooth interval (filled in) */
 };
 
 void cm_ident_defaults(cm_ident_settings *s)
@@ -78,19 +78,24 @@ cm_ident *cm_ident_alloc(const cm_engine *e, int nsamp)
         free(id);
         return NULL;
     }
-    /* a missing-tooth wheel: no rows from the intervals filled in across its gap */
-    if (e->nmissing && nsamp == cm_engine_cycle_teeth(e)) {
-        id->skip = calloc((size_t)nsamp, 1);
-        if (!id->skip) {
-            cm_ident_free(id);
-            return NULL;
-        }
-        for (int k = 0; k < nsamp; k++)
-            id->skip[k] = (unsigned char)cm_engine_interval_filled(e, k);
+    /* rows at filled tooth intervals: the engine's pattern until a cycle says otherwise */
+    id->skip = calloc((size_t)nsamp, 1);
+    if (!id->skip) {
+        cm_ident_free(id);
+        return NULL;
     }
+    cm_ident_set_skip(id, NULL);
     cm_ident_defaults(&id->s);
     cm_ident_reset(id);
     return id;
+}
+
+void cm_ident_set_skip(cm_ident *id, const unsigned char *filled)
+{
+    int tooth_rows = id->nsamp == cm_engine_cycle_teeth(id->e);
+    for (int k = 0; k < id->nsamp; k++)
+        id->skip[k] = (unsigned char)(filled ? filled[k] != 0
+                                             : tooth_rows && cm_engine_interval_filled(id->e, k));
 }
 
 void cm_ident_free(cm_ident *id)
@@ -217,7 +222,7 @@ static void sls(cm_ident *id, const double *theta, const double *wdot, const dou
     for (int k = 0; k < n; k++) {
         row(id, theta[k], wdot[k], X + (size_t)k * CM_NPAR);
         Y[k] = y[k];
-        if (id->skip && id->skip[k]) /* a zero row: no part in the solution */
+        if (id->skip[k]) /* a zero row: no part in the solution */
             memset(X + (size_t)k * CM_NPAR, 0, CM_NPAR * sizeof *X), Y[k] = 0;
     }
     id->wnext = (id->wnext + 1) % id->wcap;
@@ -259,7 +264,7 @@ static void ge(cm_ident *id, const double *theta, const double *wdot, const doub
     double h = 2 * M_PI / id->e->teeth;
     for (int k = 0; k < id->nsamp; k++) {
         double phi[CM_NPAR];
-        if (id->skip && id->skip[k]) {
+        if (id->skip[k]) {
             id->traj[k] = je_of(id, id->p);
             continue;
         }
@@ -335,7 +340,7 @@ static void lsef(cm_ident *id, const double *theta, const double *wdot, const do
 {
     for (int k = 0; k < id->nsamp; k++) {
         double phi[CM_NPAR];
-        if (id->skip && id->skip[k]) {
+        if (id->skip[k]) {
             id->traj[k] = je_of(id, id->p);
             continue;
         }

@@ -67,6 +67,11 @@ const cm_ident_settings *cm_ident_get(const cm_ident *id);
 /* Start again from the engine file's J_E (after a change of recording). */
 void cm_ident_reset(cm_ident *id);
 
+/* The rows of the cycles to come that are filled in, not measured (a missing tooth, or one
+ * the reader lost and filled): filled[nsamp], 1 for none from row k; NULL: the intervals the
+ * engine's wheel pattern fills (rows at the tooth intervals of a cycle), none otherwise. */
+void cm_ident_set_skip(cm_ident *id, const unsigned char *filled);
+
 /* One cycle of rows at theta[k] [rad]: torque form, x[k] = d omega / dt [rad/s^2] and
  * y[k] = Y [N m]; energy form, x[k] = (omega^2 - omega0^2) / 2 [rad^2/s^2] and y[k] = I [J];
  * speed form, x[k] = I [J] and y[k] = (omega^2 - omega0^2) / 2.

@@ -21,8 +21,14 @@ static int model(const cm_engine *e, cm_fwd *f, const cm_fwd_params *prm, double
     return c > 0 ? cm_flywheel_teeth(e, 1 / sqrt(c), omega0, w) : 0;
 }
 
+/* Interval k of point s is filled in, not measured: the point's own marks, or the pattern. */
+static int is_filled(const cm_engine *e, const unsigned char *const *filled, int s, int k)
+{
+    return filled && filled[s] ? filled[s][k] != 0 : cm_engine_interval_filled(e, k);
+}
+
 int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const double *const *p,
-                   double *err, cm_wheel_fit *fit)
+                   const unsigned char *const *filled, double *err, cm_wheel_fit *fit)
 {
     memset(fit, 0, sizeof *fit);
     int nt = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e), z = e->teeth;
@@ -40,9 +46,10 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
     gsl_multifit_linear_workspace *ws = gsl_multifit_linear_alloc(rows, (size_t)ncol);
     double *scale = calloc((size_t)ncol, sizeof *scale), *gm = calloc((size_t)z, sizeof *gm);
     double *cmean = calloc((size_t)z * (size_t)ncol, sizeof *cmean); /* column means a tooth */
+    int *per = calloc((size_t)z, sizeof *per);
     int status = -1;
     fit->why = "out of memory";
-    if (!f || !tq || !m || !rho || !X || !y || !x || !ws || !scale || !gm || !cmean)
+    if (!f || !tq || !m || !rho || !X || !y || !x || !ws || !scale || !gm || !cmean || !per)
         goto out;
     cov = gsl_matrix_alloc((size_t)ncol, (size_t)ncol);
     if (!cov)
@@ -52,8 +59,12 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
         double omega0 = 0;
         int nm = 0; /* the mean speed of the measured intervals only */
         for (int k = 0; k < nt; k++)
-            if (!cm_engine_interval_filled(e, k))
+            if (!is_filled(e, filled, s, k))
                 omega0 += w[s][k], nm++;
+        if (nm == 0) {
+            fit->why = "a point with no measured tooth interval";
+            goto out;
+        }
         omega0 /= nm;
         cm_gas_torque_table(e, p[s], (size_t)np, tq);
         if (cm_fwd_set_torque_table(f, tq, (size_t)np) != CM_FWD_OK)
@@ -74,7 +85,7 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
             gsl_matrix_set(X, r, 1, (mc[k] / m0[k] - 1) / dc);
             gsl_matrix_set(X, r, (size_t)(2 + 2 * s), (ma[k] / m0[k] - 1) / dt);
             gsl_matrix_set(X, r, (size_t)(3 + 2 * s), (mb[k] / m0[k] - 1) / dt);
-            if (cm_engine_interval_filled(e, k)) { /* filled in across a gap: learn nothing */
+            if (is_filled(e, filled, s, k)) { /* filled in, not measured: learn nothing */
                 rho[r] = 0;
                 for (int q = 0; q < ncol; q++)
                     gsl_matrix_set(X, r, (size_t)q, 0);
@@ -83,15 +94,23 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
     }
     /* take out each tooth's mean over the points (and over a four-stroke's two turns):
      * what is left holds no e; keep the means of rho and of each column for e after */
-    int per = (int)(rows / (size_t)z); /* equations per wheel tooth */
+    for (size_t r = 0; r < rows; r++)
+        if (!is_filled(e, filled, (int)(r / (size_t)nt), (int)(r % (size_t)nt)))
+            per[(r % (size_t)nt) % z]++; /* measured equations per wheel tooth */
     for (size_t r = 0; r < rows; r++) {
         int j = (int)(r % (size_t)nt) % z;
-        gm[j] += rho[r] / per;
+        if (!per[j])
+            continue;
+        gm[j] += rho[r] / per[j];
         for (int q = 0; q < ncol; q++)
-            cmean[(size_t)j * ncol + q] += gsl_matrix_get(X, r, (size_t)q) / per;
+            cmean[(size_t)j * ncol + q] += gsl_matrix_get(X, r, (size_t)q) / per[j];
     }
     for (size_t r = 0; r < rows; r++) {
         int j = (int)(r % (size_t)nt) % z;
+        if (is_filled(e, filled, (int)(r / (size_t)nt), (int)(r % (size_t)nt))) {
+            gsl_vector_set(y, r, 0); /* stays a zero row */
+            continue;
+        }
         gsl_vector_set(y, r, rho[r] - gm[j]);
         for (int q = 0; q < ncol; q++)
             gsl_matrix_set(X, r, (size_t)q,
@@ -147,7 +166,7 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
         gm[j] -= emean + a1 * cos(u) + b1 * sin(u);
     }
     for (int k = 0; k < nt; k++)
-        err[k] = cm_engine_interval_filled(e, k) ? 0 : gm[k % z];
+        err[k] = per[k % z] ? gm[k % z] : 0; /* a tooth never measured: no error learned */
     fit->rms_deg = cm_wheel_rms_deg(e, err);
     /* the fluctuation goes as 1 / J_E: the linear step a (dje a time) is one of 1 / J_E */
     double a = gsl_vector_get(x, 0);
@@ -157,6 +176,7 @@ int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const doub
     fit->why = NULL;
     status = 0;
 out:
+    free(per);
     free(cmean);
     cm_fwd_free(f);
     free(tq);

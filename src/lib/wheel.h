@@ -36,10 +36,13 @@ typedef struct cm_wheel_fit {
 } cm_wheel_fit;
 
 /* w[s]: S mean tooth speeds [rad/s] (n_teeth of a cycle), p[s]: their mean pressures
- * (ncyl * np [Pa]). err receives e_k (n_teeth of a cycle; a four-stroke's cycle holds the
- * wheel twice: the pattern is averaged over both turns and repeated). 0, or -1 with fit->why. */
+ * (ncyl * np [Pa]); filled[s] (n_teeth, 1: interval k of point s was filled in, not
+ * measured, and teaches nothing), or filled or filled[s] NULL for the engine's wheel
+ * pattern. err receives e_k (n_teeth of a cycle; a four-stroke's cycle holds the wheel
+ * twice: the pattern is averaged over both turns and repeated; 0 for a tooth measured
+ * nowhere). 0, or -1 with fit->why. */
 int cm_wheel_learn(const cm_engine *e, int S, const double *const *w, const double *const *p,
-                   double *err, cm_wheel_fit *fit);
+                   const unsigned char *const *filled, double *err, cm_wheel_fit *fit);
 
 /* The rms of a wheel's interval errors err (one turn) in degrees of crank angle. */
 double cm_wheel_rms_deg(const cm_engine *e, const double *err);
