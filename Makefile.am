@@ -165,7 +165,7 @@ tests_mkrec_LDADD = $(LIBCM)
 
 SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/combustion.sh tests/console.sh tests/session.sh tests/follow.sh \
 	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
-SH_TESTS += tests/pickup.sh
+SH_TESTS += tests/pickup.sh tests/pickup_live.sh
 SH_TESTS += tests/integrity.sh tests/live.sh
 SH_TESTS += tests/store.sh tests/store_pg.sh tests/store_console.sh
 SH_TESTS += tests/commission.sh

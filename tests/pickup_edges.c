@@ -28,7 +28,7 @@ int main(int argc, char **argv)
     struct timespec t0, t1;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t0);
     int status;
-    cm_pickup *p = cm_pickup_open(&o, &e, &status);
+    cm_pickup *p = cm_pickup_open(&o, &e, 0, &status);
     if (!p)
         return -status;
     int nt = cm_engine_cycle_teeth(&e);

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <sndfile.h>
@@ -19,11 +20,11 @@
 #define RING (1 << 17) /* samples of channel 1 kept: a tooth must fit in half of it */
 #define BLOCK 4096     /* frames read at a time */
 #define MAX_MSG 50
-#define HYST 0.3     /* hysteresis, of the last peaks' amplitude */
-#define GLITCH 0.25  /* a pulse narrower than this share of the last ones is a glitch */
-#define TOL 0.25     /* an interval within this of the one expected is the next tooth */
-#define MIN_SPT 6.0  /* samples per tooth at the least */
-#define SYNC_REVS 3  /* revolutions of edges without sync before saying so */
+#define HYST 0.3    /* hysteresis, of the last peaks' amplitude */
+#define GLITCH 0.25 /* a pulse narrower than this share of the last ones is a glitch */
+#define TOL 0.25    /* an interval within this of the one expected is the next tooth */
+#define MIN_SPT 6.0 /* samples per tooth at the least */
+#define SYNC_REVS 3 /* revolutions of edges without sync before saying so */
 
 static cm_pickup_opts g_opts;
 static int g_set;
@@ -68,7 +69,14 @@ struct trig {
 
 struct cm_pickup {
     const cm_engine *e;
+    cm_pickup_opts o;
     char path[4096];
+    /* following a file as it grows: a WAV's samples from data_off (data_len bytes, -1 while
+     * its header does not say), or raw samples from 0; fpos the next byte to read */
+    int follow, formatted, wait_said;
+    long long data_off, data_len, fpos;
+    dev_t dev;
+    ino_t ino;
     SNDFILE *sf;
     int fd, raw, fmt, nch;
     double fs;
@@ -125,7 +133,10 @@ struct cm_pickup {
     int fatal;
 };
 
-static void pk_msg(cm_pickup *p, double t, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void pk_msg(cm_pickup *p, double t, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static int follow_open(cm_pickup *p);
+static int setup(cm_pickup *p);
 
 static void pk_msg(cm_pickup *p, double t, const char *fmt, ...)
 {
@@ -151,7 +162,23 @@ static int bytes_per_sample(int fmt)
     return fmt == CM_PK_S16_LE ? 2 : fmt == CM_PK_S24_3LE ? 3 : 4;
 }
 
-/* Read the next block of frames; 0, or -1 at the end or on an error (p->fatal then). */
+/* Following: has the stream ended? A WAV whose header now states its samples' size (its
+ * writer closed it), all of them read. */
+static int follow_ended(cm_pickup *p)
+{
+    if (p->data_off < 12)
+        return 0; /* raw samples: they end with the run */
+    unsigned char b[4];
+    if (pread(p->fd, b, 4, (off_t)(p->data_off - 4)) == 4) {
+        unsigned long len =
+            b[0] | (unsigned long)b[1] << 8 | (unsigned long)b[2] << 16 | (unsigned long)b[3] << 24;
+        p->data_len = len == 0 || len == 0xFFFFFFFFul ? -1 : (long long)len;
+    }
+    return p->data_len >= 0 && p->fpos >= p->data_off + p->data_len;
+}
+
+/* Read the next block of frames; 0, 1 following when no more has come yet, or -1 at the end
+ * or on an error (p->fatal then). */
 static int read_file(cm_pickup *p)
 {
     p->iblk = 0;
@@ -174,7 +201,12 @@ static int read_file(cm_pickup *p)
     size_t bps = (size_t)bytes_per_sample(p->fmt), fb = bps * (size_t)p->nch;
     size_t want = fb * BLOCK;
     while (p->rawfill < fb) {
-        ssize_t r = read(p->fd, p->rawbuf + p->rawfill, want - p->rawfill);
+        size_t room = want - p->rawfill;
+        if (p->follow && p->data_len >= 0 && p->fpos + (long long)room > p->data_off + p->data_len)
+            room = p->data_off + p->data_len > p->fpos
+                       ? (size_t)(p->data_off + p->data_len - p->fpos)
+                       : 0; /* the samples a finished WAV states, not the chunks after them */
+        ssize_t r = room ? read(p->fd, p->rawbuf + p->rawfill, room) : 0;
         if (r < 0 && errno == EINTR)
             continue;
         if (r < 0) {
@@ -183,6 +215,9 @@ static int read_file(cm_pickup *p)
             p->eof = 1;
             return -1;
         }
+        p->fpos += r;
+        if (r == 0 && p->follow && !follow_ended(p))
+            return 1; /* no more yet: the partial frame waits in rawbuf */
         if (r == 0) {
             if (p->rawfill)
                 cm_diag(p->path, 0, "%zu bytes at the end are not a whole frame; dropped",
@@ -199,7 +234,8 @@ static int read_file(cm_pickup *p)
         if (p->fmt == CM_PK_S16_LE) {
             v = (int16_t)(uint16_t)(b[0] | b[1] << 8) / 32768.0;
         } else if (p->fmt == CM_PK_S24_3LE) {
-            int32_t x = (int32_t)((uint32_t)b[0] << 8 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 24);
+            int32_t x =
+                (int32_t)((uint32_t)b[0] << 8 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 24);
             v = (x >> 8) / 8388608.0;
         } else {
             uint32_t x = b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
@@ -220,7 +256,8 @@ static int read_file(cm_pickup *p)
     return 0;
 }
 
-/* The next block: first from the signal's first second, read ahead for its levels. */
+/* The next block: first from the signal's first second, read ahead for its levels. 0, 1
+ * (following: nothing more yet) or -1 as read_file. */
 static int read_block(cm_pickup *p)
 {
     if (p->ipre >= p->npre)
@@ -234,17 +271,22 @@ static int read_block(cm_pickup *p)
 }
 
 /* Read the first second ahead: the tooth signal's amplitude and the reference and cam
- * channels' levels come from it. 0, or -1 (out of memory). */
+ * channels' levels come from it. 0, 1 (following: not a quarter of a second there yet;
+ * called again, it reads on), or -1 (out of memory). */
 static int read_ahead(cm_pickup *p)
 {
     long cap = (long)ceil(p->fs) + BLOCK;
-    p->pre = malloc((size_t)cap * (size_t)p->nch * sizeof *p->pre);
-    if (!p->pre)
+    if (!p->pre && !(p->pre = malloc((size_t)cap * (size_t)p->nch * sizeof *p->pre)))
         return -1;
-    while (p->npre + BLOCK <= cap && read_file(p) == 0) {
+    int rc = 0;
+    while (p->npre + BLOCK <= cap && (rc = read_file(p)) == 0) {
         memcpy(p->pre + p->npre * p->nch, p->blk, (size_t)(p->nblk * p->nch) * sizeof *p->blk);
         p->npre += p->nblk;
     }
+    /* following, the first quarter second will do once no more has come (a live signal's
+     * first cycles are not kept waiting) */
+    if (p->npre + BLOCK <= cap && rc == 1 && p->npre < (long)(0.25 * p->fs))
+        return 1;
     p->nblk = p->iblk = 0;
     double lo = INFINITY, hi = -INFINITY;
     for (long i = 0; i < p->npre; i++) {
@@ -306,8 +348,8 @@ static void lose_sync(cm_pickup *p, double t, const char *what)
         pk_msg(p, t, "%s after tooth %d of cycle %ld; cycle skipped, re-syncing at the next %s",
                what, p->cpos, p->cyc_no, p->e->nmissing ? "gap" : "reference");
     } else {
-        pk_msg(p, t, "%s after tooth %d; re-syncing at the next %s", what,
-               p->rev * p->Z + p->pos, p->e->nmissing ? "gap" : "reference");
+        pk_msg(p, t, "%s after tooth %d; re-syncing at the next %s", what, p->rev * p->Z + p->pos,
+               p->e->nmissing ? "gap" : "reference");
     }
     p->synced = 0;
     p->active = 0;
@@ -490,8 +532,10 @@ static void on_edge(cm_pickup *p, double t)
             if (p->since_sync > lim && !p->nosync_said) {
                 p->nosync_said = 1;
                 if (p->e->nmissing)
-                    pk_msg(p, t, "no gap of the %d-%d wheel in %ld tooth edges: is the engine "
-                           "file's pattern right?", p->Z, p->e->nmissing, lim);
+                    pk_msg(p, t,
+                           "no gap of the %d-%d wheel in %ld tooth edges: is the engine "
+                           "file's pattern right?",
+                           p->Z, p->e->nmissing, lim);
                 else
                     pk_msg(p, t, "no reference pulse on channel %d in %ld tooth edges",
                            p->ref.ch + 1, lim);
@@ -505,8 +549,10 @@ static void on_edge(cm_pickup *p, double t)
         p->ever_synced = 1;
         if (p->e->nmissing == 0) {
             if (p->u > 0 && p->u < MIN_SPT) {
-                pk_msg(p, -1, "%.1f samples a tooth at %g Hz: the sample rate is too low (at "
-                       "least %g a tooth)", p->u, p->fs, MIN_SPT);
+                pk_msg(p, -1,
+                       "%.1f samples a tooth at %g Hz: the sample rate is too low (at "
+                       "least %g a tooth)",
+                       p->u, p->fs, MIN_SPT);
                 p->fatal = CM_REC_EDATA;
                 return;
             }
@@ -517,8 +563,10 @@ static void on_edge(cm_pickup *p, double t)
             return;
         }
         if (p->u < MIN_SPT) {
-            pk_msg(p, -1, "%.1f samples a tooth at %g Hz: the sample rate is too low (at "
-                   "least %g a tooth)", p->u, p->fs, MIN_SPT);
+            pk_msg(p, -1,
+                   "%.1f samples a tooth at %g Hz: the sample rate is too low (at "
+                   "least %g a tooth)",
+                   p->u, p->fs, MIN_SPT);
             p->fatal = CM_REC_EDATA;
             return;
         }
@@ -534,10 +582,13 @@ static void on_edge(cm_pickup *p, double t)
          * like a missing tooth's and marked, so that nothing learns from it; the count goes on */
         p->counts.filled++;
         if (p->active)
-            pk_msg(p, t, "a tooth edge missing (a lost tooth) after tooth %d of cycle %ld: "
-                   "filled in by interpolation and marked", p->cpos, p->cyc_no);
+            pk_msg(p, t,
+                   "a tooth edge missing (a lost tooth) after tooth %d of cycle %ld: "
+                   "filled in by interpolation and marked",
+                   p->cpos, p->cyc_no);
         else
-            pk_msg(p, t, "a tooth edge missing (a lost tooth): filled in by interpolation and "
+            pk_msg(p, t,
+                   "a tooth edge missing (a lost tooth): filled in by interpolation and "
                    "marked");
         m += m2;
         r = r2;
@@ -608,8 +659,8 @@ static void on_pulse(cm_pickup *p)
     int one_pitch = p->per == 0 || (double)dj < 1.4 * p->per;
     if (dj > 0 && dj < RING / 2)
         p->per = one_pitch && p->per > 0 ? 0.8 * p->per + 0.2 * (double)dj
-                 : p->per > 0           ? p->per
-                                        : (double)dj;
+                 : p->per > 0            ? p->per
+                                         : (double)dj;
     if (p->prev_j >= 0 && dj > 2 && dj < RING / 2 && one_pitch) {
         double sum = 0;
         for (long long k = p->prev_j + 1; k <= j; k++)
@@ -711,8 +762,10 @@ int cm_pickup_next(cm_pickup *p, long *cycle, long *pos, double *omega, unsigned
                     bad = 1;
             }
             if (bad) {
-                pk_msg(p, (double)p->out_samp, "cycle %ld: a tooth speed outside 1 to 10000 "
-                       "rad/s (is the sample rate right?); cycle skipped", p->out_no);
+                pk_msg(p, (double)p->out_samp,
+                       "cycle %ld: a tooth speed outside 1 to 10000 "
+                       "rad/s (is the sample rate right?); cycle skipped",
+                       p->out_no);
                 p->counts.skipped++;
                 continue;
             }
@@ -720,14 +773,29 @@ int cm_pickup_next(cm_pickup *p, long *cycle, long *pos, double *omega, unsigned
             *pos = (long)p->out_samp;
             return CM_REC_CYCLE;
         }
+        if (!p->formatted) { /* following a file not there yet */
+            int rc = follow_open(p);
+            if (rc == 1)
+                return CM_REC_AGAIN;
+            if (rc < 0)
+                return p->fatal = CM_REC_EDATA;
+            if ((rc = setup(p)) != 0)
+                return p->fatal = rc;
+        }
         if (!p->env_set) {
-            p->env_set = 1;
-            if (read_ahead(p))
+            int rc = read_ahead(p);
+            if (rc == 1)
+                return CM_REC_AGAIN;
+            if (rc)
                 return p->fatal = CM_REC_EIO;
+            p->env_set = 1;
             if (p->fatal)
                 return p->fatal;
         }
-        if (p->iblk >= p->nblk && read_block(p)) {
+        int rb = p->iblk >= p->nblk ? read_block(p) : 0;
+        if (rb == 1)
+            return CM_REC_AGAIN;
+        if (rb) {
             if (p->fatal)
                 return p->fatal;
             if (p->counts.edges == 0) {
@@ -755,49 +823,135 @@ int cm_pickup_next(cm_pickup *p, long *cycle, long *pos, double *omega, unsigned
     }
 }
 
-cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *status)
+/* A little-endian 32- and 16-bit number from b. */
+static unsigned long le32(const unsigned char *b)
 {
-    cm_pickup *p = calloc(1, sizeof *p);
-    if (!p) {
-        *status = CM_REC_EIO;
-        return NULL;
-    }
-    p->e = e;
-    p->fd = -1;
-    snprintf(p->path, sizeof p->path, "%s",
-             strcmp(o->path, "-") == 0 ? "(standard input)" : o->path);
-    *status = CM_REC_EDATA;
-    if (o->rate > 0 && strcmp(o->path, "-") == 0) {
-        p->raw = 1;
-        p->fd = 0;
-        p->fmt = o->format;
-        p->nch = o->channels;
-        p->fs = o->rate;
-    } else {
-        SF_INFO info;
-        memset(&info, 0, sizeof info);
-        p->sf = strcmp(o->path, "-") == 0 ? sf_open_fd(0, SFM_READ, &info, 0)
-                                          : sf_open(o->path, SFM_READ, &info);
-        if (!p->sf) {
-            if (strcmp(o->path, "-") && access(o->path, R_OK)) {
-                cm_diag(p->path, 0, "cannot open: %s", strerror(errno));
-                *status = CM_REC_ENOINPUT;
-            } else {
-                cm_diag(p->path, 0, "not a sound file libsndfile reads (%s)%s", sf_strerror(NULL),
-                        strcmp(o->path, "-") == 0 ? "; raw samples need --pickup-rate" : "");
+    return b[0] | (unsigned long)b[1] << 8 | (unsigned long)b[2] << 16 | (unsigned long)b[3] << 24;
+}
+
+static unsigned le16(const unsigned char *b)
+{
+    return b[0] | (unsigned)b[1] << 8;
+}
+
+/* A WAV file's header as a recorder writes it while recording (its sizes 0 or 0xFFFFFFFF
+ * until it closes the file): the format, and the offset and stated size of its samples
+ * (-1: not stated yet). 0; 1 not complete yet (not there, or shorter than its header); 2
+ * not a RIFF WAVE file; -1 a WAV this reader cannot follow (said). */
+static int wav_header(cm_pickup *p)
+{
+    unsigned char h[65536];
+    ssize_t n = pread(p->fd, h, sizeof h, 0);
+    if (n < 12)
+        return n >= 4 && memcmp(h, "RIFF", 4) ? 2 : 1;
+    if (memcmp(h, "RIFF", 4) || memcmp(h + 8, "WAVE", 4))
+        return 2;
+    int have_fmt = 0;
+    for (long pos = 12;;) {
+        if (pos + 8 > n)
+            return pos + 8 > (long)sizeof h ? (cm_diag(p->path, 0,
+                                                       "a WAV header over 64 KiB: "
+                                                       "not followed"),
+                                               -1)
+                                            : 1;
+        unsigned long len = le32(h + pos + 4);
+        if (memcmp(h + pos, "fmt ", 4) == 0) {
+            if (len < 16 || pos + 8 + 16 > n)
+                return len < 16 ? (cm_diag(p->path, 0, "a WAV fmt chunk of %lu bytes", len), -1)
+                                : 1;
+            const unsigned char *f = h + pos + 8;
+            unsigned tag = le16(f), bits = le16(f + 14);
+            if (tag == 0xFFFE && len >= 26 && pos + 8 + 26 <= n)
+                tag = le16(f + 24); /* WAVE_FORMAT_EXTENSIBLE: its sub-format */
+            p->nch = (int)le16(f + 2);
+            p->fs = (double)le32(f + 4);
+            p->fmt = tag == 1 && bits == 16   ? CM_PK_S16_LE
+                     : tag == 1 && bits == 24 ? CM_PK_S24_3LE
+                     : tag == 1 && bits == 32 ? CM_PK_S32_LE
+                     : tag == 3 && bits == 32 ? CM_PK_FLOAT_LE
+                                              : -1;
+            if (p->fmt < 0 || p->nch < 1 || !(p->fs > 0)) {
+                cm_diag(p->path, 0,
+                        "a WAV of format %u, %u bits, %d channels: following reads "
+                        "16-, 24- and 32-bit PCM and 32-bit float",
+                        tag, bits, p->nch);
+                return -1;
             }
-            cm_pickup_close(p);
-            return NULL;
+            have_fmt = 1;
+        } else if (memcmp(h + pos, "data", 4) == 0) {
+            if (!have_fmt) {
+                cm_diag(p->path, 0, "a WAV whose samples come before their format");
+                return -1;
+            }
+            p->data_off = pos + 8;
+            p->data_len = len == 0 || len == 0xFFFFFFFFul ? -1 : (long long)len;
+            return 0;
         }
-        p->nch = info.channels;
-        p->fs = info.samplerate;
-        if (o->rate > 0 && o->rate != p->fs) {
-            cm_diag(p->path, 0, "the file's sample rate is %g Hz, --pickup-rate says %g Hz",
-                    p->fs, o->rate);
-            cm_pickup_close(p);
-            return NULL;
+        pos += 8 + (long)len + (long)(len & 1);
+    }
+}
+
+/* Following: open the file and learn its format, once it is there. 0; 1 not yet (said
+ * once); -1 it cannot be followed (said). */
+static int follow_open(cm_pickup *p)
+{
+    if (p->fd < 0) {
+        p->fd = open(p->o.path, O_RDONLY | O_CLOEXEC);
+        if (p->fd < 0) {
+            if (errno != ENOENT) {
+                cm_diag(p->path, 0, "cannot open: %s", strerror(errno));
+                return -1;
+            }
+            if (!p->wait_said++)
+                cm_diag(p->path, 0, "not there yet: waiting for it (following)");
+            return 1;
         }
     }
+    int rc = wav_header(p);
+    if (rc == 1) {
+        if (!p->wait_said++)
+            cm_diag(p->path, 0, "%s: waiting for it (following)",
+                    lseek(p->fd, 0, SEEK_END) > 0 ? "its header is not complete yet"
+                                                  : "empty so far");
+        return 1;
+    }
+    if (rc < 0)
+        return -1;
+    if (rc == 2) {
+        if (!(p->o.rate > 0)) {
+            cm_diag(p->path, 0,
+                    "not a WAV file: following reads a WAV as it grows, or raw "
+                    "samples with --pickup-rate");
+            return -1;
+        }
+        p->fmt = p->o.format; /* raw samples from the start */
+        p->nch = p->o.channels;
+        p->fs = p->o.rate;
+        p->data_off = 0;
+        p->data_len = -1;
+    } else if (p->o.rate > 0 && p->o.rate != p->fs) {
+        cm_diag(p->path, 0, "the file's sample rate is %g Hz, --pickup-rate says %g Hz", p->fs,
+                p->o.rate);
+        return -1;
+    }
+    if (lseek(p->fd, (off_t)p->data_off, SEEK_SET) < 0) {
+        cm_diag(p->path, 0, "cannot seek: %s", strerror(errno));
+        return -1;
+    }
+    p->fpos = p->data_off;
+    p->raw = 1;
+    struct stat st;
+    if (fstat(p->fd, &st) == 0)
+        p->dev = st.st_dev, p->ino = st.st_ino;
+    return 0;
+}
+
+/* What needs the signal's format: channels, the wheel, the work space. 0, or a status < 0
+ * after reporting. */
+static int setup(cm_pickup *p)
+{
+    const cm_pickup_opts *o = &p->o;
+    const cm_engine *e = p->e;
     p->Z = e->teeth;
     p->nt = cm_engine_cycle_teeth(e);
     p->revs = e->strokes / 2;
@@ -806,21 +960,19 @@ cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *stat
         ref = e->nmissing == 0 && p->nch >= 2 ? 2 : 0;
     if (ref > p->nch || cam > p->nch) {
         cm_diag(p->path, 0, "channel %d (%s) is missing: the signal has %d channel%s",
-                ref > p->nch ? ref : cam, ref > p->nch ? "--pickup-ref" : "--pickup-cam",
-                p->nch, p->nch == 1 ? "" : "s");
-        cm_pickup_close(p);
-        return NULL;
+                ref > p->nch ? ref : cam, ref > p->nch ? "--pickup-ref" : "--pickup-cam", p->nch,
+                p->nch == 1 ? "" : "s");
+        return CM_REC_EDATA;
     }
     if (e->nmissing == 0 && ref == 0) {
-        cm_diag(p->path, 0, "a wheel without missing teeth needs a once-per-revolution "
+        cm_diag(p->path, 0,
+                "a wheel without missing teeth needs a once-per-revolution "
                 "reference (--pickup-ref CHANNEL), or the engine file's pattern");
-        cm_pickup_close(p);
-        return NULL;
+        return CM_REC_EDATA;
     }
     if (ref > 0 && ref == cam) {
         cm_diag(p->path, 0, "--pickup-ref and --pickup-cam are both channel %d", ref);
-        cm_pickup_close(p);
-        return NULL;
+        return CM_REC_EDATA;
     }
     trig_init(&p->ref, e->nmissing ? -1 : ref - 1);
     trig_init(&p->cam, p->revs > 1 && cam > 0 ? cam - 1 : -1);
@@ -834,9 +986,8 @@ cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *stat
         p->rawbuf = malloc((size_t)BLOCK * (size_t)p->nch * 4);
     if (!p->mult || !p->tt || !p->tf || !p->out_t || !p->out_f || !p->blk ||
         (p->raw && !p->rawbuf)) {
-        *status = CM_REC_EIO;
-        cm_pickup_close(p);
-        return NULL;
+        cm_diag(p->path, 0, "out of memory");
+        return CM_REC_EIO;
     }
     /* the wheel: multiples to the next present tooth; sync after the longest gap */
     int best = 0, nbest = 0;
@@ -854,10 +1005,11 @@ cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *stat
     }
     p->gap_mult = best;
     if (e->nmissing && nbest != 1) {
-        cm_diag(p->path, 0, "the wheel's missing teeth leave %d gaps of %d teeth: one must be "
-                "longer than the others to sync on", nbest, best - 1);
-        cm_pickup_close(p);
-        return NULL;
+        cm_diag(p->path, 0,
+                "the wheel's missing teeth leave %d gaps of %d teeth: one must be "
+                "longer than the others to sync on",
+                nbest, best - 1);
+        return CM_REC_EDATA;
     }
     p->t_rev0 = p->t_prev_cyc0 = -1;
     p->prev_j = -1;
@@ -867,11 +1019,101 @@ cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *stat
             cm_diag(p->path, 0, "four-stroke: the cycle's revolution from the cam on channel %d",
                     p->cam.ch + 1);
         else
-            cm_diag(p->path, 0, "four-stroke without a cam channel: the cycle starts at the first "
+            cm_diag(p->path, 0,
+                    "four-stroke without a cam channel: the cycle starts at the first "
                     "tooth 0 found, and cylinders 360 degrees apart may be swapped");
+    }
+    p->formatted = 1;
+    return 0;
+}
+
+cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int follow, int *status)
+{
+    cm_pickup *p = calloc(1, sizeof *p);
+    if (!p) {
+        *status = CM_REC_EIO;
+        return NULL;
+    }
+    p->e = e;
+    p->o = *o;
+    p->fd = -1;
+    snprintf(p->path, sizeof p->path, "%s",
+             strcmp(o->path, "-") == 0 ? "(standard input)" : o->path);
+    *status = CM_REC_EDATA;
+    if (o->rate > 0 && strcmp(o->path, "-") == 0) {
+        p->raw = 1;
+        p->fd = 0;
+        p->fmt = o->format;
+        p->nch = o->channels;
+        p->fs = o->rate;
+    } else if (follow && strcmp(o->path, "-")) {
+        p->follow = 1;
+        int rc = follow_open(p);
+        if (rc < 0) {
+            cm_pickup_close(p);
+            return NULL;
+        }
+        if (rc == 1) { /* the format when the file comes */
+            *status = 0;
+            return p;
+        }
+    } else {
+        SF_INFO info;
+        memset(&info, 0, sizeof info);
+        p->sf = strcmp(o->path, "-") == 0 ? sf_open_fd(0, SFM_READ, &info, 0)
+                                          : sf_open(o->path, SFM_READ, &info);
+        if (!p->sf && strcmp(o->path, "-") && access(o->path, R_OK)) {
+            cm_diag(p->path, 0, "cannot open: %s", strerror(errno));
+            *status = CM_REC_ENOINPUT;
+            cm_pickup_close(p);
+            return NULL;
+        }
+        if (!p->sf && o->rate > 0) { /* a file of raw samples */
+            p->fd = open(o->path, O_RDONLY | O_CLOEXEC);
+            if (p->fd < 0) {
+                cm_diag(p->path, 0, "cannot open: %s", strerror(errno));
+                *status = CM_REC_ENOINPUT;
+                cm_pickup_close(p);
+                return NULL;
+            }
+            p->raw = 1;
+            p->fmt = o->format;
+            p->nch = o->channels;
+            p->fs = o->rate;
+        } else if (!p->sf) {
+            cm_diag(p->path, 0,
+                    "not a sound file libsndfile reads (%s); raw samples need "
+                    "--pickup-rate",
+                    sf_strerror(NULL));
+            cm_pickup_close(p);
+            return NULL;
+        } else {
+            p->nch = info.channels;
+            p->fs = info.samplerate;
+            if (o->rate > 0 && o->rate != p->fs) {
+                cm_diag(p->path, 0, "the file's sample rate is %g Hz, --pickup-rate says %g Hz",
+                        p->fs, o->rate);
+                cm_pickup_close(p);
+                return NULL;
+            }
+        }
+    }
+    int st = setup(p);
+    if (st) {
+        *status = st;
+        cm_pickup_close(p);
+        return NULL;
     }
     *status = 0;
     return p;
+}
+
+int cm_pickup_changed(const cm_pickup *p)
+{
+    struct stat st;
+    if (!p->follow || !p->formatted || stat(p->o.path, &st))
+        return 0;
+    return st.st_ino != p->ino || st.st_dev != p->dev || (long long)st.st_size < p->fpos;
 }
 
 const double *cm_pickup_edge_times(const cm_pickup *p)
@@ -900,13 +1142,17 @@ void cm_pickup_close(cm_pickup *p)
         return;
     if (p->sf)
         sf_close(p->sf);
+    if (p->fd > 0)
+        close(p->fd);
     if (p->counts.clipped)
         cm_diag(p->path, 0, "%ld samples at full scale (clipped); edges are timed at the midline",
                 p->counts.clipped);
     if (p->counts.glitches || p->counts.sync_lost || p->counts.filled)
-        cm_diag(p->path, 0, "%ld tooth edges, %ld glitches rejected, %ld lost teeth filled in, "
-                "sync lost %ld times (%ld cycles skipped)", p->counts.edges, p->counts.glitches,
-                p->counts.filled, p->counts.sync_lost, p->counts.skipped);
+        cm_diag(p->path, 0,
+                "%ld tooth edges, %ld glitches rejected, %ld lost teeth filled in, "
+                "sync lost %ld times (%ld cycles skipped)",
+                p->counts.edges, p->counts.glitches, p->counts.filled, p->counts.sync_lost,
+                p->counts.skipped);
     free(p->mult);
     free(p->tt);
     free(p->tf);

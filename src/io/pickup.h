@@ -55,8 +55,16 @@ typedef struct cm_pickup_counts {
     long clipped;   /* samples at full scale */
 } cm_pickup_counts;
 
-/* Status values are those of recording.h (CM_REC_*). NULL with *status < 0 after reporting. */
-cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int *status);
+/* Status values are those of recording.h (CM_REC_*). NULL with *status < 0 after reporting.
+ * follow: a file (not standard input) is read as it grows: a WAV whose header says no size
+ * yet (0 or 0xFFFFFFFF, as a recorder writes it until it closes the file), or raw samples
+ * with o->rate; a file not there yet is waited for. cm_pickup_next then says CM_REC_AGAIN
+ * while no whole cycle has come, and CM_REC_END once a WAV's header states its size and all
+ * of it is read (raw samples: never). */
+cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int follow, int *status);
+/* Following: 1 when the file was replaced (another inode) or truncated below what was read:
+ * it is to be read again from its start (cm_pickup_close, cm_pickup_open). */
+int cm_pickup_changed(const cm_pickup *p);
 /* Next whole cycle: omega [cycle teeth] tooth speeds [rad/s], filled [cycle teeth] 1 for
  * an interval filled in (to or from a missing or a lost tooth); *cycle its number (counted in cycles of time from
  * the first), *pos the sample index of its tooth 0. CM_REC_CYCLE, CM_REC_END or < 0. */

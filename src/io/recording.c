@@ -560,7 +560,7 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     const cm_pickup_opts *po = cm_pickup_configured();
     if (po && (strcmp(path, po->path) == 0 || (po->with && strcmp(path, po->with) == 0))) {
         /* the speed from the pickup; the pressures from PATH when it is a recording */
-        r->pk = cm_pickup_open(po, e, status);
+        r->pk = cm_pickup_open(po, e, follow, status);
         cm_input_add(po->path); /* no output may overwrite it */
         r->cyc.filled = calloc((size_t)nteeth, 1);
         if (!r->pk || !r->cyc.filled) {
@@ -612,15 +612,26 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     }
     r->pr_progress = now_s();
 #ifdef HAVE_SYS_INOTIFY_H
-    if (follow && pp[0]) {
+    /* following: the recording's directory, and a pickup file's */
+    int pk_file = r->pk && strcmp(po->path, "-") != 0;
+    if (follow && (pp[0] || pk_file)) {
         r->ino_fd = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
-        char dir[CM_PATH_MAX];
-        snprintf(dir, sizeof dir, "%s", path);
-        if (r->ino_fd >= 0 &&
-            inotify_add_watch(r->ino_fd, dir,
-                              IN_MODIFY | IN_CREATE | IN_DELETE | IN_MOVED_TO | IN_MOVED_FROM |
-                                  IN_CLOSE_WRITE | IN_ATTRIB | IN_DELETE_SELF | IN_MOVE_SELF) < 0) {
-            close(r->ino_fd); /* the directory is not there yet: poll */
+        char dirs[2][CM_PATH_MAX];
+        int nd = 0, watched = 0;
+        if (pp[0])
+            snprintf(dirs[nd++], CM_PATH_MAX, "%s", path);
+        if (pk_file) {
+            const char *sl = strrchr(po->path, '/');
+            snprintf(dirs[nd++], CM_PATH_MAX, "%.*s", sl ? (int)(sl - po->path) : 1,
+                     sl ? (sl == po->path ? "/" : po->path) : ".");
+        }
+        for (int i = 0; r->ino_fd >= 0 && i < nd; i++)
+            watched += inotify_add_watch(r->ino_fd, dirs[i],
+                                         IN_MODIFY | IN_CREATE | IN_DELETE | IN_MOVED_TO |
+                                             IN_MOVED_FROM | IN_CLOSE_WRITE | IN_ATTRIB |
+                                             IN_DELETE_SELF | IN_MOVE_SELF) >= 0;
+        if (r->ino_fd >= 0 && watched < nd) {
+            close(r->ino_fd); /* a directory not there yet: poll */
             r->ino_fd = -1;
         }
     }
@@ -789,6 +800,20 @@ static int src_check(struct src *s, const char *path)
     return F_SAME;
 }
 
+/* A followed pickup file replaced or truncated: read again from its start. */
+static int pickup_check(cm_rec *r)
+{
+    if (!cm_pickup_changed(r->pk))
+        return F_SAME;
+    int st;
+    cm_pickup *n = cm_pickup_open(cm_pickup_configured(), r->e, 1, &st);
+    if (!n)
+        return F_SAME; /* said why; the old one reads on */
+    cm_pickup_close(r->pk);
+    r->pk = n;
+    return F_REPLACED;
+}
+
 static const char *const what_happened[] = {
     "", "truncated: reading it from the start", "replaced: reading the new file",
     "there now: reading it", "deleted: waiting for it to come back",
@@ -798,7 +823,7 @@ int cm_rec_check(cm_rec *r, char *msg, size_t n)
 {
     if (!r->follow || r->sp.is_stdin)
         return 0;
-    int a = r->pk ? F_SAME : src_check(&r->sp, r->sp.path); /* a pickup reads its own */
+    int a = r->pk ? pickup_check(r) : src_check(&r->sp, r->sp.path);
     int b = F_SAME;
     if (r->pr_path[0] && r->pr.seen) {
         b = src_check(&r->pr, r->pr_path);
