@@ -21,6 +21,7 @@ src_libcmmath_a_SOURCES = \
 	src/lib/calib.c src/lib/calib.h \
 	src/lib/combust.c src/lib/combust.h \
 	src/lib/fdi.c src/lib/fdi.h \
+	src/lib/cylrun.c src/lib/cylrun.h \
 	src/lib/wheel.c src/lib/wheel.h
 LIBMATH = src/libcmmath.a $(GSL_LIBS) -lm
 
@@ -148,6 +149,9 @@ tests_test_calib_SOURCES = tests/test_calib.c tests/check.h
 tests_test_calib_LDADD = $(LIBMATH)
 tests_test_fdi_SOURCES = tests/test_fdi.c tests/check.h
 tests_test_fdi_LDADD = $(LIBMATH)
+UNIT_TESTS += tests/test_cylrun
+tests_test_cylrun_SOURCES = tests/test_cylrun.c tests/check.h
+tests_test_cylrun_LDADD = $(LIBMATH)
 tests_test_csv_SOURCES = tests/test_csv.c tests/check.h
 tests_test_csv_LDADD = $(LIBCM)
 UNIT_TESTS += tests/test_store

@@ -15,6 +15,7 @@
 #include <gsl/gsl_errno.h>
 
 #include "console/commands.h"
+#include "console/screen.h"
 #include "console/session.h"
 #include "console/storectl.h"
 #include "console/tui.h"
@@ -331,6 +332,7 @@ static int run(int argc, char **argv)
     s.rate = rate;
     s.format = format;
     s.console = !batch; /* commands mean what they mean in the mode they run in */
+    s.views = cm_screen_view_names(); /* view NAME is checked in batch mode too */
     int base_average = 0;
     if (basefile &&
         cm_baseline_load(basefile, &s.engine, s.engine_name, &base_average, &s.baseline))

@@ -573,6 +573,54 @@ static int c_open(struct ctx *c, int argc, char **argv)
 
 static int c_help(struct ctx *c, int argc, char **argv);
 
+/* view NAME [CYLINDER]: the console's view, now (console) or to start in (batch: checked
+ * against the program's views, then kept for a console that follows). */
+static int c_view(struct ctx *c, int argc, char **argv)
+{
+    cm_session *s = c->s;
+    const char *usage = "view NAME [CYLINDER] (view alone lists them)";
+    if (want(c, argc, 0, 2, usage))
+        return -1;
+    if (!s->views)
+        return fail(c, "view: this program has no views");
+    if (argc == 1) {
+        char line[256] = "";
+        for (int i = 0; s->views[i]; i++)
+            snprintf(line + strlen(line), sizeof line - strlen(line), "%s%s", i ? ", " : "",
+                     s->views[i]);
+        cm_say(s, "views: %s (now %s)", line, s->view[0] ? s->view : s->views[0]);
+        return 0;
+    }
+    int k = 0;
+    while (s->views[k] && strcmp(s->views[k], argv[1]) != 0)
+        k++;
+    if (!s->views[k])
+        return fail(c, "view: no view '%s' (view alone lists them)", argv[1]);
+    int cyl = s->view_cyl;
+    if (argc == 3) {
+        if (strcmp(argv[1], "cylinder") != 0)
+            return fail(c, "view: %s takes no cylinder", argv[1]);
+        const cm_engine *e = &s->engine;
+        cyl = -1;
+        for (int i = 0; i < e->ncyl; i++)
+            if (strcmp(argv[2], e->label[i]) == 0)
+                cyl = i;
+        long n;
+        if (cyl < 0) {
+            char what[96];
+            snprintf(what, sizeof what, "a cylinder (1 to %d in firing order, or a label)",
+                     e->ncyl);
+            if (whole(c, "view cylinder", argv[2], 1, e->ncyl, what, &n))
+                return -1;
+            cyl = (int)n - 1;
+        }
+    }
+    snprintf(s->view, sizeof s->view, "%s", argv[1]);
+    s->view_cyl = cyl;
+    s->view_req = 1;
+    return 0;
+}
+
 static int c_store(struct ctx *c, int argc, char **argv)
 {
     return cm_storectl_cmd_store(c->s, argc, argv, c->where, c->line);
@@ -636,6 +684,9 @@ static const struct cmd cmds[] = {
      store_args},
     {"history", "history [CYLINDER]",
      "the cell's runs from the store, or one cylinder's trend over them", c_history, NULL},
+    {"view", "view NAME [CYLINDER]",
+     "the console's view (overview, cylinders, cylinder N ...; Tab and F2 cycle them)", c_view,
+     NULL},
     {"source", "source FILE", "run the commands in FILE", c_source, NULL},
     {"help", "help [COMMAND]", "list the commands, or explain one", c_help, NULL},
     {"quit", "quit", "leave crankmon", c_quit, NULL},

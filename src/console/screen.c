@@ -49,12 +49,79 @@ static void title(const cm_view *v, int y, int x, int w, const char *t)
     off(v, C_TITLE);
 }
 
+/* A crank-angle axis under a trace of w columns that spans span deg from a0 (a0 .. a0 + span
+ * after cylinder 1's TDC, wrapped on the cycle of cyc deg): the first row marks each
+ * cylinder's TDC in the span by its label; a second row, when rows is 2, the angle every
+ * tick deg, the first column's shown as shown0 (a0: after cylinder 1's TDC; the span's start
+ * after a cylinder's own TDC). */
+static void angle_axis(const cm_view *v, int y, int x0, int w, double a0, double span, double cyc,
+                       double shown0, double tick, int rows)
+{
+    const cm_engine *e = v->engine;
+    if (!e || rows < 1 || w < 8 || !(span > 0))
+        return;
+    char row[512];
+    int n = w < (int)sizeof row - 1 ? w : (int)sizeof row - 1;
+    memset(row, ' ', (size_t)n);
+    row[n] = '\0';
+    int free_at = 0;                     /* labels do not overwrite one another */
+    for (int pass = 0; pass < 2; pass++) /* in angle order over the span */
+        for (int i = 0; i < e->ncyl; i++) {
+            double d = fmod(e->phase[i] * 180 / M_PI - a0, cyc);
+            if (d < 0)
+                d += cyc;
+            if (d >= span)
+                continue;
+            int x = (int)lround(d / span * n);
+            if ((pass == 0) != (x < n / 2) || x >= n)
+                continue;
+            if (x < free_at)
+                x = free_at;
+            int len = (int)strlen(e->label[i]);
+            if (x + len + 1 > n)
+                continue;
+            row[x] = '^';
+            memcpy(row + x + 1, e->label[i], (size_t)len);
+            free_at = x + len + 2;
+        }
+    on(v, C_TITLE);
+    clip_print(y, x0, w, row);
+    off(v, C_TITLE);
+    if (rows < 2)
+        return;
+    memset(row, ' ', (size_t)n);
+    free_at = 0;
+    double first = ceil(shown0 / tick) * tick;
+    for (double a = first; a <= shown0 + span + 1e-9; a += tick) {
+        int x = (int)lround((a - shown0) / span * n);
+        char num[16];
+        int len = snprintf(num, sizeof num, "%.0f", a);
+        x -= len / 2;
+        if (x < free_at)
+            x = free_at;
+        if (x + len > n)
+            break;
+        memcpy(row + x, num, (size_t)len);
+        free_at = x + len + 1;
+    }
+    if (free_at + 4 <= n)
+        memcpy(row + n - 3, "deg", 3);
+    clip_print(y + 1, x0, w, row);
+}
+
+/* Rows of a trace of height h with its title, and of its crank-angle axis. */
+static int axis_rows(int h)
+{
+    return h >= 9 ? 2 : h >= 6 ? 1 : 0;
+}
+
 /* An ASCII plot of one or two series of n samples over w columns and h rows; a on top,
  * drawn with ca, b with cb. The scale is symmetric about zero, with its unit in the
- * title. */
+ * title. The samples span the cycle from a0 deg after cylinder 1's TDC: the axis below
+ * marks each cylinder's TDC. */
 static void plot(const cm_view *v, int y0, int x0, int h, int w, const double *a, char ca,
                  const double *b, char cb, int n, double scale, const char *name, const char *unit,
-                 const char *legend)
+                 const char *legend, double a0)
 {
     char t[160];
     double mx = 0;
@@ -68,7 +135,8 @@ static void plot(const cm_view *v, int y0, int x0, int h, int w, const double *a
         mx = 1;
     snprintf(t, sizeof t, "%s  +-%.3g %s  %s", name, mx * scale, unit, legend);
     title(v, y0, x0, w, t);
-    int rows = h - 1, mid = y0 + 1 + rows / 2;
+    int na = axis_rows(h);
+    int rows = h - 1 - na, mid = y0 + 1 + rows / 2;
     if (rows < 2 || w < 8)
         return;
     for (int x = 0; x < w; x++)
@@ -103,6 +171,23 @@ static void plot(const cm_view *v, int y0, int x0, int h, int w, const double *a
         }
         off(v, pass ? C_MEAS : C_MODEL);
     }
+    if (v->engine) {
+        double cyc = cm_engine_cycle_angle(v->engine) * 180 / M_PI;
+        angle_axis(v, y0 + 1 + rows, x0, w, a0, cyc, cyc, a0, cyc > 400 ? 180 : 90, na);
+    }
+}
+
+/* How a state looks: 0 healthy or none, 1 warn, 2 fault, 3 not judged (no baseline, one of
+ * the other statistic, or learning it): never green. Marks, bar fills and colour pairs. */
+static const char mark[] = {' ', '?', '!', ' '};
+static const char fill[] = {'=', '+', '#', '~'};
+static const int pair[] = {C_OK, C_WARN, C_FAULT, C_TITLE};
+static int look(int state)
+{
+    return state == CM_STATE_FAULT                                    ? 2
+           : state == CM_STATE_WARN                                   ? 1
+           : state == CM_STATE_UNJUDGED || state == CM_STATE_LEARNING ? 3
+                                                                      : 0;
 }
 
 static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h, int w)
@@ -125,14 +210,7 @@ static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h,
     int barw = w - 20;
     for (int i = 0; i < v->ncyl && i + 1 < h; i++) {
         int y = y0 + 1 + i;
-        /* 3: not judged (no baseline, or one of the other statistic): never green */
-        int state = v->fault == i + 1                                   ? 2
-                    : (isfinite(v->z[i]) && v->z[i] < -0.5 * st->k)     ? 1
-                    : v->judgement == CM_JUDGE_UNJUDGED || v->learning ? 3
-                                                                        : 0;
-        static const char mark[] = {' ', '?', '!', ' '};
-        static const char fill[] = {'=', '+', '#', '~'};
-        static const int pair[] = {C_OK, C_WARN, C_FAULT, C_TITLE};
+        int state = look(v->run ? v->run->state[i] : CM_STATE_NONE);
         char head[32];
         snprintf(head, sizeof head, "%c%d %-4s", mark[state], i + 1, v->labels[i]);
         on(v, pair[state]);
@@ -214,9 +292,439 @@ static void output(cm_view *v, int y0, int x0, int h, int w)
         clip_print(y0 + 1 + (k - first), x0, w, v->out[k]);
 }
 
+/* --- the views ------------------------------------------------------------------------ */
+
+/* overview: the traces, the bars, the history or a short answer */
+static void view_overview(cm_view *v, const cm_settings *st, int y0, int body, int cols)
+{
+    int lw = cols * 3 / 5, rw = cols - lw - 1;
+    int h1 = body / 2, h2 = body - h1;
+    double a0 = v->engine ? v->engine->tooth0 * 180 / M_PI : 0;
+    if (v->have) {
+        plot(v, y0, 0, h1, lw, v->wmeas, '.', v->has_model ? v->wmodel : NULL, '*', v->nt, 1.0,
+             "delta omega", "rad/s", v->has_model ? "(. measured, * model)" : "(. measured)", a0);
+        if (v->has_tq_est)
+            plot(v, y0 + h1, 0, h2, lw, v->tq_est, 'o', v->has_tq_meas ? v->tq_meas : NULL, '.',
+                 v->np, 1e-3, "T_p", "kN m",
+                 v->has_tq_meas ? "(o from speed, . measured)" : "(o from speed)", 0);
+        else
+            title(v, y0 + h1, 0, lw, "T_p: no reconstruction yet");
+    } else {
+        title(v, y0, 0, lw, "delta omega: waiting for the first cycle");
+        title(v, y0 + h1, 0, lw, "T_p");
+    }
+    mvvline(y0, lw, '|', body);
+    bars(v, st, y0, lw + 1, h1, rw);
+    v->out_rows = h2 - 1;
+    v->out_cols = rw;
+    if (v->show_out && v->nout && !v->pager)
+        output(v, y0 + h1, lw + 1, h2, rw);
+    else
+        history(v, y0 + h1, lw + 1, h2, rw);
+}
+
+/* a number in w columns with d decimals, or '-' when there is none */
+static void num(char *buf, size_t n, int w, int d, double x)
+{
+    if (isfinite(x))
+        snprintf(buf, n, " %*.*f", w, d, x);
+    else
+        snprintf(buf, n, " %*s", w, "-");
+}
+
+/* The contribution chart: each cylinder's IMEP against the engine's mean [%], a bar left or
+ * right of the mean, and its value. */
+static void contribution(const cm_view *v, int y0, int x0, int h, int w)
+{
+    const cm_cylrun *c = v->run;
+    title(v, y0, x0, w, "IMEP against the engine mean [%]");
+    if (!c || !isfinite(c->mean)) {
+        clip_print(y0 + 1, x0, w, "  no IMEP yet");
+        return;
+    }
+    double span = 2; /* at least +-2 %: steady cylinders draw short bars */
+    for (int i = 0; i < c->n; i++)
+        if (isfinite(c->rel[i]))
+            span = fmax(span, fabs(c->rel[i]));
+    int half = (w - 4 - 8) / 2; /* label, the bar either side of the mean, the value */
+    if (half < 2)
+        return;
+    for (int i = 0; i < c->n && i + 1 < h; i++) {
+        int y = y0 + 1 + i, state = look(c->state[i]);
+        char line[256];
+        int n = 4 + 2 * half + 1;
+        if (n > (int)sizeof line - 16)
+            n = (int)sizeof line - 16;
+        memset(line, ' ', (size_t)n);
+        memcpy(line, v->labels[i], strnlen(v->labels[i], 3));
+        line[4 + half] = '|';
+        double r = c->rel[i];
+        if (isfinite(r)) {
+            int len = (int)lround(fabs(r) / span * half);
+            for (int k = 1; k <= len && k <= half; k++)
+                line[4 + half + (r < 0 ? -k : k)] = state == 2 ? '#' : r < 0 ? '<' : '>';
+        }
+        line[n] = '\0';
+        char val[16];
+        num(val, sizeof val, 6, 2, r);
+        if (isfinite(r) && r >= 0)
+            val[strspn(val, " ") - 1] = '+';
+        on(v, pair[state]);
+        clip_print(y, x0, w, line);
+        off(v, pair[state]);
+        clip_print(y, x0 + n, w - n, val);
+    }
+}
+
+/* cylinders: one row per cylinder in firing order, then the contribution chart (beside the
+ * table on a wide screen, below it on a narrow one) */
+static void view_cylinders(cm_view *v, const cm_settings *st, int y0, int h, int cols)
+{
+    const cm_cylrun *c = v->run;
+    const cm_result *r = &v->last;
+    char t[256], a[32];
+    int comb = v->model == CM_MODEL_COMBUSTION;
+    snprintf(t, sizeof t,
+             "cylinders  window ending cycle %ld  COV over the last %d windows  "
+             "threshold k %.3g",
+             v->have ? r->cycle : 0L, c ? c->nwin : 0, st->k);
+    title(v, y0, 0, cols, t);
+    int tw = 75; /* the table's width */
+    int wide = cols >= tw + 36;
+    snprintf(t, sizeof t, "cyl   IMEP    COV   peak     at   CA50 %8s     z state      faulty",
+             comb ? "IMEP/med" : "dP");
+    attron(A_BOLD);
+    clip_print(y0 + 1, 0, cols, t);
+    attroff(A_BOLD);
+    clip_print(y0 + 2, 0, cols, "       MPa      %    MPa    deg    deg              windows");
+    /* the unit row's windows belong to "faulty": move it under its column */
+    clip_print(y0 + 2, 47, cols - 47, "                   windows");
+    if (!v->have || !c) {
+        clip_print(y0 + 3, 0, cols, "  waiting for the first window");
+        return;
+    }
+    int y = y0 + 3;
+    for (int i = 0; i < v->ncyl && y < y0 + h; i++, y++) {
+        int state = look(c->state[i]);
+        char line[256];
+        size_t n = 0;
+        n += (size_t)snprintf(line + n, sizeof line - n, "%c%-4s", mark[state], v->labels[i]);
+        num(a, sizeof a, 6, 3, r->imep[i] / 1e6);
+        n += (size_t)snprintf(line + n, sizeof line - n, "%s", a);
+        num(a, sizeof a, 6, 2, c->cov[i]);
+        n += (size_t)snprintf(line + n, sizeof line - n, "%s", a);
+        num(a, sizeof a, 6, 2, r->pmax[i] / 1e6);
+        n += (size_t)snprintf(line + n, sizeof line - n, "%s", a);
+        num(a, sizeof a, 6, 1, r->thpk[i] * 180 / M_PI);
+        n += (size_t)snprintf(line + n, sizeof line - n, "%s", a);
+        num(a, sizeof a, 6, 1, r->ca50[i] * 180 / M_PI);
+        n += (size_t)snprintf(line + n, sizeof line - n, "%s", a);
+        num(a, sizeof a, 8, 3, v->have_dp ? v->dp[i] : NAN);
+        n += (size_t)snprintf(line + n, sizeof line - n, "%s", a);
+        num(a, sizeof a, 5, 1, r->z[i]);
+        n += (size_t)snprintf(line + n, sizeof line - n, "%s", a);
+        n += (size_t)snprintf(line + n, sizeof line - n, " %-11s%6ld", cm_state_name(c->state[i]),
+                              c->faulty[i]);
+        on(v, pair[state]);
+        if (state == 2)
+            attron(A_BOLD);
+        clip_print(y, 0, cols, line);
+        attroff(A_BOLD);
+        off(v, pair[state]);
+    }
+    if (y < y0 + h) {
+        snprintf(t, sizeof t, "%ld windows, %ld judged", c->windows, c->decided);
+        clip_print(y++, 0, cols, t);
+    }
+    if (wide)
+        contribution(v, y0 + 1, tw + 2, h - 1, cols - tw - 2);
+    else if (y + 1 < y0 + h)
+        contribution(v, y + 1, 0, y0 + h - y - 1, cols < 60 ? cols : 60);
+}
+
+/* A pressure trace: series a (and b) of cylinder i on the engine's grid, from lo to hi deg
+ * after its TDC, 0 to the largest pressure, over w columns and h rows; the pressure axis in
+ * MPa on the left, the crank angle below. */
+static void ptrace(const cm_view *v, int i, int y0, int x0, int h, int w, double lo, double hi)
+{
+    const cm_engine *e = v->engine;
+    int np = v->np, na = axis_rows(h + 1), rows = h - na, lm = 6;
+    if (rows < 3 || w < lm + 10)
+        return;
+    int pw = w - lm;
+    const double *s[2] = {v->has_p_meas ? v->p_meas + (size_t)i * np : NULL,
+                          v->has_p_est ? v->p_est + (size_t)i * np : NULL};
+    double cyc = cm_engine_cycle_angle(e) * 180 / M_PI, step = e->pstep * 180 / M_PI;
+    double ph = e->phase[i] * 180 / M_PI, mx = 0;
+    for (int pass = 0; pass < 2; pass++)
+        if (s[pass])
+            for (int j = 0; j < np; j++)
+                if (isfinite(s[pass][j]))
+                    mx = fmax(mx, s[pass][j]);
+    if (!(mx > 0))
+        mx = 1e6;
+    char lab[16];
+    for (int r = 0; r < rows; r++) {
+        lab[0] = '\0';
+        if (r == 0 || r == rows - 1 || r == rows / 2)
+            snprintf(lab, sizeof lab, "%5.1f", mx * (rows - 1 - r) / (rows - 1) / 1e6);
+        clip_print(y0 + r, x0, lm - 1, lab);
+        mvaddch(y0 + r, x0 + lm - 1, '|');
+    }
+    static const char ch[2] = {'.', 'o'};
+    for (int pass = 0; pass < 2; pass++) { /* measured first, from speed on top */
+        if (!s[pass])
+            continue;
+        on(v, pass ? C_MEAS : C_MODEL);
+        for (int x = 0; x < pw; x++) {
+            double a0 = lo + (hi - lo) * x / pw, a1 = lo + (hi - lo) * (x + 1) / pw;
+            double m = 0;
+            int c = 0;
+            for (double a = a0; a < a1; a += step) {
+                double abs_a = fmod(ph + a, cyc);
+                if (abs_a < 0)
+                    abs_a += cyc;
+                int j = (int)lround(abs_a / step) % np;
+                if (isfinite(s[pass][j])) {
+                    m += s[pass][j];
+                    c++;
+                }
+            }
+            if (!c)
+                continue;
+            m /= c;
+            int y = y0 + rows - 1 - (int)lround(m / mx * (rows - 1));
+            if (y < y0)
+                y = y0;
+            if (y > y0 + rows - 1)
+                y = y0 + rows - 1;
+            mvaddch(y, x0 + lm + x, (chtype)(unsigned char)ch[pass]);
+        }
+        off(v, pass ? C_MEAS : C_MODEL);
+    }
+    angle_axis(v, y0 + rows, x0 + lm, pw, fmod(ph + lo + cyc, cyc), hi - lo, cyc, lo, 30, na);
+}
+
+/* cylinder N: its pressure against crank angle, from speed and measured, its numbers beside */
+static void view_cylinder(cm_view *v, const cm_settings *st, int y0, int h, int cols)
+{
+    (void)st;
+    int i = v->cyl >= 0 && v->cyl < v->ncyl ? v->cyl : 0;
+    const cm_cylrun *c = v->run;
+    const cm_result *r = &v->last;
+    char t[256], a[32];
+    snprintf(t, sizeof t, "cylinder %d %s  pressure MPa, deg after its TDC  %s", i + 1,
+             v->labels[i], v->has_p_meas ? "(o from speed, . measured)" : "(o from speed)");
+    title(v, y0, 0, cols, t);
+    int nw = 26, tw = cols - nw - 1;
+    if (!v->have) {
+        clip_print(y0 + 1, 0, cols, "  waiting for the first window");
+        return;
+    }
+    if (v->has_p_est || v->has_p_meas)
+        ptrace(v, i, y0 + 1, 0, h - 1, tw, -60, 90);
+    else
+        clip_print(y0 + 1, 0, tw, "  no reconstruction in this window");
+    mvvline(y0 + 1, tw, '|', h - 1);
+    int x = tw + 2, y = y0 + 1, state = c ? look(c->state[i]) : 0;
+    on(v, pair[state]);
+    attron(A_BOLD);
+    snprintf(t, sizeof t, "%s %s", v->labels[i], c ? cm_state_name(c->state[i]) : "");
+    clip_print(y++, x, nw, t);
+    attroff(A_BOLD);
+    off(v, pair[state]);
+    struct {
+        const char *name;
+        double val;
+        int d;
+        const char *unit;
+    } rows[] = {
+        {"IMEP", r->imep[i] / 1e6, 3, "MPa"},
+        {"COV IMEP", c ? c->cov[i] : NAN, 2, "%"},
+        {"peak", r->pmax[i] / 1e6, 2, "MPa"},
+        {"peak at", r->thpk[i] * 180 / M_PI, 1, "deg"},
+        {"CA50", r->ca50[i] * 180 / M_PI, 1, "deg"},
+        {v->model == CM_MODEL_COMBUSTION ? "IMEP/med" : "dP", v->have_dp ? v->dp[i] : NAN, 3, ""},
+        {"z", r->z[i], 2, ""},
+        {"vs mean", c ? c->rel[i] : NAN, 2, "%"},
+    };
+    for (size_t k = 0; k < sizeof rows / sizeof rows[0] && y < y0 + h; k++, y++) {
+        num(a, sizeof a, 7, rows[k].d, rows[k].val);
+        snprintf(t, sizeof t, "%-9s%s %s", rows[k].name, a, rows[k].unit);
+        clip_print(y, x, nw, t);
+    }
+    if (y < y0 + h && c) {
+        snprintf(t, sizeof t, "faulty   %7ld windows", c->faulty[i]);
+        clip_print(y++, x, nw, t);
+    }
+    if (y < y0 + h) {
+        snprintf(t, sizeof t, "window to cycle %ld", r->cycle);
+        clip_print(y++, x, nw, t);
+    }
+    y++;
+    if (y < y0 + h)
+        clip_print(y, x, nw, "n/p: next, previous");
+}
+
+static int key_cylinder(cm_view *v, int ch)
+{
+    if (ch != 'n' && ch != 'p')
+        return 0;
+    if (v->ncyl > 0)
+        v->cyl = (v->cyl + (ch == 'n' ? 1 : v->ncyl - 1)) % v->ncyl;
+    return 1;
+}
+
+/* The views, in the order Tab and F2 go through them. A view is one entry. */
+const cm_view_def cm_views[] = {
+    {"overview", view_overview, NULL, NULL},
+    {"cylinders", view_cylinders, NULL, NULL},
+    {"cylinder", view_cylinder, "n/p cylinder", key_cylinder},
+    {NULL, NULL, NULL, NULL},
+};
+
+const char *const *cm_screen_view_names(void)
+{
+    static const char *names[sizeof cm_views / sizeof cm_views[0]];
+    for (size_t i = 0; cm_views[i].name; i++)
+        names[i] = cm_views[i].name;
+    return names;
+}
+
+int cm_screen_view_find(const char *name)
+{
+    for (int i = 0; cm_views[i].name; i++)
+        if (strcmp(cm_views[i].name, name) == 0)
+            return i;
+    return -1;
+}
+
+/* --- the pager --------------------------------------------------------------------------- */
+
+/* Rows line k takes, wrapped at cols. */
+static int wrapped(const char *line, int cols)
+{
+    int n = (int)strlen(line);
+    return cols > 0 && n > cols ? (n + cols - 1) / cols : 1;
+}
+
+int cm_screen_pager_row(const cm_view *v, int k, int cols)
+{
+    int r = 0;
+    for (int i = 0; i < k && i < v->nout; i++)
+        r += wrapped(v->out[i], cols);
+    return r;
+}
+
+int cm_screen_pager_rows(const cm_view *v, int cols)
+{
+    return cm_screen_pager_row(v, v->nout, cols);
+}
+
+int cm_screen_fits_panel(const cm_view *v)
+{
+    if (v->view != 0) /* the other views have no panel: one line shows on the message line */
+        return v->nout <= 1;
+    if (v->nout > v->out_rows)
+        return 0;
+    for (int i = 0; i < v->nout; i++)
+        if ((int)strlen(v->out[i]) > v->out_cols)
+            return 0;
+    return 1;
+}
+
+static void pager(cm_view *v, int rows, int cols)
+{
+    int text = rows - 2, total = cm_screen_pager_rows(v, cols);
+    v->pg_rows = text;
+    if (v->pg_top > total - text)
+        v->pg_top = total - text;
+    if (v->pg_top < 0)
+        v->pg_top = 0;
+    int r = 0; /* screen row of the line being looked at */
+    for (int k = 0; k < v->nout && r < v->pg_top + text; k++) {
+        const char *s = v->out[k];
+        int n = (int)strlen(s), parts = wrapped(s, cols);
+        for (int p = 0; p < parts; p++, r++) {
+            if (r < v->pg_top || r >= v->pg_top + text)
+                continue;
+            int y = 1 + r - v->pg_top;
+            if (k == v->pg_hit)
+                attron(A_BOLD);
+            clip_print(y, 0, cols, s + (size_t)p * (size_t)cols);
+            attroff(A_BOLD);
+            (void)n;
+        }
+    }
+    char t[256];
+    int last = v->pg_top + text < total ? v->pg_top + text : total;
+    snprintf(t, sizeof t, " %s  rows %d-%d of %d%s", v->out_title, v->pg_top + 1, last, total,
+             last < total ? "" : "  (end)");
+    attron(A_REVERSE);
+    mvhline(0, 0, ' ', cols);
+    clip_print(0, 0, cols, t);
+    attroff(A_REVERSE);
+    if (v->pg_find)
+        snprintf(t, sizeof t, "/%s", v->pg_pat);
+    else
+        snprintf(t, sizeof t, "%s", v->pg_msg);
+    clip_print(rows - 2, 0, cols, t);
+}
+
+/* The key bar on the bottom line, as htop's: the key, then what it does. */
+static void keybar(const cm_view *v, int y, int cols)
+{
+    static const char *const main_keys[][2] = {
+        {"F1", "Help"}, {"F2", "View"}, {"Spc", "Pause"}, {"+-", "Rate"}, {"F10", "Quit"}};
+    static const char *const pager_keys[][2] = {{"q", "Back"},
+                                                {"Up/Dn", "Line"},
+                                                {"PgUp/PgDn/Spc", "Page"},
+                                                {"/", "Search"},
+                                                {"n", "Next"}};
+    move(y, 0);
+    clrtoeol();
+    int x = 0;
+    int np = v->pager ? 5 : 5;
+    for (int k = 0; k < np && x < cols; k++) {
+        const char *key = v->pager ? pager_keys[k][0] : main_keys[k][0];
+        const char *what = v->pager ? pager_keys[k][1] : main_keys[k][1];
+        if (!v->pager && k == 2 && v->paused)
+            what = "Resume";
+        clip_print(y, x, cols - x, key);
+        x += (int)strlen(key);
+        attron(A_REVERSE);
+        if (v->color)
+            attron(COLOR_PAIR(C_TITLE));
+        char w[32];
+        snprintf(w, sizeof w, "%-7s", what);
+        clip_print(y, x, cols - x, w);
+        if (v->color)
+            attroff(COLOR_PAIR(C_TITLE));
+        attroff(A_REVERSE);
+        x += (int)strlen(w);
+    }
+    if (v->pager)
+        return;
+    const cm_view_def *d = &cm_views[v->view];
+    char t[96];
+    snprintf(t, sizeof t, " %s%s%s", d->keys ? d->keys : "", d->keys ? " | " : "", d->name);
+    if (x < cols)
+        clip_print(y, x, cols - x, t);
+}
+
+int cm_screen_prompt_row(int rows)
+{
+    return rows - 2;
+}
+
 void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
 {
     erase();
+    if (v->pager && v->nout && rows >= 6) {
+        pager(v, rows, cols);
+        keybar(v, rows - 1, cols);
+        return;
+    }
     /* status line */
     char s[512];
     const char *src = strrchr(v->source, '/');
@@ -232,59 +740,42 @@ void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
              : v->live   ? "LIVE"
                          : "PLAYING",
              v->have ? v->cycle : 0, v->have ? v->rpm : 0.0, v->commission,
-             cm_est_name(st->ident.estimator),
-             st->ident.lambda, st->ident.gain, st->tpl.w, v->rate,
+             cm_est_name(st->ident.estimator), st->ident.lambda, st->ident.gain, st->tpl.w, v->rate,
              v->store_state ? v->store_state : "", v->store_state ? " | " : "", late, src);
     attron(A_REVERSE);
     mvhline(0, 0, ' ', cols);
     clip_print(0, 0, cols, s);
     attroff(A_REVERSE);
 
-    int body = rows - 3; /* status, message, prompt */
+    int body = rows - 4; /* status, message, prompt, keys */
     if (body < 6 || cols < 40) {
         clip_print(1, 0, cols, "terminal too small: 80x24 at least");
         return;
     }
-    int lw = cols * 3 / 5, rw = cols - lw - 1;
-    int h1 = body / 2, h2 = body - h1;
-    if (v->have) {
-        plot(v, 1, 0, h1, lw, v->wmeas, '.', v->has_model ? v->wmodel : NULL, '*', v->nt, 1.0,
-             "delta omega", "rad/s", v->has_model ? "(. measured, * model)" : "(. measured)");
-        if (v->has_tq_est)
-            plot(v, 1 + h1, 0, h2, lw, v->tq_est, 'o', v->has_tq_meas ? v->tq_meas : NULL, '.',
-                 v->np, 1e-3, "T_p", "kN m",
-                 v->has_tq_meas ? "(o from speed, . measured)" : "(o from speed)");
-        else
-            title(v, 1 + h1, 0, lw, "T_p: no reconstruction yet");
-    } else {
-        title(v, 1, 0, lw, "delta omega: waiting for the first cycle");
-        title(v, 1 + h1, 0, lw, "T_p");
-    }
-    mvvline(1, lw, '|', body);
-    bars(v, st, 1, lw + 1, h1, rw);
-    if (v->show_out && v->nout)
-        output(v, 1 + h1, lw + 1, h2, rw);
-    else
-        history(v, 1 + h1, lw + 1, h2, rw);
+    if (v->view < 0 || !cm_views[v->view].name)
+        v->view = 0;
+    cm_views[v->view].draw(v, st, 1, body, cols);
     /* message line */
     if (v->msg[0]) {
         on(v, v->msg_error ? C_ERR : C_TITLE);
         if (v->msg_error)
             attron(A_BOLD);
-        clip_print(rows - 2, 0, cols, v->msg);
+        clip_print(rows - 3, 0, cols, v->msg);
         attroff(A_BOLD);
         off(v, v->msg_error ? C_ERR : C_TITLE);
     }
+    keybar(v, rows - 1, cols);
 }
 
 void cm_screen_prompt(const char *prompt, const char *line, int point, int rows, int cols)
 {
-    move(rows - 1, 0);
+    int y = cm_screen_prompt_row(rows);
+    move(y, 0);
     clrtoeol();
     int pl = (int)strlen(prompt);
-    clip_print(rows - 1, 0, cols, prompt);
+    clip_print(y, 0, cols, prompt);
     /* keep the cursor in view on a long line */
     int avail = cols - pl - 1, start = point > avail ? point - avail : 0;
-    clip_print(rows - 1, pl, cols - pl, line + start);
-    move(rows - 1, pl + point - start);
+    clip_print(y, pl, cols - pl, line + start);
+    move(y, pl + point - start);
 }

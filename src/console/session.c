@@ -36,6 +36,7 @@ int cm_session_init(cm_session *s, const char *engine_arg, const char *recpath)
     cm_session_set_crank(s, 0, NULL);
     s->rate = 1.0;
     s->seek = LONG_MIN;
+    cm_cylrun_init(&s->cyl, s->engine.ncyl, CM_COV_WINDOWS);
     return 0;
 }
 
@@ -397,6 +398,8 @@ int cm_session_run(const cm_session *s, cm_analysis **an, int n, cm_result_fn fn
 static int main_window(void *ctx, int which, const cm_result *r, const cm_cycle *last)
 {
     cm_session *s = ctx;
+    if (which == 0)
+        cm_cylrun_feed(&s->cyl, r, s->settings.k);
     /* the store first: a window in a results file is in the store too */
     if (cm_storectl_window(s, r))
         return EX_IOERR;
@@ -470,6 +473,7 @@ int cm_session_open(cm_session *s)
     s->pass = cm_pass_open(s, s->recpath, live, &s->an, 1, main_window, s, &st);
     if (!s->pass)
         return st;
+    cm_cylrun_init(&s->cyl, s->engine.ncyl, CM_COV_WINDOWS); /* a run of its own */
     /* the outputs only once the input is there */
     if ((s->export_results[0] && open_export(s, 0)) ||
         (s->export_pressure[0] && open_export(s, 1))) {

@@ -16,6 +16,7 @@
 #include "io/results.h"
 #include "io/statefile.h"
 #include "lib/analysis.h"
+#include "lib/cylrun.h"
 
 typedef void (*cm_say_fn)(void *ctx, const char *line);
 
@@ -78,6 +79,13 @@ typedef struct cm_session {
     cm_atomic xpres;
     int xpres_open;
     cm_job *job; /* the console's running job */
+    cm_cylrun cyl; /* each cylinder over the main run: COV of IMEP, state, faulty windows */
+    /* the console's views: their names (set by the program; NULL: none to check against),
+     * the one asked for by `view` (the console starts in it, and switches when view_req is
+     * set) and the cylinder of the cylinder view (0-based, firing order) */
+    const char *const *views;
+    char view[32];
+    int view_cyl, view_req;
 } cm_session;
 
 /* Load the engine (reports errors; -1 on failure) and take default settings. */

@@ -141,6 +141,11 @@ static void clear_out(struct tui *t)
         free(t->v.out[i]);
     t->v.nout = 0;
     t->v.out_top = 0;
+    t->v.pager = 0;
+    t->v.pg_top = 0;
+    t->v.pg_hit = -1;
+    t->v.pg_find = 0;
+    t->v.pg_msg[0] = '\0';
     t->out_shown = 0;
     t->out_paged = 0;
     t->out_lost = 0;
@@ -208,14 +213,20 @@ static int take_result(void *ctx, int which, const cm_result *r, const cm_cycle 
         for (int k = 0; k < v->nt; k++)
             v->wmodel[k] = mm[k] - m;
     }
-    v->has_tq_est = r->recon_ok;
+    v->has_tq_est = v->has_p_est = r->recon_ok;
+    size_t pn = (size_t)e->ncyl * (size_t)v->np;
     if (r->recon_ok) {
-        torque_trace(e, cm_recon_pressure(cm_analysis_recon(an)), v->np, v->tq_est);
+        const double *p = cm_recon_pressure(cm_analysis_recon(an));
+        torque_trace(e, p, v->np, v->tq_est);
+        memcpy(v->p_est, p, pn * sizeof *p);
     }
-    v->has_tq_meas = r->estimator >= 0;
+    v->has_tq_meas = v->has_p_meas = r->estimator >= 0;
     if (v->has_tq_meas) {
-        torque_trace(e, cm_analysis_window_pressure(an), v->np, v->tq_meas);
+        const double *p = cm_analysis_window_pressure(an);
+        torque_trace(e, p, v->np, v->tq_meas);
+        memcpy(v->p_meas, p, pn * sizeof *p);
     }
+    v->last = *r;
     v->cycle = r->cycle;
     v->rpm = r->rpm;
     v->have = 1;
@@ -300,6 +311,11 @@ static int rl_avail_cb(void)
 static void redisplay(void)
 {
     struct tui *t = g_t;
+    if (t->v.pager && t->v.nout) { /* the pager has the screen; the line waits under it */
+        move(t->rows - 2, t->v.pg_find ? 1 + (int)strlen(t->v.pg_pat) : 0);
+        refresh();
+        return;
+    }
     cm_screen_prompt(rl_display_prompt ? rl_display_prompt : PROMPT, rl_line_buffer, rl_point,
                      t->rows, t->cols);
     refresh();
@@ -325,8 +341,49 @@ static void after_command(struct tui *t)
         t->step_left = s->step_req;
         s->step_req = 0;
     }
+    if (s->view_req) {
+        s->view_req = 0;
+        int k = cm_screen_view_find(s->view);
+        if (k >= 0)
+            t->v.view = k;
+        t->v.cyl = s->view_cyl;
+    }
     t->v.rate = s->rate;
     t->v.paused = t->paused;
+}
+
+/* A long answer, or one in a view without an output panel, opens in the pager. */
+static void page_if_long(struct tui *t)
+{
+    if (t->v.show_out && t->v.nout && !cm_screen_fits_panel(&t->v)) {
+        t->v.pager = 1;
+        t->v.pg_top = 0;
+        t->v.pg_hit = -1;
+        t->v.pg_msg[0] = '\0';
+        t->dirty = 1;
+    }
+}
+
+/* Run a command line, typed or given by a key. */
+static void run_command(struct tui *t, const char *line)
+{
+    /* the answer before goes with this command's first line of output; an answer not yet
+     * on the screen (a job's, just ended) stays in view */
+    t->out_stale = 1;
+    if (out_read(t))
+        t->v.show_out = 0;
+    t->v.msg[0] = '\0';
+    char *w = strdup(line);
+    if (cm_cmd_exec(t->s, line, "command", 0) == 0 && !t->v.msg[0])
+        set_msg(t, 0, "");
+    if (!t->out_stale) { /* it answered: the pager's title */
+        snprintf(t->v.out_title, sizeof t->v.out_title, "%s", w ? w : line);
+        if (!t->s->job)
+            page_if_long(t);
+    }
+    free(w);
+    after_command(t);
+    t->dirty = 1;
 }
 
 static void got_line(char *line)
@@ -338,15 +395,11 @@ static void got_line(char *line)
     }
     if (*line) {
         add_history(line);
-        /* the answer before goes with this command's first line of output; an answer not
-         * yet on the screen (a job's, just ended) stays in view */
-        t->out_stale = 1;
-        if (out_read(t))
-            t->v.show_out = 0;
-        t->v.msg[0] = '\0';
-        if (cm_cmd_exec(t->s, line, "command", 0) == 0 && !t->v.msg[0])
-            set_msg(t, 0, "");
-        after_command(t);
+        run_command(t, line);
+    } else if (t->v.nout) { /* Enter on an empty line: the last answer again, in the pager */
+        t->v.show_out = 1;
+        t->v.pager = 1;
+        t->v.pg_hit = -1;
     }
     free(line);
     t->dirty = 1;
@@ -393,7 +446,7 @@ static char **complete(const char *text, int start, int end)
         rl_attempted_completion_over = 0;
         return NULL;
     }
-    g_words = cm_cmd_args(first);
+    g_words = strcmp(first, "view") == 0 ? g_t->s->views : cm_cmd_args(first);
     return g_words ? rl_completion_matches(text, complete_word) : NULL;
 }
 
@@ -554,8 +607,166 @@ static void setup_readline(struct tui *t)
     rl_callback_handler_install(PROMPT, got_line);
 }
 
-/* A key from ncurses: ours (resize, redraw, paging, editing and function keys), or a byte
- * of text for readline. */
+/* The pager's search: the next line from `from` on (wrapping) that holds the pattern. */
+static void pager_search(struct tui *t, int from)
+{
+    cm_view *v = &t->v;
+    if (!v->pg_pat[0])
+        return;
+    for (int n = 0; n < v->nout; n++) {
+        int k = (from + n) % v->nout;
+        if (strstr(v->out[k], v->pg_pat)) {
+            v->pg_hit = k;
+            v->pg_top = cm_screen_pager_row(v, k, t->cols);
+            snprintf(v->pg_msg, sizeof v->pg_msg, "/%s: line %d", v->pg_pat, k + 1);
+            return;
+        }
+    }
+    v->pg_hit = -1;
+    snprintf(v->pg_msg, sizeof v->pg_msg, "/%s: not found", v->pg_pat);
+}
+
+/* A key in the pager, as less has them. */
+static void pager_key(struct tui *t, int ch)
+{
+    cm_view *v = &t->v;
+    int page = v->pg_rows > 1 ? v->pg_rows - 1 : 1;
+    t->dirty = 1;
+    if (v->pg_find) { /* typing the pattern after '/' */
+        size_t n = strlen(v->pg_pat);
+        if (ch == '\n' || ch == '\r' || ch == KEY_ENTER) {
+            v->pg_find = 0;
+            int from = 0;
+            for (int k = 0; k < v->nout; k++) /* from the first line shown */
+                if (cm_screen_pager_row(v, k, t->cols) >= v->pg_top) {
+                    from = k;
+                    break;
+                }
+            pager_search(t, from);
+        } else if (ch == 27 || ch == 7) { /* Esc, Ctrl-G: no search */
+            v->pg_find = 0;
+            v->pg_msg[0] = '\0';
+        } else if (ch == KEY_BACKSPACE || ch == 127 || ch == 8) {
+            if (n)
+                v->pg_pat[n - 1] = '\0';
+            else
+                v->pg_find = 0;
+        } else if (ch >= ' ' && ch < 127 && n + 1 < sizeof v->pg_pat) {
+            v->pg_pat[n] = (char)ch;
+            v->pg_pat[n + 1] = '\0';
+        }
+        return;
+    }
+    v->pg_msg[0] = '\0';
+    switch (ch) {
+    case 'q':
+    case 'Q':
+    case 27:
+        v->pager = 0;
+        v->show_out = 0; /* it did not fit the panel: back to the history */
+        break;
+    case KEY_DOWN:
+    case 'j':
+    case '\n':
+    case '\r':
+    case KEY_ENTER:
+        v->pg_top++;
+        break;
+    case KEY_UP:
+    case 'k':
+        v->pg_top--;
+        break;
+    case KEY_NPAGE:
+    case ' ':
+    case 'f':
+        v->pg_top += page;
+        break;
+    case KEY_PPAGE:
+    case 'b':
+        v->pg_top -= page;
+        break;
+    case KEY_HOME:
+    case 'g':
+        v->pg_top = 0;
+        break;
+    case KEY_END:
+    case 'G':
+        v->pg_top = cm_screen_pager_rows(v, t->cols);
+        break;
+    case '/':
+        v->pg_find = 1;
+        v->pg_pat[0] = '\0';
+        break;
+    case 'n':
+        pager_search(t, v->pg_hit >= 0 ? v->pg_hit + 1 : 0);
+        break;
+    case KEY_F(10):
+        t->s->quit = 1;
+        break;
+    default:
+        snprintf(v->pg_msg, sizeof v->pg_msg, "q: back; Up, Down, PgUp, PgDn, space: move; "
+                                              "/: search, n: the next match");
+    }
+    if (v->pg_top < 0)
+        v->pg_top = 0;
+}
+
+/* The next view (Tab, F2), through the view command: one path for keys and commands. */
+static void next_view(struct tui *t)
+{
+    const char *const *names = cm_screen_view_names();
+    int k = t->v.view + 1;
+    if (!names[k])
+        k = 0;
+    char line[64];
+    snprintf(line, sizeof line, "view %s", names[k]);
+    run_command(t, line);
+}
+
+/* Keys of ours at an empty prompt, where they cannot be the start of a command: q, space,
+ * +, -, Tab and the view's own. 1 when the key was one. */
+static int prompt_key(struct tui *t, int ch)
+{
+    cm_session *s = t->s;
+    char line[64];
+    if (ch == 'q') {
+        if (t->v.show_out) { /* an answer in the panel: q takes it away */
+            t->v.show_out = 0;
+            t->dirty = 1;
+        } else
+            s->quit = 1;
+        return 1;
+    }
+    if (ch == ' ') {
+        run_command(t, t->paused ? "resume" : "pause");
+        return 1;
+    }
+    if (ch == '+' || ch == '-') {
+        double r = s->rate;
+        if (ch == '+')
+            r = r > 0 ? fmin(r * 2, 1e6) : 0; /* 0 is as fast as it goes already */
+        else
+            r = r > 0 ? fmax(r / 2, 1.0 / 64) : 1;
+        snprintf(line, sizeof line, "rate %g", r);
+        run_command(t, line);
+        set_msg(t, 0, r > 0 ? line : "rate 0: as fast as it goes");
+        return 1;
+    }
+    if (ch == '\t') {
+        next_view(t);
+        return 1;
+    }
+    const cm_view_def *d = &cm_views[t->v.view];
+    if (d->key && d->key(&t->v, ch)) {
+        s->view_cyl = t->v.cyl;
+        t->dirty = 1;
+        return 1;
+    }
+    return 0;
+}
+
+/* A key from ncurses: ours (resize, redraw, the pager, the keys of the key bar, editing and
+ * function keys), or a byte of text for readline. */
 static void on_key(struct tui *t, int ch)
 {
     int empty = !rl_line_buffer || !rl_line_buffer[0];
@@ -570,30 +781,37 @@ static void on_key(struct tui *t, int ch)
         t->dirty = 1;
         return;
     }
+    if (t->v.pager && t->v.nout) {
+        pager_key(t, ch);
+        return;
+    }
     if (t->matches) { /* the matches go with the next key, which goes on to the line */
         t->matches = 0;
         t->v.show_out = 0;
         t->dirty = 1;
     }
-    if (t->v.show_out && empty && (ch == ' ' || ch == KEY_NPAGE) && t->v.nout > t->v.out_rows &&
-        t->v.out_rows > 0) {
-        /* space pages a long answer, and from its end to its top again */
-        int next = t->v.out_top + t->v.out_rows;
-        t->v.out_top = next < t->v.nout ? next : 0;
-        t->out_paged = 1;
-        t->dirty = 1;
+    /* the key bar's function keys, whatever the line holds */
+    if (ch == KEY_F(1)) {
+        run_command(t, "help");
         return;
     }
+    if (ch == KEY_F(2)) {
+        next_view(t);
+        return;
+    }
+    if (ch == KEY_F(10)) {
+        t->s->quit = 1;
+        return;
+    }
+    if (empty && prompt_key(t, ch))
+        return;
     if (t->v.show_out && empty && out_read(t) && ch != '\n' && ch != '\r' && ch != KEY_ENTER &&
         ch != '\t') {
-        /* back to the history: a long answer's "any key" does only that; after a short one
-         * the key goes on to the line. Not before the answer could be read: a key typed as
-         * it came (a job's, ending) was meant for the line, and leaves the answer in view. */
-        int paged = t->v.nout > t->v.out_rows && t->v.out_rows > 0;
+        /* back to the history, and the key goes on to the line. Not before the answer could
+         * be read: a key typed as it came (a job's, ending) was meant for the line, and
+         * leaves the answer in view. */
         t->v.show_out = 0;
         t->dirty = 1;
-        if (paged)
-            return;
     }
     if (ch >= KEY_MIN) {
         switch (ch) {
@@ -661,8 +879,20 @@ int cm_tui_run(cm_session *s)
     t->v.wmodel = calloc((size_t)t->v.nt, sizeof(double));
     t->v.tq_est = calloc((size_t)t->v.np, sizeof(double));
     t->v.tq_meas = calloc((size_t)t->v.np, sizeof(double));
+    t->v.p_est = calloc((size_t)t->v.np * (size_t)e->ncyl, sizeof(double));
+    t->v.p_meas = calloc((size_t)t->v.np * (size_t)e->ncyl, sizeof(double));
+    t->v.engine = e;
+    t->v.run = &s->cyl;
+    t->v.pg_hit = -1;
+    /* the view a command asked for before the console started (-c, a command file) */
+    if (s->view[0] && cm_screen_view_find(s->view) >= 0) {
+        t->v.view = cm_screen_view_find(s->view);
+        t->v.cyl = s->view_cyl;
+    }
+    s->view_req = 0;
     int status = 0;
-    if (!t->v.wmeas || !t->v.wmodel || !t->v.tq_est || !t->v.tq_meas) {
+    if (!t->v.wmeas || !t->v.wmodel || !t->v.tq_est || !t->v.tq_meas || !t->v.p_est ||
+        !t->v.p_meas) {
         fprintf(stderr, "crankmon: out of memory\n");
         status = EX_SOFTWARE;
         goto out;
@@ -752,8 +982,17 @@ int cm_tui_run(cm_session *s)
         /* a slice of the running job, then the cycles that are due */
         if (s->job) {
             t->in_job = 1;
-            if (!cm_session_job_step(s, 0.03))
-                t->job_said = 0; /* ended: the next job's answer starts afresh */
+            char jname[64];
+            snprintf(jname, sizeof jname, "%s", s->job->name);
+            if (!cm_session_job_step(s, 0.03)) {
+                if (t->job_said) { /* ended: its answer, in the pager when it is long and
+                                    * nothing is being typed (else Enter opens it) */
+                    snprintf(t->v.out_title, sizeof t->v.out_title, "%s", jname);
+                    if (!rl_line_buffer || !rl_line_buffer[0])
+                        page_if_long(t);
+                }
+                t->job_said = 0; /* the next job's answer starts afresh */
+            }
             t->in_job = 0;
             if (s->job && now() - last_progress > 0.25) {
                 char m[256];
@@ -810,5 +1049,7 @@ out:
     free(t->v.wmodel);
     free(t->v.tq_est);
     free(t->v.tq_meas);
+    free(t->v.p_est);
+    free(t->v.p_meas);
     return status;
 }
