@@ -173,6 +173,7 @@ SH_TESTS += tests/pickup.sh tests/pickup_live.sh
 SH_TESTS += tests/integrity.sh tests/live.sh
 SH_TESTS += tests/store.sh tests/store_pg.sh tests/store_console.sh
 SH_TESTS += tests/commission.sh
+SH_TESTS += tests/views.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

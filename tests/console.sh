@@ -40,19 +40,22 @@ $TM send-keys -t cm "rate 4" Enter
 check "rate in the status line" wait_for "rate 4"
 $TM send-keys -t cm "show params" Enter
 check "command output shows, from its first line" wait_for "estimator  ge normalised"
-check "a long answer says which lines show" wait_for "|output 1-"
-$TM send-keys -t cm " "
-check "space pages to its end" wait_for "wheel      none"
-# the key that leaves an answer does only that: it does not land in the prompt
+check "a long answer opens in the pager, which says which rows show" wait_for "show params  rows 1-"
+check "the status line stays above the pager" retry status_has 'rate 4'
+check "the pager shows the answer to its end" wait_for "wheel      none"
+# q leaves the pager and does only that: it does not land in the prompt, nor quit
 $TM send-keys -t cm "q"
-check "a key leaves the answer" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'wheel      none'"
+check "q leaves the pager" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'wheel      none'"
+check "and the console goes on" wait_for "crankmon>"
 # tab completion of a command and of its argument
 $TM send-keys -t cm "esti" Tab " sl" Tab Enter
 check "tab completion" wait_for "| sls lambda="
 
 $TM resize-window -t cm -x 120 -y 40 2>/dev/null || $TM resize-pane -t cm -x 120 -y 40
-check "resize: the prompt is on the last line (40)" \
-    retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon>'"
+check "resize: the prompt is above the key bar (39)" \
+    retry sh -c "$TM capture-pane -p -t cm | sed -n 39p | grep -q '^crankmon>'"
+check "resize: the key bar is on the last line (40)" \
+    retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^F1Help '"
 check "resize: the screen is redrawn at 120 columns" \
     status_has 'rate 4'
 check "resize: the status line ends with the rate and the bundled recording" \

@@ -52,7 +52,7 @@ check "with the results header" grep -q '^cycle,rpm,estimator,' "$T/x.csv"
 $TM send-keys -t cm "sho"
 check "half a command" wait_for "crankmon> sho"
 $TM resize-window -t cm -x 120 -y 40 2>/dev/null || $TM resize-pane -t cm -x 120 -y 40
-check "resized" retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon> sho'"
+check "resized" retry sh -c "$TM capture-pane -p -t cm | sed -n 39p | grep -q '^crankmon> sho'"
 $TM send-keys -t cm "w engine" Enter
 check "the command typed across the resize runs" wait_for "teeth      118"
 check "and nothing of the resize is in it" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'unknown command'"
@@ -64,8 +64,8 @@ check "the status line stays on top" retry status_has " cycle "
 $TM send-keys -t cm C-l
 check "Ctrl-L: the status line" retry status_has " cycle "
 check "Ctrl-L: the panels" wait_for "delta omega"
-check "Ctrl-L: the prompt on the last line, with what was typed" \
-    retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon> s'"
+check "Ctrl-L: the prompt above the key bar, with what was typed" \
+    retry sh -c "$TM capture-pane -p -t cm | sed -n 39p | grep -q '^crankmon> s'"
 $TM send-keys -t cm C-u "quit" Enter
 check "quit: status 0" wait_for "crankmon-exited-0"
 
@@ -77,7 +77,7 @@ if locale -a 2>/dev/null | grep -qix 'c.utf-\?8'; then
     $TM send-keys -t cm "sho"
     check "UTF-8: half a command" wait_for "crankmon> sho"
     $TM resize-window -t cm -x 120 -y 40 2>/dev/null || $TM resize-pane -t cm -x 120 -y 40
-    check "UTF-8: resized" retry sh -c "$TM capture-pane -p -t cm | sed -n 40p | grep -q '^crankmon> sho'"
+    check "UTF-8: resized" retry sh -c "$TM capture-pane -p -t cm | sed -n 39p | grep -q '^crankmon> sho'"
     $TM send-keys -t cm "w engine" Enter
     check "UTF-8: the command typed across the resize runs" wait_for "teeth      118"
     $TM send-keys -t cm "q" C-u "quit" Enter

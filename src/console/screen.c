@@ -623,8 +623,10 @@ int cm_screen_pager_rows(const cm_view *v, int cols)
 
 int cm_screen_fits_panel(const cm_view *v)
 {
-    if (v->view != 0) /* the other views have no panel: one line shows on the message line */
-        return v->nout <= 1;
+    if (v->nout <= 1) /* one line: the message line shows it, as wide as the screen */
+        return 1;
+    if (v->view != 0) /* the other views have no output panel */
+        return 0;
     if (v->nout > v->out_rows)
         return 0;
     for (int i = 0; i < v->nout; i++)
@@ -633,9 +635,11 @@ int cm_screen_fits_panel(const cm_view *v)
     return 1;
 }
 
+/* The pager under the status line: its title, the answer's lines wrapped at the width, the
+ * search or its news on the line above the key bar. */
 static void pager(cm_view *v, int rows, int cols)
 {
-    int text = rows - 2, total = cm_screen_pager_rows(v, cols);
+    int text = rows - 4, total = cm_screen_pager_rows(v, cols);
     v->pg_rows = text;
     if (v->pg_top > total - text)
         v->pg_top = total - text;
@@ -648,7 +652,7 @@ static void pager(cm_view *v, int rows, int cols)
         for (int p = 0; p < parts; p++, r++) {
             if (r < v->pg_top || r >= v->pg_top + text)
                 continue;
-            int y = 1 + r - v->pg_top;
+            int y = 2 + r - v->pg_top;
             if (k == v->pg_hit)
                 attron(A_BOLD);
             clip_print(y, 0, cols, s + (size_t)p * (size_t)cols);
@@ -658,12 +662,9 @@ static void pager(cm_view *v, int rows, int cols)
     }
     char t[256];
     int last = v->pg_top + text < total ? v->pg_top + text : total;
-    snprintf(t, sizeof t, " %s  rows %d-%d of %d%s", v->out_title, v->pg_top + 1, last, total,
+    snprintf(t, sizeof t, "%s  rows %d-%d of %d%s", v->out_title, v->pg_top + 1, last, total,
              last < total ? "" : "  (end)");
-    attron(A_REVERSE);
-    mvhline(0, 0, ' ', cols);
-    clip_print(0, 0, cols, t);
-    attroff(A_REVERSE);
+    title(v, 1, 0, cols, t);
     if (v->pg_find)
         snprintf(t, sizeof t, "/%s", v->pg_pat);
     else
@@ -676,15 +677,13 @@ static void keybar(const cm_view *v, int y, int cols)
 {
     static const char *const main_keys[][2] = {
         {"F1", "Help"}, {"F2", "View"}, {"Spc", "Pause"}, {"+-", "Rate"}, {"F10", "Quit"}};
-    static const char *const pager_keys[][2] = {{"q", "Back"},
-                                                {"Up/Dn", "Line"},
-                                                {"PgUp/PgDn/Spc", "Page"},
-                                                {"/", "Search"},
-                                                {"n", "Next"}};
+    static const char *const pager_keys[][2] = {
+        {"q", "Back"},   {"Up/Dn", "Line"}, {"PgUp/PgDn/Spc", "Page"},
+        {"/", "Search"}, {"n", "Next"},     {"", "other keys: to the prompt"}};
     move(y, 0);
     clrtoeol();
     int x = 0;
-    int np = v->pager ? 5 : 5;
+    int np = v->pager ? 6 : 5;
     for (int k = 0; k < np && x < cols; k++) {
         const char *key = v->pager ? pager_keys[k][0] : main_keys[k][0];
         const char *what = v->pager ? pager_keys[k][1] : main_keys[k][1];
@@ -720,11 +719,6 @@ int cm_screen_prompt_row(int rows)
 void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
 {
     erase();
-    if (v->pager && v->nout && rows >= 6) {
-        pager(v, rows, cols);
-        keybar(v, rows - 1, cols);
-        return;
-    }
     /* status line */
     char s[512];
     const char *src = strrchr(v->source, '/');
@@ -750,6 +744,11 @@ void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
     int body = rows - 4; /* status, message, prompt, keys */
     if (body < 6 || cols < 40) {
         clip_print(1, 0, cols, "terminal too small: 80x24 at least");
+        return;
+    }
+    if (v->pager && v->nout) {
+        pager(v, rows, cols);
+        keybar(v, rows - 1, cols);
         return;
     }
     if (v->view < 0 || !cm_views[v->view].name)

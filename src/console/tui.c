@@ -626,8 +626,9 @@ static void pager_search(struct tui *t, int from)
     snprintf(v->pg_msg, sizeof v->pg_msg, "/%s: not found", v->pg_pat);
 }
 
-/* A key in the pager, as less has them. */
-static void pager_key(struct tui *t, int ch)
+/* A key in the pager, as less has them; 0 when it is none of the pager's keys: the pager
+ * closes and the key goes on to the prompt, so that a command is typed straight away. */
+static int pager_key(struct tui *t, int ch)
 {
     cm_view *v = &t->v;
     int page = v->pg_rows > 1 ? v->pg_rows - 1 : 1;
@@ -655,7 +656,7 @@ static void pager_key(struct tui *t, int ch)
             v->pg_pat[n] = (char)ch;
             v->pg_pat[n + 1] = '\0';
         }
-        return;
+        return 1;
     }
     v->pg_msg[0] = '\0';
     switch (ch) {
@@ -666,31 +667,25 @@ static void pager_key(struct tui *t, int ch)
         v->show_out = 0; /* it did not fit the panel: back to the history */
         break;
     case KEY_DOWN:
-    case 'j':
     case '\n':
     case '\r':
     case KEY_ENTER:
         v->pg_top++;
         break;
     case KEY_UP:
-    case 'k':
         v->pg_top--;
         break;
     case KEY_NPAGE:
     case ' ':
-    case 'f':
         v->pg_top += page;
         break;
     case KEY_PPAGE:
-    case 'b':
         v->pg_top -= page;
         break;
     case KEY_HOME:
-    case 'g':
         v->pg_top = 0;
         break;
     case KEY_END:
-    case 'G':
         v->pg_top = cm_screen_pager_rows(v, t->cols);
         break;
     case '/':
@@ -704,11 +699,19 @@ static void pager_key(struct tui *t, int ch)
         t->s->quit = 1;
         break;
     default:
-        snprintf(v->pg_msg, sizeof v->pg_msg, "q: back; Up, Down, PgUp, PgDn, space: move; "
-                                              "/: search, n: the next match");
+        if (ch >= KEY_MIN && ch != KEY_ENTER && ch != KEY_BACKSPACE && ch != KEY_DC &&
+            ch != KEY_LEFT && ch != KEY_RIGHT) {
+            snprintf(v->pg_msg, sizeof v->pg_msg, "q: back; Up, Down, PgUp, PgDn, space: move; "
+                                                  "/: search, n: the next match");
+            break;
+        }
+        v->pager = 0; /* typing: the answer goes, the key to the prompt */
+        v->show_out = 0;
+        return 0;
     }
     if (v->pg_top < 0)
         v->pg_top = 0;
+    return 1;
 }
 
 /* The next view (Tab, F2), through the view command: one path for keys and commands. */
@@ -729,12 +732,8 @@ static int prompt_key(struct tui *t, int ch)
 {
     cm_session *s = t->s;
     char line[64];
-    if (ch == 'q') {
-        if (t->v.show_out) { /* an answer in the panel: q takes it away */
-            t->v.show_out = 0;
-            t->dirty = 1;
-        } else
-            s->quit = 1;
+    if (ch == 'q') { /* (in the pager q is its own: back) */
+        s->quit = 1;
         return 1;
     }
     if (ch == ' ') {
@@ -781,10 +780,8 @@ static void on_key(struct tui *t, int ch)
         t->dirty = 1;
         return;
     }
-    if (t->v.pager && t->v.nout) {
-        pager_key(t, ch);
+    if (t->v.pager && t->v.nout && pager_key(t, ch))
         return;
-    }
     if (t->matches) { /* the matches go with the next key, which goes on to the line */
         t->matches = 0;
         t->v.show_out = 0;
