@@ -45,7 +45,8 @@ check "the status line stays above the pager" retry status_has 'rate 4'
 check "the pager shows the answer to its end" wait_for "wheel      none"
 # q leaves the pager and does only that: it does not land in the prompt, nor quit
 $TM send-keys -t cm "q"
-check "q leaves the pager" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'wheel      none'"
+check "q leaves the pager" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'show params  rows'"
+check "and the answer with it" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'wheel      none'"
 check "and the console goes on" wait_for "crankmon>"
 # tab completion of a command and of its argument
 $TM send-keys -t cm "esti" Tab " sl" Tab Enter

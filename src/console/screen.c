@@ -271,7 +271,9 @@ static void history(const cm_view *v, int y0, int x0, int h, int w)
     }
 }
 
-/* A command's answer from its first line; longer than the panel, it pages on space. */
+/* A command's answer from its first line. One longer than the panel goes to the pager; one
+ * that came while a command was being typed shows here from its start until Enter on an
+ * empty line opens it there. */
 static void output(cm_view *v, int y0, int x0, int h, int w)
 {
     int rows = h - 1;
@@ -283,8 +285,8 @@ static void output(cm_view *v, int y0, int x0, int h, int w)
     int first = v->out_top, last = first + rows < v->nout ? first + rows : v->nout;
     char t[128];
     if (v->nout > rows)
-        snprintf(t, sizeof t, "output %d-%d of %d (space: %s; any key: back)", first + 1, last,
-                 v->nout, last < v->nout ? "more" : "from the top");
+        snprintf(t, sizeof t, "output %d-%d of %d (Enter on an empty line: all)", first + 1, last,
+                 v->nout);
     else
         snprintf(t, sizeof t, "output (typing: back to the history)");
     title(v, y0, x0, w, t);

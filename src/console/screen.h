@@ -25,7 +25,7 @@ typedef struct cm_view {
     double rate;
     long cycle;
     double rpm;
-    int have; /* a window has been analysed */
+    int have;                /* a window has been analysed */
     const char *store_state; /* the store's trouble (server away), or NULL */
     char commission[160];    /* the wheel, calibration and baseline, or UNCOMMISSIONED */
     /* traces over the last window */
@@ -53,26 +53,26 @@ typedef struct cm_view {
     int msg_error;
     char *out[CM_OUT_LINES];
     int nout, show_out;
-    int out_top;  /* first line of the output shown (a command's answer from its start) */
-    int out_rows; /* lines the output panel showed last (set by cm_screen_draw) */
-    int out_cols; /* and its width */
+    int out_top;        /* first line of the output shown (a command's answer from its start) */
+    int out_rows;       /* lines the output panel showed last (set by cm_screen_draw) */
+    int out_cols;       /* and its width */
     char out_title[64]; /* what gave the answer (the command, the job) */
     int color;
     /* the views */
-    int view;         /* index into cm_views */
-    int cyl;          /* the cylinder view's cylinder (0-based, firing order) */
+    int view; /* index into cm_views */
+    int cyl;  /* the cylinder view's cylinder (0-based, firing order) */
     const cm_engine *engine;
-    cm_result last;           /* the last window's result (have: there is one) */
-    const cm_cylrun *run;     /* each cylinder over the run, the session's */
-    double *p_est, *p_meas;   /* the last window's pressures, ncyl * np [Pa] */
+    cm_result last;         /* the last window's result (have: there is one) */
+    const cm_cylrun *run;   /* each cylinder over the run, the session's */
+    double *p_est, *p_meas; /* the last window's pressures, ncyl * np [Pa] */
     int has_p_est, has_p_meas;
     /* the pager: a long answer (out[]) over the whole screen */
-    int pager;      /* open */
-    int pg_top;     /* first screen row shown (lines wrap at the width) */
-    int pg_rows;    /* text rows it showed last (set by cm_screen_draw) */
-    int pg_find;    /* typing a search after '/' */
+    int pager;   /* open */
+    int pg_top;  /* first screen row shown (lines wrap at the width) */
+    int pg_rows; /* text rows it showed last (set by cm_screen_draw) */
+    int pg_find; /* typing a search after '/' */
     char pg_pat[64];
-    int pg_hit;     /* the line of the last match, or -1 */
+    int pg_hit; /* the line of the last match, or -1 */
     char pg_msg[128];
 } cm_view;
 

@@ -47,7 +47,6 @@ struct tui {
     int input, input_avail; /* the key handed to readline */
     int matches;            /* the output panel shows Tab-Tab's matches */
     double out_shown;       /* when the output panel's answer came on the screen, or 0 */
-    int out_paged;          /* and space has paged it */
     int out_stale;          /* a command ran: its first line of output replaces the panel's */
     int in_job;             /* the running job is being stepped: what it says is its answer */
     int job_said;           /* the job's answer has begun in the panel */
@@ -101,7 +100,7 @@ static void clear_out(struct tui *t);
  * and commands typed before that were meant for the line, not to take the answer away. */
 static int out_read(const struct tui *t)
 {
-    return t->out_paged || (t->out_shown > 0 && now() - t->out_shown >= 1.0);
+    return t->out_shown > 0 && now() - t->out_shown >= 1.0;
 }
 
 /* A line of an answer into the output panel. An answer shows from its first line: a job's
@@ -147,7 +146,6 @@ static void clear_out(struct tui *t)
     t->v.pg_find = 0;
     t->v.pg_msg[0] = '\0';
     t->out_shown = 0;
-    t->out_paged = 0;
     t->out_lost = 0;
 }
 
@@ -360,6 +358,7 @@ static void page_if_long(struct tui *t)
         t->v.pg_top = 0;
         t->v.pg_hit = -1;
         t->v.pg_msg[0] = '\0';
+        t->v.msg[0] = '\0'; /* its last line: the pager shows it */
         t->dirty = 1;
     }
 }
@@ -701,8 +700,9 @@ static int pager_key(struct tui *t, int ch)
     default:
         if (ch >= KEY_MIN && ch != KEY_ENTER && ch != KEY_BACKSPACE && ch != KEY_DC &&
             ch != KEY_LEFT && ch != KEY_RIGHT) {
-            snprintf(v->pg_msg, sizeof v->pg_msg, "q: back; Up, Down, PgUp, PgDn, space: move; "
-                                                  "/: search, n: the next match");
+            snprintf(v->pg_msg, sizeof v->pg_msg,
+                     "q: back; Up, Down, PgUp, PgDn, space: move; "
+                     "/: search, n: the next match");
             break;
         }
         v->pager = 0; /* typing: the answer goes, the key to the prompt */

@@ -31,6 +31,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             abort();
         base.say = quiet;
         base.note = quiet;
+        /* the program's views (screen.c is not linked here): view NAME [CYLINDER] checked */
+        static const char *const views[] = {"overview", "cylinders", "cylinder", NULL};
+        base.views = views;
         init = 1;
     }
     static cm_session s;
@@ -50,6 +53,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             const char *why;
             if (cm_settings_check(&s.engine, &s.settings, &why))
                 abort(); /* a command let bad settings through */
+            if (s.view[0] && !(s.view_cyl >= 0 && s.view_cyl < s.engine.ncyl))
+                abort(); /* view let a cylinder through that the engine has not */
             if (s.quit)
                 break;
             continue;
