@@ -13,7 +13,7 @@ D=$srcdir/data
 ENV="env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd' XDG_STATE_HOME='$T/state'"
 start() {
     $TM has-session -t cm 2>/dev/null && $TM rename-session -t cm cm-old
-    $TM new-session -d -s cm -x 80 -y 24 "$1"
+    $TM new-session -d -s cm -x "${W:-80}" -y 24 "$1"
     $TM kill-session -t cm-old 2>/dev/null
     :
 }
@@ -155,8 +155,10 @@ $TM send-keys -t cm q
 check "q at an empty prompt quits, status 0" wait_for "crankmon-exited-0"
 
 # --- space pauses and resumes, + and - change the rate ---------------------------------
-"$MKREC" "$T/long" "$ENGINE" 400 ticks 1e7 >/dev/null || exit 99
-start "$ENV '$CRANKMON' --no-store '$T/long'; echo crankmon-exited-\$?; sleep 60"
+# (120 columns: the rate in the status line comes after the commissioning state; 800 cycles
+# at half speed, 80 s, do not end while it is checked)
+"$MKREC" "$T/long" "$ENGINE" 800 ticks 1e7 >/dev/null || exit 99
+W=120 start "$ENV '$CRANKMON' --no-store --rate 0.5 '$T/long'; echo crankmon-exited-\$?; sleep 60"
 check "replay: PLAYING" wait_for " PLAYING cycle "
 $TM send-keys -t cm Space
 check "space at an empty prompt pauses" wait_for " PAUSED cycle "
@@ -168,9 +170,9 @@ $TM send-keys -t cm Space
 check "space again resumes" wait_for " PLAYING cycle "
 check "the cycles go on" retry cycle_past "$n"
 $TM send-keys -t cm +
-check "+ doubles the rate" retry status_has "rate 2 "
+check "+ doubles the rate" retry status_has "rate 1 "
 $TM send-keys -t cm - -
-check "- halves it, twice" retry status_has "rate 0.5 "
+check "- halves it, twice" retry status_has "rate 0.25 "
 # after the first character, space is a character
 $TM send-keys -t cm "rate 3"
 check "a space after the first character is typed" wait_for "crankmon> rate 3"
