@@ -60,6 +60,7 @@ done
 check "the six rows in firing order" \
     test "$(screen | grep -E '^[ ?!](1L|3R|3L|2R|2L|1R) ' | cut -c2-3 | tr '\n' ' ')" = "1L 3R 3L 2R 2L 1R "
 check "3L is marked FAULT, without colour too ('!')" retry sh -c "$TM capture-pane -p -t cm | grep -qE '^!3L .* FAULT +[1-9]'"
+check "commissioned: not marked UNCALIBRATED" retry sh -c "! $TM capture-pane -p -t cm | grep -q UNCALIBRATED"
 check "the others are healthy" test "$(screen | grep -E '^ (1L|3R|2R|2L|1R) .* healthy +0$' | wc -l)" -eq 5
 # the screen's numbers are the analysis's: 3L's IMEP and peak of the last window, to the
 # 0.001 MPa and 0.01 MPa printed
@@ -153,6 +154,15 @@ check "the console is still there" retry sh -c "! $TM capture-pane -p -t cm | gr
 # q at the empty prompt quits
 $TM send-keys -t cm q
 check "q at an empty prompt quits, status 0" wait_for "crankmon-exited-0"
+
+# --- not commissioned: the cylinders are not judged, and the numbers say uncalibrated ------
+start "$ENV '$CRANKMON' --no-store -c 'view cylinders' --rate 0 '$D/underfuel-3L'; sleep 60"
+check "uncommissioned: the cylinders view" wait_for "cylinders  window ending cycle"
+check "ended" wait_for "ENDED cycle"
+check "the title says UNCALIBRATED" wait_for "k 2  UNCALIBRATED"
+check "no cylinder is called healthy" retry sh -c "! $TM capture-pane -p -t cm | grep -E '^[ ?!](1L|3R|3L|2R|2L|1R) ' | grep -q healthy"
+check "six rows say not judged" test "$(screen | grep -cE '^[ ?!](1L|3R|3L|2R|2L|1R) .* not judged +0$')" -eq 6
+$TM send-keys -t cm q
 
 # --- space pauses and resumes, + and - change the rate ---------------------------------
 # (120 columns: the rate in the status line comes after the commissioning state; 800 cycles

@@ -386,10 +386,9 @@ static void view_cylinders(cm_view *v, const cm_settings *st, int y0, int h, int
     const cm_result *r = &v->last;
     char t[256], a[32];
     int comb = v->model == CM_MODEL_COMBUSTION;
-    snprintf(t, sizeof t,
-             "cylinders  window ending cycle %ld  COV over the last %d windows  "
-             "threshold k %.3g",
-             v->have ? r->cycle : 0L, c ? c->nwin : 0, st->k);
+    snprintf(t, sizeof t, "cylinders  window ending cycle %ld  COV over %d windows  k %.3g%s",
+             v->have ? r->cycle : 0L, c ? c->nwin : 0, st->k,
+             v->calibrated == 0 ? "  UNCALIBRATED" : "");
     title(v, y0, 0, cols, t);
     int tw = 75; /* the table's width */
     int wide = cols >= tw + 36;
@@ -515,8 +514,9 @@ static void view_cylinder(cm_view *v, const cm_settings *st, int y0, int h, int 
     const cm_cylrun *c = v->run;
     const cm_result *r = &v->last;
     char t[256], a[32];
-    snprintf(t, sizeof t, "cylinder %d %s  pressure MPa, deg after its TDC  %s", i + 1,
-             v->labels[i], v->has_p_meas ? "(o from speed, . measured)" : "(o from speed)");
+    snprintf(t, sizeof t, "cylinder %d %s  pressure MPa, deg after its TDC  %s%s", i + 1,
+             v->labels[i], v->has_p_meas ? "(o from speed, . measured)" : "(o from speed)",
+             v->calibrated == 0 ? "  UNCALIBRATED" : "");
     title(v, y0, 0, cols, t);
     int nw = 26, tw = cols - nw - 1;
     if (!v->have) {
