@@ -211,6 +211,7 @@ void cm_analysis_reset(cm_analysis *a)
     a->windows = 0;
     a->hint[0].iterations = a->hint[1].iterations = 0;
     cm_ident_reset(a->id);
+    cm_recon_reset(a->rc);
 }
 
 /* A speed that does not fluctuate (relative spread below 1e-7; a 10 MHz timer's

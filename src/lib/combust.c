@@ -985,6 +985,12 @@ static void peak_trace(const cm_comb_fit *f, double soc, double sc, double pman,
                 q * (w00 * p00[j] + w01 * p01[j] + w10 * p10[j] + w11 * p11[j]);
 }
 
+void cm_comb_fit_reset(cm_comb_fit *f)
+{
+    if (f)
+        f->have_est = f->prec_valid = 0;
+}
+
 int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, const double *y,
                        int m, cm_comb_est *est, const char **why)
 {

@@ -88,6 +88,9 @@ void cm_comb_fit_free(cm_comb_fit *f);
  * (converged = 0); -1 with *why when there is none. */
 int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, const double *y,
                        int m, cm_comb_est *est, const char **why);
+/* Forget the last estimate: the next window starts from the commissioning values (a new
+ * recording, or the analysis started again). */
+void cm_comb_fit_reset(cm_comb_fit *f);
 /* The pressures of the last estimate (ncyl * np gauge [Pa]). */
 const double *cm_comb_fit_pressure(cm_comb_fit *f);
 

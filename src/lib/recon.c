@@ -124,6 +124,16 @@ static void free_cache(cm_recon *r)
     r->have_cache = 0;
 }
 
+void cm_recon_reset(cm_recon *r)
+{
+    if (!r)
+        return;
+    r->have_fit = 0;
+    r->last_comb = 0;
+    r->prec_valid = 0;
+    cm_comb_fit_reset(r->cf);
+}
+
 void cm_recon_free(cm_recon *r)
 {
     if (!r)

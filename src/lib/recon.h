@@ -71,6 +71,9 @@ typedef struct cm_recon cm_recon;
 
 cm_recon *cm_recon_alloc(const cm_engine *e);
 void cm_recon_free(cm_recon *r);
+/* Forget the last window: no pressures to give, and the combustion model's next timing
+ * fit starts from the commissioning values, not from another recording's estimate. */
+void cm_recon_reset(cm_recon *r);
 
 /* The window's tooth speeds omega[nteeth] (ensemble average) [rad/s]; load [N m] where
  * known (else NAN: only the fluctuation is used); ts, tc a harmonic torque to remove [N m];
