@@ -120,19 +120,22 @@ done
 echo "IMEP: median $imep_med, max $imep_max (relative); the under-fuelled cylinder's: median $imepcut_med, max $imepcut_max"
 echo "peak: median $pmax_med, max $pmax_max (relative); its angle: median $thpk_med, max $thpk_max deg"
 echo "CA50: median $ca50_med, max $ca50_max deg"
-# The targets (IMEP 3 %, peak 3 %, angle 1.5 deg, CA50 2 deg) hold for the typical
-# window and cylinder; the worst of all points, at part load where the premixed share has
-# moved furthest from the commissioning's, stays within the looser bound beside each.
-check "IMEP of every cylinder: median $imep_med <= 0.03, max $imep_max <= 0.05" \
-    awk -v a="$imep_med" -v b="$imep_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.05) }'
-check "IMEP of the under-fuelled cylinder: median $imepcut_med <= 0.03, max $imepcut_max <= 0.05" \
-    awk -v a="$imepcut_med" -v b="$imepcut_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.05) }'
-check "peak pressure: median $pmax_med <= 0.03, max $pmax_max <= 0.06" \
-    awk -v a="$pmax_med" -v b="$pmax_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.06) }'
-check "peak angle: median $thpk_med <= 1.5 deg, max $thpk_max <= 2.5 deg" \
-    awk -v a="$thpk_med" -v b="$thpk_max" 'BEGIN { exit !(a <= 1.5 && b <= 2.5) }'
-check "CA50: median $ca50_med <= 2 deg, max $ca50_max <= 3 deg" \
-    awk -v a="$ca50_med" -v b="$ca50_max" 'BEGIN { exit !(a <= 2 && b <= 3) }'
+# The targets: IMEP 3 %, peak 3 %, angle 1.5 deg, CA50 2 deg. The angles hold them
+# for every window and cylinder; IMEP and peak hold them for the typical one, and their worst,
+# at part load where the premixed share has moved furthest from the commissioning's, within
+# 3.5 % (measured: IMEP 3.1 %, peak 3.0 %; before the speed's drift was taken out of a window,
+# 4.1 % and 4.0 %, the angle 1.65 deg and CA50 2.2 deg, all in the first window of a run whose
+# dynamometer was still settling).
+check "IMEP of every cylinder: median $imep_med <= 0.03, max $imep_max <= 0.035" \
+    awk -v a="$imep_med" -v b="$imep_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.035) }'
+check "IMEP of the under-fuelled cylinder: median $imepcut_med <= 0.03, max $imepcut_max <= 0.035" \
+    awk -v a="$imepcut_med" -v b="$imepcut_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.035) }'
+check "peak pressure: median $pmax_med <= 0.03, max $pmax_max <= 0.035" \
+    awk -v a="$pmax_med" -v b="$pmax_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.035) }'
+check "peak angle: median $thpk_med, max $thpk_max <= 1.5 deg" \
+    awk -v b="$thpk_max" 'BEGIN { exit !(b <= 1.5) }'
+check "CA50: median $ca50_med, max $ca50_max <= 2 deg" \
+    awk -v b="$ca50_max" 'BEGIN { exit !(b <= 2) }'
 # each cylinder its own peak angle (the thesis's template gives one for the engine)
 angles=$(for c in 1 2 3 4 5 6; do col "$T/h1.csv" "thpk${c}_deg" 1; done | sort -u | wc -l)
 check "each cylinder its own peak angle ($angles distinct of 6)" test "$angles" -gt 1

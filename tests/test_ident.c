@@ -290,6 +290,62 @@ static void filled_marks(const cm_engine *e4)
     free(f);
 }
 
+/* A drifting mean speed (crankmon-model(7), DERIVATIVE OF THE MEASURED SPEED): the periodic speed of a known engine
+ * plus a ramp of 0.05 rad/s per cycle. A window's speed comes out as the periodic one, its
+ * mean raised by the ramp's at mid-window, to rounding: the drift would otherwise reach the
+ * reconstruction as a sawtooth at the wrap. A window of one cycle takes the drift from the
+ * cycle before; after a reset it has none to take and keeps the ramp. */
+static void drift(const cm_engine *e)
+{
+    int nt = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e);
+    double *p = malloc((size_t)np * e->ncyl * sizeof *p), *tq = malloc((size_t)np * sizeof *tq);
+    double *w = malloc((size_t)nt * sizeof *w), *wr = malloc((size_t)nt * sizeof *wr);
+    pressures(e, p, np);
+    cm_gas_torque_table(e, p, (size_t)np, tq);
+    cm_fwd *f = cm_fwd_alloc(e);
+    cm_fwd_params truth = {4.5, e->b, 0, 0};
+    cm_fwd_result fr;
+    CHECK(cm_fwd_set_torque_table(f, tq, (size_t)np) == 0 &&
+              cm_fwd_periodic(f, &truth, 125.66, w, &fr) == 0,
+          "drift: forward model");
+    const double slope = 0.05; /* [rad/s per cycle] */
+    for (int avg = 10; avg >= 1; avg -= 9) {
+        cm_analysis *a = cm_analysis_alloc(e);
+        cm_settings s = *cm_analysis_settings(a);
+        s.average = avg;
+        CHECK(cm_analysis_set(a, &s) == 0, "drift: settings");
+        cm_result r;
+        double worst = 0, worst_raw = 0;
+        for (int c = 0; c < 20; c++) {
+            for (int k = 0; k < nt; k++)
+                wr[k] = w[k] + slope * (c + (k + 0.5) / nt);
+            if (cm_analysis_cycle(a, c, wr, NULL, NULL, 1200, &r) != 1 || c < 10)
+                continue;
+            /* the window's mid-point, cycles c - avg + 1 .. c */
+            double mid = slope * (c - (avg - 1) / 2.0);
+            const double *m = cm_analysis_measured_speed(a);
+            for (int k = 0; k < nt; k++) {
+                worst = fmax(worst, fabs(m[k] - (w[k] + mid + 0.5 * slope)));
+                worst_raw = fmax(worst_raw, fabs(wr[k] - (w[k] + slope * c + 0.5 * slope)));
+            }
+        }
+        CHECK(worst < 1e-9, "drift, windows of %d: the periodic speed, to %.2g rad/s (raw %.2g)",
+              avg, worst, worst_raw);
+        if (avg == 1) { /* after a reset, the first cycle has no cycle before it */
+            cm_analysis_reset(a);
+            for (int k = 0; k < nt; k++)
+                wr[k] = w[k] + slope * (20 + (k + 0.5) / nt);
+            cm_analysis_cycle(a, 20, wr, NULL, NULL, 1200, &r); /* the next cycle's number */
+            const double *m = cm_analysis_measured_speed(a);
+            CHECK(fabs(m[nt - 1] - m[0] - (wr[nt - 1] - wr[0])) < 1e-12,
+                  "drift: after a reset, a lone cycle is taken as it is");
+        }
+        cm_analysis_free(a);
+    }
+    cm_fwd_free(f);
+    free(p), free(tq), free(w), free(wr);
+}
+
 int main(void)
 {
     gsl_set_error_handler_off();
@@ -320,5 +376,6 @@ int main(void)
     form_change(&e);
     filled_rows(&e);
     filled_marks(&e4);
+    drift(&e);
     return check_summary("test_ident");
 }

@@ -1,5 +1,6 @@
 /* analysis.c — the per-window pipeline: identification from the measured speed and
  * pressures, and the forward model, nominal and identified, against the measured speed. */
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,12 +27,19 @@ struct cm_analysis {
     double *gw, *gdw; /* speed and its derivative on the pressure grid */
     double *w2, *w3;  /* second and third derivative in theta at the tooth midpoints */
     double *wcorr;    /* a cycle's speed with the wheel's errors taken out */
+    double *wdet;     /* a cycle's speed with its drift taken out, for identification */
     /* the tooth wheel's interval errors (the caller's), or NULL */
     const double *wheel;
     /* window */
     int nwin, npwin;
     long windows; /* windows since the estimator started */
     double *wsum, *psum, rpmsum;
+    /* the window's drift: sums over its cycles of t, t^2, m and t m, m a cycle's mean speed
+     * and t its number after the window's first (first_cycle) */
+    double st, stt, sm, stm;
+    long first_cycle;
+    double last_mean; /* the previous cycle's mean speed, and its number (LONG_MIN: none) */
+    long last_cycle;
     double *wavg, *pavg, *wmodel;
     double *bmeas, *bmodel; /* in the analysis band */
     cm_recon *rc;
@@ -113,6 +121,7 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->wdot = malloc(nt * sizeof(double));
     a->yrow = malloc(nt * sizeof(double));
     a->wsum = malloc(nt * sizeof(double));
+    a->wdet = malloc(nt * sizeof(double));
     a->wavg = malloc(nt * sizeof(double));
     a->wmodel = malloc(nt * sizeof(double));
     a->bmeas = malloc(nt * sizeof(double));
@@ -121,7 +130,7 @@ cm_analysis *cm_analysis_alloc(const cm_engine *e)
     a->pavg = malloc(pn * sizeof(double));
     if (!a->rc || !a->fwd || !a->deriv || !a->ws || !a->ys || !a->wd || !a->w2 || !a->w3 ||
         !a->id || !a->gJ || !a->gK || !a->tmid || !a->tq || !a->ygrid || !a->gw || !a->gdw ||
-        !a->wdot || !a->yrow || !a->wsum || !a->wavg || !a->wmodel || !a->bmeas || !a->bmodel ||
+        !a->wdot || !a->yrow || !a->wsum || !a->wdet || !a->wavg || !a->wmodel || !a->bmeas || !a->bmodel ||
         !a->psum || !a->pavg) {
         cm_analysis_free(a);
         return NULL;
@@ -154,6 +163,7 @@ void cm_analysis_free(cm_analysis *a)
     free(a->w2);
     free(a->w3);
     free(a->wcorr);
+    free(a->wdet);
     free(a->wdot);
     free(a->yrow);
     free(a->wsum);
@@ -210,6 +220,7 @@ void cm_analysis_reset(cm_analysis *a)
     a->nwin = a->npwin = 0;
     a->windows = 0;
     a->hint[0].iterations = a->hint[1].iterations = 0;
+    a->last_cycle = LONG_MIN;
     cm_ident_reset(a->id);
     cm_recon_reset(a->rc);
 }
@@ -407,6 +418,50 @@ int cm_analysis_set_wheel(cm_analysis *a, const double *err)
     return 0;
 }
 
+/* The drift of the mean speed (crankmon-model(7), DERIVATIVE OF THE MEASURED SPEED). Each
+ * cycle's speed is read as one period of a periodic signal; when the mean speed moves (the
+ * dynamometer settling, a load change) a cycle's last tooth is faster or slower than its
+ * first, and the Fourier series turns that step at the wrap into a sawtooth whose
+ * derivative puts the same torque into every order: a gas torque the cylinders never
+ * made, which the pressure models read as compression and heat. ramp_out takes out of w
+ * (into out, which may be w) the ramp of slope [rad/s per cycle] across the cycle, zero at
+ * mid-cycle, so its mean stays. */
+static void ramp_out(const double *w, double slope, size_t nt, double *out)
+{
+    for (size_t k = 0; k < nt; k++)
+        out[k] = w[k] - slope * (((double)k + 0.5) / (double)nt - 0.5);
+}
+
+/* A window's drift: the least-squares slope of its cycles' mean speeds against their cycle
+ * numbers (a skipped cycle leaves its gap in time); a window of one cycle takes its
+ * difference from the cycle before when that is the one before it, and nothing otherwise.
+ * The window's mean speed a->wavg loses the ramp. */
+static void detrend(cm_analysis *a, int n, long prev_cycle, double prev_mean, long cycle)
+{
+    double slope; /* [rad/s per cycle] */
+    if (n > 1) {
+        double den = n * a->stt - a->st * a->st;
+        if (!(den > 0))
+            return;
+        slope = (n * a->stm - a->st * a->sm) / den;
+    } else if (prev_cycle != LONG_MIN && prev_cycle == cycle - 1)
+        slope = a->sm - prev_mean;
+    else
+        return;
+    ramp_out(a->wavg, slope, (size_t)a->nteeth, a->wavg);
+}
+
+/* One cycle's speed for identification: with its drift taken out, the difference of its
+ * mean speed from the cycle's before when that is the one before it, else as it is. */
+static const double *cycle_speed(cm_analysis *a, const double *omega, long prev_cycle,
+                                 double prev_mean, double mean, long cycle)
+{
+    if (prev_cycle == LONG_MIN || prev_cycle != cycle - 1)
+        return omega;
+    ramp_out(omega, mean - prev_mean, (size_t)a->nteeth, a->wdet);
+    return a->wdet;
+}
+
 int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const unsigned char *filled,
                       const double *p, double rpm, cm_result *res)
 {
@@ -419,6 +474,8 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const uns
     if (a->nwin == 0) {
         memset(a->wsum, 0, nt * sizeof *a->wsum);
         a->rpmsum = 0;
+        a->st = a->stt = a->sm = a->stm = 0;
+        a->first_cycle = cycle;
         a->npwin = 0;
     }
     if (p && a->npwin == 0)
@@ -426,6 +483,11 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const uns
     for (size_t k = 0; k < nt; k++)
         a->wsum[k] += omega[k];
     a->rpmsum += rpm;
+    double mt = cm_mean(omega, nt), t = (double)(cycle - a->first_cycle);
+    a->st += t, a->stt += t * t, a->sm += mt, a->stm += t * mt;
+    double prev_mean = a->last_mean;
+    long prev_cycle = a->last_cycle;
+    a->last_mean = mt, a->last_cycle = cycle;
     a->nwin++;
     cm_ident_result ir;
     int have_ident = 0;
@@ -437,7 +499,7 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const uns
         if (flat(omega, a->nteeth)) {
             memset(&ir, 0, sizeof ir);
             ir.why = "no excitation: the speed does not fluctuate";
-        } else if (ident_rows(a, omega, p)) {
+        } else if (ident_rows(a, cycle_speed(a, omega, prev_cycle, prev_mean, mt, cycle), p)) {
             memset(&ir, 0, sizeof ir);
             ir.why = "the analysis band reaches the crank's first mode (crank_mode_Hz)";
         } else {
@@ -466,6 +528,7 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const uns
     res->why = NULL;
     for (size_t k = 0; k < nt; k++)
         a->wavg[k] = a->wsum[k] / n;
+    detrend(a, n, prev_cycle, prev_mean, cycle);
     if (with_p)
         for (size_t j = 0; j < pn; j++)
             a->pavg[j] = a->psum[j] / n;
