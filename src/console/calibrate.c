@@ -156,6 +156,9 @@ static int calib_done(struct calib_job *C)
             "  combustion from speed on this run: IMEP off by %.1f %% (mean), torque noise "
             "%.2f N m",
             100 * B->imep_err / B->nw, cal.comb.tq_sd);
+    if (!C->snap.wheel) /* the wheel's pitch errors stay in the speed, as torque */
+        cm_note(s, "  no tooth wheel was loaded: its pitch errors are in the torque noise and "
+                   "the priors; learn one first (wheel learn, crankmon(1)) and calibrate again");
     return 0;
 }
 
