@@ -39,6 +39,10 @@ check "exhaust opening learned: $(sed -n 's/^evo_deg = //p' "$T/cal.ini") deg (9
 check "the fit to the pressures: RSR $(sed -n 's/^fit_rsr = //p' "$T/cal.ini") % (<= 2)" \
     within "$(sed -n 's/^fit_rsr = //p' "$T/cal.ini")" 0 2
 check "calibrate says what the model does from speed" sh -c "cat \"$T/out\" \"$T/err\" | grep -q \"combustion from speed on this run: IMEP off by\""
+check "calibrate with a wheel: no word about a missing one" sh -c "! grep -q 'no tooth wheel' \"$T/err\""
+run_cm -b -c "average 10" -c "calibrate save $T/cal-nowheel.ini" -o /dev/null "$T/c1200"
+check "calibrate without a wheel: it learns, and says to learn one first" \
+    sh -c "test -s \"$T/cal-nowheel.ini\" && grep -q 'no tooth wheel was loaded: .*learn one first' \"$T/err\""
 run_cm -b --wheel "$T/w.ini" --calibration "$T/cal.ini" -c "average 10" -c "baseline learn 3" \
     -c "baseline save $T/base.ini" -o /dev/null "$T/b1200"
 expect_status 0 "baseline learn"
@@ -143,7 +147,7 @@ check "each cylinder its own peak angle ($angles distinct of 6)" test "$angles" 
 # --- the columns, and what the model says of itself ---------------------------------------
 hdr=$(head -1 "$T/h1.csv")
 check "ca50 columns right after the IMEP columns" \
-    sh -c "echo '$hdr' | grep -q 'imep6_MPa,ca501_deg,ca502_deg,ca503_deg,ca504_deg,ca505_deg,ca506_deg,model,timing_flag,pman_MPa,fault,fault_label,judgement,calibrated$'"
+    sh -c "echo '$hdr' | grep -q 'imep6_MPa,ca501_deg,ca502_deg,ca503_deg,ca504_deg,ca505_deg,ca506_deg,model,timing_flag,pman_MPa,band_mode_pct,fault,fault_label,judgement,calibrated$'"
 check "the model column says combustion" test "$(col "$T/h1.csv" model 1)" = combustion
 check "commissioned: the window is judged (healthy) and calibrated" \
     test "$(col "$T/h1.csv" judgement 1) $(col "$T/h1.csv" calibrated 1)" = "healthy 1"

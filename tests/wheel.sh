@@ -113,6 +113,16 @@ check "show engine: the learned mode in force, and where from" \
 check "show engine: the engine file's figure beside it" grep -q "the engine file's crank_mode_Hz: 670 Hz" "$T/out"
 run_cm -b --wheel "$T/wk.ini" -c "wheel off" -c "show engine" -c quit "$T/k1"
 check "wheel off: the engine file's mode again" grep -q '^crank      first mode against the flywheel 670 Hz (engine file)' "$T/out"
+# each window says how far it leans on the crank's model: the band's top, 12 orders at the
+# window's speed, over the mode in force
+run_cm -b --wheel "$T/wk.ini" -o "$T/k1.csv" "$T/k1"
+bm=$(col "$T/k1.csv" band_mode_pct 1)
+want=$(awk -v r="$(col "$T/k1.csv" rpm 1)" -v f="$mode" 'BEGIN { printf "%.2f", 100 * 12 * r / 60 / f }')
+check "band_mode_pct $bm: 12 orders at the window's speed over $mode Hz ($want)" near "$bm" "$want" 0.002
+run_cm -b -o "$T/k1f.csv" "$T/k1"
+bm=$(col "$T/k1f.csv" band_mode_pct 1)
+want=$(awk -v r="$(col "$T/k1f.csv" rpm 1)" 'BEGIN { printf "%.2f", 100 * 12 * r / 60 / 670 }')
+check "band_mode_pct $bm without the wheel: over the engine file's 670 Hz ($want)" near "$bm" "$want" 0.002
 je=$(sed -n 's/^# JE_kgm2: //p' "$T/k1/truth.csv")
 run_cm -b --wheel "$T/wk.ini" -c report "$T/k1"
 je_learned=$(je_of "$T/out" 1)

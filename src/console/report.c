@@ -15,6 +15,7 @@ struct acc {
     long nr, nrp, faults[CM_MAX_CYL + 1], unjudged;
     double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL], ca50[CM_MAX_CYL];
     double tp_rms, tp_rsr, p_rms, p_rsr, fitpk;
+    double band_mode; /* the highest of the windows' band_mode (0: a rigid crank) */
 };
 
 static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *last)
@@ -35,6 +36,8 @@ static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *las
             a->faults[r->fault]++;
         else if (r->judgement == CM_JUDGE_UNJUDGED)
             a->unjudged++;
+        if (r->band_mode > a->band_mode)
+            a->band_mode = r->band_mode;
         if (isfinite(r->tp_rms)) {
             a->nrp++;
             a->tp_rms += r->tp_rms;
@@ -198,6 +201,13 @@ static void recon_table(cm_session *s, const struct acc *a, int comb)
     cm_say(s, "%s", buf);
     if (!s->calib.m)
         cm_say(s, "  UNCALIBRATED (no calibrate save): pmax and IMEP of the engine file's template");
+    if (a->band_mode > 0) { /* how far the figures lean on the crank's model */
+        double r = a->band_mode, g = 2 * r * r / (1 - r * r);
+        cm_say(s,
+               "  the analysis band reaches %.0f %% of the crank's first mode (%.0f Hz, %s): "
+               "each 1 %% the mode is off moves its top order's torque %.1f %%",
+               100 * r, e->crank_mode_hz, s->crank_src, g);
+    }
     if (a->nrp) {
         double m = (double)a->nrp;
         cm_say(s,

@@ -51,6 +51,7 @@ static const struct col cols[] = {
     {"model", C(model), T_MODEL, 0, 1, ""},
     {"timing_flag", C(timing_flag), T_FLAG, 0, 1, ""},
     {"pman_MPa", C(pman), T_DBL, 4, 1e-6, ""},
+    {"band_mode_pct", C(band_mode), T_DBL, 1, 100, ""},
     {"fault", C(fault), T_FLAG, 0, 1, ""},
     {"fault_label", C(fault), T_LABEL, 0, 1, ""},
     {"judgement", C(judgement), T_JUDGE, 0, 1, ""},

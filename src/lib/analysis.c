@@ -521,6 +521,9 @@ int cm_analysis_cycle(cm_analysis *a, long cycle, const double *omega, const uns
     a->nwin = 0;
     res->cycle = cycle;
     res->rpm = a->rpmsum / n;
+    res->band_mode = a->e->crank_mode_hz > 0
+                         ? a->s.deriv_orders * res->rpm / 60 / a->e->crank_mode_hz
+                         : NAN;
     res->estimator = with_p ? a->s.ident.estimator : -1;
     res->je = res->th = res->gamma_deg = res->je_mean = res->je_std = NAN;
     res->dw_rms = res->dw_rsr = res->dw0_rms = res->dw0_rsr = res->load_Nm = NAN;

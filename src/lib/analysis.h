@@ -63,6 +63,8 @@ typedef struct cm_result {
     int model;               /* CM_MODEL_* of the reconstruction, -1 none */
     int timing_flag;         /* 1: the timing fit failed, the last good estimate held; 0 ok;
                               * -1 not the combustion model */
+    double band_mode;        /* the analysis band's top over the crank's first mode (NAN:
+                              * rigid): how far the figures lean on the crank's model */
     int fault;            /* 0 healthy, else firing index; -1 no decision */
     int judgement;        /* CM_JUDGE_* */
     int calibrated;       /* the reconstruction had a drive-line calibration: 1, 0 not (its
