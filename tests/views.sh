@@ -63,15 +63,16 @@ check "3L is marked FAULT, without colour too ('!')" retry sh -c "$TM capture-pa
 check "commissioned: not marked UNCALIBRATED" retry sh -c "! $TM capture-pane -p -t cm | grep -q UNCALIBRATED"
 check "the others are healthy" test "$(screen | grep -E '^ (1L|3R|2R|2L|1R) .* healthy +0$' | wc -l)" -eq 5
 # the screen's numbers are the analysis's: 3L's IMEP and peak of the last window, to the
-# 0.001 MPa and 0.01 MPa printed
+# 0.001 MPa and 0.01 MPa printed; the file's value is itself rounded (to 0.0001 and 0.001
+# MPa), so the two may differ by half a printed digit and half a file digit
 imep3=$(col "$T/3L.csv" imep3_MPa "$last")
 pmax3=$(col "$T/3L.csv" pmax3_MPa "$last")
 got_imep=$(row 3L | awk '{ print $2 }')
 got_pmax=$(row 3L | awk '{ print $4 }')
-check "3L's IMEP on screen ($got_imep) is the results' ($imep3) +- 0.0005 MPa" \
-    awk -v a="$got_imep" -v b="$imep3" 'BEGIN { d = a - b; exit !(a != "" && d < 0.0005 && d > -0.0005) }'
-check "3L's peak on screen ($got_pmax) is the results' ($pmax3) +- 0.005 MPa" \
-    awk -v a="$got_pmax" -v b="$pmax3" 'BEGIN { d = a - b; exit !(a != "" && d < 0.005 && d > -0.005) }'
+check "3L's IMEP on screen ($got_imep) is the results' ($imep3) +- 0.00055 MPa" \
+    awk -v a="$got_imep" -v b="$imep3" 'BEGIN { d = a - b; exit !(a != "" && d <= 0.00055 && d >= -0.00055) }'
+check "3L's peak on screen ($got_pmax) is the results' ($pmax3) +- 0.0055 MPa" \
+    awk -v a="$got_pmax" -v b="$pmax3" 'BEGIN { d = a - b; exit !(a != "" && d <= 0.0055 && d >= -0.0055) }'
 check "3L under-fuelled by 10 %: IMEP 5 to 15 % below the engine's mean in the chart" \
     retry sh -c "$TM capture-pane -p -t cm | grep -E '^3L +#+\\|' | awk '{ exit !(\$NF <= -5 && \$NF >= -15) }'"
 check "the contribution chart" wait_for "IMEP against the engine mean [%]"
