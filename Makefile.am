@@ -51,8 +51,10 @@ src_libcmconsole_a_SOURCES = \
 	src/console/session.c src/console/session.h \
 	src/console/commands.c src/console/commands.h \
 	src/console/report.c src/console/calibrate.c \
+	src/console/plot.c src/console/plot.h \
 	src/console/storectl.c src/console/storectl.h
-LIBCONSOLE = src/libcmconsole.a $(LIBCM)
+src_libcmconsole_a_CFLAGS = $(AM_CFLAGS) $(PLPLOT_CFLAGS)
+LIBCONSOLE = src/libcmconsole.a $(LIBCM) $(PLPLOT_LIBS)
 
 # --- programs --------------------------------------------------------------------------------
 bin_PROGRAMS = src/crankmon src/crankmon-sim
@@ -166,6 +168,19 @@ tests_pickup_edges_SOURCES = tests/pickup_edges.c
 tests_pickup_edges_LDADD = $(LIBCM)
 tests_mkrec_SOURCES = tests/mkrec.c
 tests_mkrec_LDADD = $(LIBCM)
+# the report test's PNG decoder (libpng, found by configure)
+if HAVE_LIBPNG
+check_PROGRAMS += tests/pngstat
+tests_pngstat_SOURCES = tests/pngstat.c
+tests_pngstat_CFLAGS = $(AM_CFLAGS) $(LIBPNG_CFLAGS)
+tests_pngstat_LDADD = $(LIBPNG_LIBS)
+endif
+EXTRA_DIST_PNGSTAT = tests/pngstat.c
+if HAVE_PLPLOT
+CM_PLOT = yes
+else
+CM_PLOT = no
+endif
 
 SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/combustion.sh tests/console.sh tests/session.sh tests/follow.sh \
 	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
@@ -174,25 +189,29 @@ SH_TESTS += tests/integrity.sh tests/live.sh
 SH_TESTS += tests/store.sh tests/store_pg.sh tests/store_console.sh
 SH_TESTS += tests/commission.sh
 SH_TESTS += tests/views.sh
+SH_TESTS += tests/report_plot.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \
 	CRANKMON='$(abs_top_builddir)/src/crankmon'; export CRANKMON; \
 	CRANKMON_SIM='$(abs_top_builddir)/src/crankmon-sim'; export CRANKMON_SIM; \
 	MKREC='$(abs_top_builddir)/tests/mkrec'; export MKREC; \
+	PNGSTAT='$(abs_top_builddir)/tests/pngstat'; export PNGSTAT; \
+	CM_PLOT='$(CM_PLOT)'; export CM_PLOT; \
 	FUZZDIR='$(abs_top_builddir)/tests/fuzz'; export FUZZDIR; \
 	srcdir='$(abs_top_srcdir)'; export srcdir; \
 	LC_ALL=C; export LC_ALL;
 
 EXTRA_DIST = $(SH_TESTS) tests/lib.sh tests/tmux.sh README.md .clang-format .ci/run tests/bad \
+	$(EXTRA_DIST_PNGSTAT) \
 	tests/fuzz/corpus tests/fuzz/run-fuzz.sh tests/lsan.supp tests/bench.sh
 
 # --- fuzzing with clang's libFuzzer: make fuzz [FUZZ_SECONDS=600] -------------------------
 FUZZ_SECONDS = 600
 fuzz:
 	$(SHELL) $(srcdir)/tests/fuzz/run-fuzz.sh '$(srcdir)' '$(abs_top_builddir)/fuzz-build' \
-	  $(FUZZ_SECONDS) '$(GSL_CFLAGS) $(INIH_CFLAGS) $(SNDFILE_CFLAGS) $(SQLITE_CFLAGS) $(LIBPQ_CFLAGS)' \
-	  '$(GSL_LIBS) $(INIH_LIBS) $(SNDFILE_LIBS) $(SQLITE_LIBS) $(LIBPQ_LIBS) -lm'
+	  $(FUZZ_SECONDS) '$(GSL_CFLAGS) $(INIH_CFLAGS) $(SNDFILE_CFLAGS) $(SQLITE_CFLAGS) $(LIBPQ_CFLAGS) $(PLPLOT_CFLAGS)' \
+	  '$(GSL_LIBS) $(INIH_LIBS) $(SNDFILE_LIBS) $(SQLITE_LIBS) $(LIBPQ_LIBS) $(PLPLOT_LIBS) -lm'
 .PHONY: fuzz
 
 # --- the whole suite again, built with AddressSanitizer and UBSan (CI runs it) -------------

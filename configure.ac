@@ -23,6 +23,24 @@ dnl the results store (crankmon(1), THE STORE): part of the product, so required
 PKG_CHECK_MODULES([SQLITE], [sqlite3 >= 3.35])
 PKG_CHECK_MODULES([LIBPQ], [libpq])
 
+dnl report FILE.pdf|png|svg draws with PLplot (its cairo driver, Debian plplot-driver-cairo):
+dnl optional, used when found; without it report FILE says this build has no plotting.
+AC_ARG_WITH([plplot],
+  [AS_HELP_STRING([--without-plplot], [build without the report's pictures (default: use PLplot when pkg-config finds it)])],
+  [], [with_plplot=check])
+have_plplot=no
+AS_IF([test "x$with_plplot" != xno],
+  [PKG_CHECK_MODULES([PLPLOT], [plplot >= 5.13], [have_plplot=yes],
+     [AS_IF([test "x$with_plplot" = xyes],
+        [AC_MSG_ERROR([--with-plplot: PLplot not found by pkg-config: $PLPLOT_PKG_ERRORS])])])])
+AS_IF([test "x$have_plplot" = xyes],
+  [AC_DEFINE([HAVE_PLPLOT], [1], [Define to 1 to draw the report's pictures with PLplot.])],
+  [PLPLOT_CFLAGS= PLPLOT_LIBS=])
+AM_CONDITIONAL([HAVE_PLPLOT], [test "x$have_plplot" = xyes])
+dnl the report test decodes the PNG it writes (tests/pngstat): libpng, when there
+PKG_CHECK_MODULES([LIBPNG], [libpng], [have_libpng=yes], [have_libpng=no])
+AM_CONDITIONAL([HAVE_LIBPNG], [test "x$have_libpng" = xyes])
+
 dnl --follow waits on inotify where the system has it, and polls otherwise.
 AC_CHECK_HEADERS([sys/inotify.h])
 
@@ -42,3 +60,4 @@ AC_SUBST([WARN_CFLAGS])
 
 AC_CONFIG_FILES([Makefile])
 AC_OUTPUT
+AC_MSG_NOTICE([report pictures with PLplot: $have_plplot])

@@ -9,8 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "console/commands.h"
+#include "console/plot.h"
 #include "console/storectl.h"
 #include "io/diag.h"
 #include "io/inputs.h"
@@ -276,10 +278,30 @@ static int c_show(struct ctx *c, int argc, char **argv)
 
 static int c_report(struct ctx *c, int argc, char **argv)
 {
-    (void)argv;
-    if (want(c, argc, 0, 0, "report"))
+    if (want(c, argc, 0, 1, "report [FILE.pdf|FILE.png|FILE.svg]"))
         return -1;
-    return cm_report(c->s, c->where, c->line);
+    if (argc == 1)
+        return cm_report(c->s, NULL, c->where, c->line);
+    const char *path = argv[1];
+    if (!cm_plot_format(path))
+        return fail(c, "report: '%s': the pictures go to a .pdf, .png or .svg file", path);
+    if (!cm_plot_available())
+        return fail(c, "report: this build has no plotting (configure found no PLplot)");
+    if (strlen(path) >= 4000)
+        return fail(c, "report: file name too long");
+    /* said now, not at the end of the job: a file that is an input, a directory not there */
+    if (cm_output_check(path))
+        return -1;
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (slash)
+        *(slash == dir ? slash + 1 : slash) = '\0';
+    else
+        snprintf(dir, sizeof dir, ".");
+    if (access(dir, W_OK | X_OK))
+        return fail(c, "%s: cannot write: %s", path, strerror(errno));
+    return cm_report(c->s, path, c->where, c->line);
 }
 
 static int c_source(struct ctx *c, int argc, char **argv)
@@ -670,9 +692,10 @@ static const struct cmd cmds[] = {
      export_args},
     {"show", "show [params|engine|faults]", "the settings, the engine, or the baseline", c_show,
      show_args},
-    {"report", "report",
-     "thesis tables 4.1-4.3 and 5.1 for the recording (console: a job, Ctrl-C cancels)", c_report,
-     NULL},
+    {"report", "report [FILE.pdf|FILE.png|FILE.svg]",
+     "thesis tables 4.1-4.3 and 5.1 for the recording; with FILE, they and the run's traces as "
+     "pictures, a page or image per topic (console: a job, Ctrl-C cancels)",
+     c_report, NULL},
     {"pause", "pause", "stop the replay (console only)", c_pause, NULL},
     {"resume", "resume", "go on with the replay", c_pause, NULL},
     {"step", "step [N]", "analyse N more cycles (1), then pause", c_step, NULL},

@@ -16,8 +16,10 @@ const char *const *cm_cmd_names(void);
 /* Words that may follow a command (tab completion), NULL-terminated, or NULL. */
 const char *const *cm_cmd_args(const char *command);
 
-/* The report of thesis tables 4.1-4.3 and 5.1 for the session's recording (report.c). */
-int cm_report(cm_session *s, const char *where, long line);
+/* The report of thesis tables 4.1-4.3 and 5.1 for the session's recording (report.c); with
+ * path (not NULL), the tables and the run's traces as pictures in path (.pdf, .png, .svg:
+ * console/plot.h). */
+int cm_report(cm_session *s, const char *path, const char *where, long line);
 /* Learn the drive-line calibration and template from the session's recording (which must
  * have pressures), apply it to the session and write it to path (calibrate.c). */
 int cm_calibrate(cm_session *s, const char *path, const char *where, long line);

@@ -242,17 +242,10 @@ static int take_result(void *ctx, int which, const cm_result *r, const cm_cycle 
     v->timing_held = r->timing_flag == 1;
     if (r->recon_ok) {
         const cm_baseline *b = &t->s->baseline;
-        double q[CM_MAX_CYL];
-        int comb = r->model == CM_MODEL_COMBUSTION;
-        /* the bars show the decision's statistic: the combustion model's IMEP over the
-         * window's median (its limit as it is), or the template's dP (its limit scaled back
-         * by the window's median) */
-        cm_fdi_relative(comb ? r->imep : r->dp, e->ncyl, q);
-        for (int i = 0; i < e->ncyl; i++) {
-            v->dp[i] = comb ? q[i] : r->dp[i];
+        /* the bars show the decision's statistic */
+        cm_result_bars(r, b, t->s->settings.k, v->dp, v->limit);
+        for (int i = 0; i < e->ncyl; i++)
             v->z[i] = r->z[i];
-            v->limit[i] = cm_fdi_limit(b, t->s->settings.k, i) * (comb ? 1 : r->dp[i] / q[i]);
-        }
         v->fault = r->fault;
         v->learning = b->learn_left > 0;
     }

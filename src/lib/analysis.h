@@ -57,7 +57,7 @@ typedef struct cm_result {
     double tp_rms, tp_rsr; /* torque (5.8) against the measured pressures' [N m, %] */
     double p_rms, p_rsr;   /* pressure, mean over cylinders [Pa, %] */
     double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL]; /* Pa, rad */
-    double peak;          /* theta_pk [rad] */
+    double peak;             /* theta_pk [rad] */
     double ca50[CM_MAX_CYL]; /* combustion model: 50 % of the heat released [rad after TDC] */
     double pman;             /* combustion model: manifold pressure, gauge [Pa] */
     int model;               /* CM_MODEL_* of the reconstruction, -1 none */
@@ -114,6 +114,12 @@ cm_recon *cm_analysis_recon(cm_analysis *a);
 /* The last window's measured pressures (ensemble average, ncyl * np [Pa]), valid when its
  * result had an estimator. */
 const double *cm_analysis_window_pressure(const cm_analysis *a);
+
+/* What a window's bars show (the console's, the report's), on the decision's scale: the
+ * combustion model's IMEP over the window's median with its limit from b as it is, or the
+ * template's dP with its limit scaled back by the window's median. val and limit get
+ * r->ncyl values; r must have a reconstruction (recon_ok). */
+void cm_result_bars(const cm_result *r, const cm_baseline *b, double k, double *val, double *limit);
 
 /* The last window's measured and model tooth speeds (identified model) [rad/s]. */
 const double *cm_analysis_measured_speed(const cm_analysis *a);
