@@ -48,6 +48,7 @@ struct pictures {
     int est; /* the analysis (estimator) whose model speed is drawn */
     int rec; /* the analysis whose reconstruction is drawn: 3 combustion, 0 thesis */
     long n_dw, n_dwm, n_rec, n_meas, n_bar, n_judged;
+    double rpm;           /* summed over the n_dw windows [rpm] */
     double *dw, *dwm;     /* delta omega, measured and model, at the teeth [rad/s] */
     double *prec, *pmeas; /* pressures, reconstructed and measured [Pa] */
     double bar[CM_MAX_CYL], limit[CM_MAX_CYL], z[CM_MAX_CYL];
@@ -85,6 +86,7 @@ static int gather(struct report *R, int which, const cm_result *r)
         for (int k = 0; k < P->nt; k++)
             P->dw[k] += wm[k] - m;
         P->n_dw++;
+        P->rpm += r->rpm;
         if (isfinite(r->dw_rms)) {
             const double *mm = cm_analysis_model_speed(an);
             for (int k = 0; k < P->nt; k++)
@@ -500,15 +502,21 @@ static int report_pictures(struct report *R)
     /* 1: delta omega, measured against the identified model, at each interval's middle */
     cm_plot_page *g = &pg[0];
     g->kind = CM_PLOT_XY;
-    snprintf(g->subtitle, sizeof g->subtitle,
-             "Speed fluctuation: measured against the identified model (%s), mean of %ld "
-             "windows of %d cycle%s",
-             cm_est_name(P->est), P->n_dw, R->st.average, R->st.average == 1 ? "" : "s");
+    if (P->n_dwm)
+        snprintf(g->subtitle, sizeof g->subtitle,
+                 "Speed fluctuation: measured against the identified model (%s), mean of %ld "
+                 "windows of %d cycle%s",
+                 cm_est_name(P->est), P->n_dw, R->st.average, R->st.average == 1 ? "" : "s");
+    else
+        snprintf(g->subtitle, sizeof g->subtitle,
+                 "Speed fluctuation as measured (no pressures: no identified model), mean of %ld "
+                 "windows of %d cycle%s",
+                 P->n_dw, R->st.average, R->st.average == 1 ? "" : "s");
     g->npanel = g->cols = 1;
     cm_plot_panel *p = &g->panel[0];
     p->kind = CM_PLOT_XY;
     snprintf(p->title, sizeof p->title, "#gd#gw over the cycle, %.0f rpm",
-             R->acc[P->est].n ? R->acc[P->est].rpm / (double)R->acc[P->est].n : NAN);
+             P->n_dw ? P->rpm / (double)P->n_dw : NAN);
     p->xlabel = "crank angle after cylinder 1 TDC [deg]";
     p->ylabel = "#gd#gw [rad/s]";
     for (int k = 0; k < nt; k++) {
@@ -520,9 +528,6 @@ static int report_pictures(struct report *R)
     p->nline = 1;
     if (P->n_dwm)
         p->line[p->nline++] = (cm_plot_line){ta, dwm, nt, "identified model", CM_PLOT_SOLID};
-    else
-        snprintf(p->title + strlen(p->title), sizeof p->title - strlen(p->title),
-                 " (no pressures: no identified model)");
     p->xmin = 0;
     p->xmax = cyc;
     p->hline = NAN;
