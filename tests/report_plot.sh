@@ -48,14 +48,16 @@ pngok "healthy r.png (delta omega)" "$T/r.png"
 for k in 2 3 4 5 6; do pngok "healthy r-$k.png" "$T/r-$k.png"; done
 check "six images, no seventh" test ! -e "$T/r-7.png"
 check "no temporary file left" test -z "$(ls "$T" | grep -v '^r\(-[2-6]\)\{0,1\}\.png$' | grep -v '^xdg-data$' | grep -v '^out$' | grep -v '^err$')"
-# the bars (image 4): healthy, with the engine file's figures: green bars, none red
-# (the palette of console/plot.c: green 30,140,30; red 200,30,30)
+# the bars (image 4) without a baseline: not judged, drawn grey, neither green nor red
+# (the palette of console/plot.c: green 30,140,30; red 200,30,30; grey 110,110,110)
+set -- $("$PNGSTAT" "$T/r-4.png" 110 110 110)
+check "no baseline: the bars grey, not judged (5-60 % of the image: $5)" within "$5" 0.05 0.60
 set -- $("$PNGSTAT" "$T/r-4.png" 30 140 30)
-check "healthy bars: green bars cover 5-60 % of the image ($5)" within "$5" 0.05 0.60
+check "no baseline: no bar drawn healthy ($5)" within "$5" 0 0
 set -- $("$PNGSTAT" "$T/r-4.png" 200 30 30)
-check "healthy bars: no bar drawn faulty ($5)" within "$5" 0 0
+check "no baseline: no bar drawn faulty ($5)" within "$5" 0 0
 
-# --- a faulty recording after commissioning: 3L drawn red -----------------------------------
+# --- a faulty recording after commissioning: 3L drawn red, the others green ------------------
 D=$srcdir/data
 run_cm -b -c "average 10" -c "calibrate save $T/cal.ini" -c "baseline learn 3" \
     -c "baseline save $T/base.ini" -o /dev/null "$H"
@@ -67,6 +69,10 @@ set -- $("$PNGSTAT" "$T/f-4.png" 200 30 30)
 # one bar of six, 0.6 of the slot wide, from the axis to 0.90 of a range about 0.87-1.07
 check "underfuel-3L bars: one bar drawn faulty (red, 0.3-6 % of the image: $5)" \
     within "$5" 0.003 0.06
+set -- $("$PNGSTAT" "$T/f-4.png" 30 140 30)
+check "underfuel-3L bars: the other five healthy (green, 5-60 %: $5)" within "$5" 0.05 0.60
+set -- $("$PNGSTAT" "$T/f-4.png" 110 110 110)
+check "underfuel-3L bars: none left not judged ($5)" within "$5" 0 0.002
 for k in "" -2 -3 -4 -5 -6; do pngok "underfuel-3L f$k.png" "$T/f$k.png"; done
 
 # --- PDF: six pages ------------------------------------------------------------------------

@@ -437,8 +437,8 @@ static void panel_bars(const cm_plot_panel *p)
                esc(p->bar_label[i] ? p->bar_label[i] : "", e, sizeof e));
     }
     labels(p);
-    const char *txt[5] = {"healthy", "warning (below mu - k sd / 2)", "faulty", "not judged",
-                          p->limit_name ? p->limit_name : "limit"};
+    const char *txt[5] = {"healthy", "warning (below mu - k sd / 2)", "faulty",
+                          "not judged (no baseline)", p->limit_name ? p->limit_name : "limit"};
     int col[5] = {COL_GREEN, COL_AMBER, COL_RED, COL_GREY, COL_AXES}, sty[5] = {0, 0, 0, 0, 0},
         kind[5] = {2, 2, 2, 2, 0};
     /* only the states the bars show, and the limit */
@@ -486,6 +486,22 @@ static void page_text(const cm_plot_page *pg, double top)
     plsfont(PL_FCI_SANS, PL_FCI_UPRIGHT, PL_FCI_MEDIUM);
 }
 
+/* A line of text across the page at height y (0-1), scale times the default height or
+ * smaller, so that it fits the page's width. */
+static void fitted(double y, double scale, const char *text)
+{
+    PLFLT xmin, xmax, ymin, ymax;
+    plgspa(&xmin, &xmax, &ymin, &ymax);
+    plschr(0, scale);
+    PLFLT def, cur;
+    plgchr(&def, &cur);
+    /* a sans-serif character is about half as wide as it is high, on average */
+    double w = 0.7 * cur * (double)strlen(text), room = 0.96 * (xmax - xmin);
+    if (w > room)
+        plschr(0, scale * room / w);
+    plptex(0.5, y, 1, 0, 0.5, text);
+}
+
 static void draw_page(const cm_plot_page *pg)
 {
     char e[1100];
@@ -493,10 +509,8 @@ static void draw_page(const cm_plot_page *pg)
     plvpor(0, 1, 0, 1);
     plwind(0, 1, 0, 1);
     plcol0(COL_AXES);
-    plschr(0, 0.95);
-    plptex(0.5, 0.962, 1, 0, 0.5, esc(pg->title, e, sizeof e));
-    plschr(0, 0.75);
-    plptex(0.5, 0.925, 1, 0, 0.5, esc(pg->subtitle, e, sizeof e));
+    fitted(0.962, 0.95, esc(pg->title, e, sizeof e));
+    fitted(0.925, 0.75, esc(pg->subtitle, e, sizeof e));
     double top = 0.87;
     if (pg->kind == CM_PLOT_TEXT) {
         page_text(pg, top);

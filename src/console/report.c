@@ -624,10 +624,11 @@ static int report_pictures(struct report *R)
     int comb = P->rec == 3;
     const cm_baseline *b = comb ? &R->comb_base : &R->snap.base;
     snprintf(g->subtitle, sizeof g->subtitle,
-             "The fault decision per cylinder, mean of %ld windows: %s, k %.3g; baseline %s",
-             P->n_bar, comb ? "IMEP over the window's median" : "template dP", R->st.k,
-             cm_baseline_judges(b) ? "learned"
-                                   : "none: not judged but beyond the engine file's limits");
+             "The fault decision per cylinder (%s, k %.3g), mean of %ld windows%s",
+             comb ? "IMEP over the window's median" : "template dP", R->st.k, P->n_bar,
+             cm_baseline_judges(b) ? ""
+                                   : "; no baseline: not judged (only a cylinder beyond the "
+                                     "engine file's limit flagged)");
     g->npanel = g->cols = 1;
     p = &g->panel[0];
     p->kind = CM_PLOT_BARS;
