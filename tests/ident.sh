@@ -125,4 +125,11 @@ run_cm -b -c report "$T/h"
 expect_status 0 "report without pressures"
 check "report without pressures: says so" grep -q 'no pressures: no identification' "$T/out"
 check "report without pressures: table 5.1" grep -q 'Table 5.1' "$T/out"
+# the mean speed needs no pressures: the mean of the results' rpm column (to 0.1 rpm, the
+# report's one decimal)
+mean_rpm=$(awk -F, 'NR > 1 { s += $2; n++ } END { if (n) printf "%.2f", s / n }' "$T/h.csv")
+rep_rpm=$(sed -n 's/^mean speed \([0-9.]*\) rpm.*/\1/p' "$T/out")
+check "report without pressures: mean speed $rep_rpm rpm, the results' $mean_rpm rpm" \
+    within "$rep_rpm" "$(echo "$mean_rpm" | awk '{ print $1 - 0.06 }')" "$(echo "$mean_rpm" | awk '{ print $1 + 0.06 }')"
+check "report without pressures: a speed, not 0" below 100 "$rep_rpm"
 summary

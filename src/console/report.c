@@ -16,13 +16,16 @@
 
 struct acc {
     long n, nfail;
-    double je, je2, jm, js, ts, tc, rms, rsr, rms0, rsr0, rpm;
+    double je, je2, jm, js, ts, tc, rms, rsr, rms0, rsr0;
     long ncyc;
     /* reconstruction (the same for every estimator: kept in acc[0]) */
     long nr, nrp, faults[CM_MAX_CYL + 1], unjudged;
     double dp[CM_MAX_CYL], pmax[CM_MAX_CYL], thpk[CM_MAX_CYL], imep[CM_MAX_CYL], ca50[CM_MAX_CYL];
     double tp_rms, tp_rsr, p_rms, p_rsr, fitpk;
     double band_mode; /* the highest of the windows' band_mode (0: a rigid crank) */
+    /* every window's speed, identified or not (kept in acc[0]) */
+    long nspeed;
+    double speed;
 };
 
 struct report {
@@ -149,6 +152,10 @@ static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *las
     if (R->pic && gather(R, which, r))
         return EX_SOFTWARE;
     struct acc *a = &R->acc[which];
+    if (which == 0 && isfinite(r->rpm)) {
+        a->nspeed++;
+        a->speed += r->rpm; /* the mean speed needs no pressures */
+    }
     /* the reconstruction: the thesis model's in acc[0], the combustion model's in acc[3] */
     if ((which == 0 || which == 3) && r->recon_ok) {
         a->nr++;
@@ -191,7 +198,6 @@ static int collect(void *ctx, int which, const cm_result *r, const cm_cycle *las
     a->rsr += r->dw_rsr;
     a->rms0 += r->dw0_rms;
     a->rsr0 += r->dw0_rsr;
-    a->rpm += r->rpm;
     return 0;
 }
 
@@ -409,7 +415,7 @@ static int report_tables(struct report *R)
     out(R, "%ld cycles read, windows of %d cycle%s; derivative cut-off %g orders; %s form",
         k.cycles, st->average, st->average == 1 ? "" : "s", st->deriv_orders,
         cm_form_name(st->ident.form));
-    out(R, "mean speed %.1f rpm; lambda %g; gain %g", acc[2].rpm / fmax(1, (double)acc[2].n),
+    out(R, "mean speed %.1f rpm; lambda %g; gain %g", acc[0].speed / fmax(1, (double)acc[0].nspeed),
         st->ident.lambda, st->ident.gain);
     if (s->engine.crank_mode_hz > 0)
         out(R, "crank: first mode against the flywheel %.0f Hz (%s)", s->engine.crank_mode_hz,
