@@ -171,8 +171,44 @@ cp "$ENGINE" "$T/e4.ini"
 run_cm -b -e "$T/e4.ini" -c "baseline load $T/b.ini" -c "baseline save $T/e4.ini" -c quit
 check "baseline save onto the engine file: refused ($st)" test "$st" -ne 0
 check "the engine file is untouched" cmp -s "$ENGINE" "$T/e4.ini"
-run_cm -b --calibration "$T/c.ini" -c "calibrate save $T/c.ini" "$D/healthy"
-check "calibrate save onto the loaded calibration: refused ($st)" test "$st" -ne 0
+# a state file read whole at load may be saved over (a temporary file and a rename); the
+# run's other inputs may not
+cp "$T/c.ini" "$T/c5.ini"
+ino=$(stat -c %i "$T/c5.ini")
+run_cm -b --calibration "$T/c5.ini" -c "calibrate save $T/c5.ini" "$D/healthy"
+expect_status 0 "calibrate save over the calibration just loaded"
+check "calibrate save over the loaded one: replaced by a rename" test "$(stat -c %i "$T/c5.ini")" != "$ino"
+run_cm -b --calibration "$T/c5.ini" -c quit
+expect_status 0 "the calibration saved over the loaded one loads"
+cp "$T/b.ini" "$T/b5.ini"
+ino=$(stat -c %i "$T/b5.ini")
+run_cm -b -c "baseline load $T/b5.ini" -c "baseline save $T/b5.ini" -c quit
+expect_status 0 "baseline save over the baseline just loaded"
+check "baseline save over the loaded one: replaced" test "$(stat -c %i "$T/b5.ini")" != "$ino"
+check "baseline save over the loaded one: the same figures" \
+    test "$(grep -E '^(mu|sd) = ' "$T/b5.ini")" = "$(grep -E '^(mu|sd) = ' "$T/b.ini")"
+cp "$T/w.ini" "$T/w5.ini"
+run_cm -b --wheel "$T/w5.ini" -c "wheel learn $T/w5.ini $D/healthy $D/commission-600Nm" -c quit
+expect_status 0 "wheel learn over the wheel just loaded"
+run_cm -b --wheel "$T/w5.ini" -c quit
+expect_status 0 "the wheel learned over the loaded one loads"
+# ... but results are written row by row, not renamed: never over a loaded state file
+cp "$T/b.ini" "$T/bo.ini"
+run_cm -b --baseline "$T/bo.ini" -o "$T/bo.ini" "$T/rec"
+check "-o onto the loaded baseline: refused ($st)" test "$st" -ne 0
+check "-o onto the loaded baseline: untouched" cmp -s "$T/b.ini" "$T/bo.ini"
+# ... nor over a command file, which is read while its commands run
+printf 'baseline load %s\nbaseline save %s\n' "$T/b.ini" "$T/cmds5" >"$T/cmds5"
+cp "$T/cmds5" "$T/cmds5.orig"
+run_cm -b -x "$T/cmds5" -c quit
+check "baseline save onto the command file being read: refused ($st)" test "$st" -ne 0
+expect_err "$T/cmds5: is an input of this run" "baseline save onto the command file message"
+check "the command file is untouched" cmp -s "$T/cmds5" "$T/cmds5.orig"
+# ... nor over a state file also read as something else (the engine file)
+cp "$T/b.ini" "$T/be.ini"
+run_cm -b -e "$T/e4.ini" --baseline "$T/be.ini" -c "baseline save $T/e4.ini" -c quit
+check "baseline save onto the engine file with a baseline loaded: refused ($st)" test "$st" -ne 0
+check "the engine file is still untouched" cmp -s "$ENGINE" "$T/e4.ini"
 cp -r "$D/healthy" "$T/h4"
 run_cm -b -c "wheel learn $T/h4/speed.csv $T/h4 $D/commission-600Nm" -c quit
 check "wheel learn onto a recording: refused ($st)" test "$st" -ne 0

@@ -7,10 +7,17 @@
 
 /* Note PATH as an input (nothing when it does not exist). */
 void cm_input_add(const char *path);
+/* Note PATH as a state file (baseline, calibration, wheel) read whole and closed when it
+ * was loaded: one written by a temporary file and a rename may replace it, since nothing
+ * reads it any more. A file noted both ways is an input like any other. */
+void cm_input_add_whole(const char *path);
 /* Note a recording's files: DIR/speed.csv and DIR/pressure.csv. */
 void cm_input_add_recording(const char *dir);
 /* 0 when PATH may be written; -1, after "PATH: is an input of this run (INPUT): not
  * written", when it is one of the inputs. Called before an output is opened. */
 int cm_output_check(const char *path);
+/* The same for an output written to a temporary file and renamed over PATH: a state file
+ * read whole at load may be replaced; the others are refused as by cm_output_check. */
+int cm_output_check_replace(const char *path);
 
 #endif

@@ -32,7 +32,7 @@ int cm_atomic_open(cm_atomic *a, const char *path)
 {
     memset(a, 0, sizeof *a);
     snprintf(a->path, sizeof a->path, "%s", path);
-    if (cm_output_check(path))
+    if (cm_output_check_replace(path)) /* replaced by a rename: a state file read whole may be */
         return -1;
     struct stat st;
     if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
@@ -476,9 +476,9 @@ static int rd_run(struct rd *r)
         cm_diag(r->path, 0, "cannot open: %s", strerror(errno));
         return -1;
     }
-    cm_input_add(r->path);
     int rc = cm_ini_parse(&r->ini, rd_handler, r);
     fclose(r->ini.fp);
+    cm_input_add_whole(r->path); /* read whole and closed: a save may replace it */
     r->line = r->ini.line;
     if (rc < 0)
         return -1;
