@@ -41,4 +41,16 @@ near() { awk -v v="$1" -v r="$2" -v t="$3" 'BEGIN { exit !(v != "" && v + 0 >= r
 # below A B: A < B
 below() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && b != "" && a + 0 < b + 0) }'; }
 
+# retry CMD...: up to 30 s for CMD to succeed (a loaded machine is late), returning as
+# soon as it does
+retry() {
+    i=0
+    while [ $i -lt 300 ]; do
+        "$@" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
+
 summary() { echo "$(basename "$0"): $passed passed, $failed failed"; [ "$failed" -eq 0 ]; }

@@ -11,20 +11,10 @@ pressure_cycles() { sed -n "$((2 + 720 * $1)),$((1 + 720 * $2))p" "$P"; }
 # with_p FILE [N]: rows (of the last N) with measured pressures (p_rms_MPa is given)
 with_p() { awk -F, -v n="${2:-0}" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "p_rms_MPa") c = i; next }
            { v[NR] = $c } END { k = 0; for (r = (n ? NR - n + 1 : 2); r <= NR; r++) k += v[r] != ""; print k }' "$1"; }
-# retry CMD...: up to 30 s for CMD to succeed
-retry() {
-    i=0
-    while [ $i -lt 300 ]; do
-        "$@" && return 0
-        sleep 0.1
-        i=$((i + 1))
-    done
-    return 1
-}
 has_rows() { [ -f "$1" ] && [ "$(rows "$1")" -ge "$2" ]; }
 # wait_rows FILE N: N result rows; wait_err TEXT: TEXT on the follower's standard error
 wait_rows() { retry has_rows "$@"; }
-wait_err() { retry grep -qF -- "$1" "$T/ferr"; }
+wait_err() { retry grep -qsF -- "$1" "$T/ferr"; }
 
 # --- 1: the end of standard input is the end of the recording -----------------------------
 timeout 20 "$CRANKMON" -b -f -o "$T/stdin.csv" - <"$S" 2>"$T/err"
@@ -95,13 +85,9 @@ check "the speed-only cycles counted" grep -q "8 cycles analysed, 0 skipped as b
 
 # --- the console: ENDED at the end of standard input; pause and step --------------------
 command -v tmux >/dev/null 2>&1 || { echo "tmux missing: console checks skipped"; summary; exit $?; }
-TM="tmux -L crankmon-live-$$ -f /dev/null"
-trap '$TM kill-server 2>/dev/null; rm -rf "$T"' EXIT
-screen() { $TM capture-pane -p -t cm; }
-status_line() { screen | head -1; }
+. "$srcdir/tests/tmux.sh"
 # wait_status PATTERN: the status line matches
-status_has() { status_line | grep -q -- "$1"; }
-wait_status() { retry status_has "$1"; }
+wait_status() { retry status_has -- "$1"; }
 # console ARGS...: crankmon in a new tmux session cm (the last one ended)
 console() {
     $TM kill-session -t cm 2>/dev/null

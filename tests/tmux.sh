@@ -16,16 +16,7 @@ wait_for() {
     done
     return 1
 }
-# retry CMD...: up to 30 s for CMD to succeed (a loaded machine redraws late)
-retry() {
-    i=0
-    while [ $i -lt 300 ]; do
-        "$@" && return 0
-        sleep 0.1
-        i=$((i + 1))
-    done
-    return 1
-}
+# retry CMD... (lib.sh): up to 30 s, since a loaded machine redraws late
 # a failed check leaves the screen it saw in the log
 check() {
     local d=$1
