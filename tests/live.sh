@@ -88,11 +88,12 @@ command -v tmux >/dev/null 2>&1 || { echo "tmux missing: console checks skipped"
 . "$srcdir/tests/tmux.sh"
 # wait_status PATTERN: the status line matches
 wait_status() { retry status_has -- "$1"; }
-# console ARGS...: crankmon in a new tmux session cm (the last one ended)
+# console ARGS...: crankmon in tmux session cm (what ran there before ended)
+# (the pane is respawned, never the session killed: the server would go with its last
+# session, and a new session could reach it as it went)
 console() {
-    $TM kill-session -t cm 2>/dev/null
-    $TM new-session -d -s cm -x 100 -y 30 \
-        "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$CRANKMON_DATADIR' XDG_STATE_HOME='$T' $*; sleep 60"
+    c="env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$CRANKMON_DATADIR' XDG_STATE_HOME='$T' $*; sleep 60"
+    $TM respawn-pane -k -t cm "$c" 2>/dev/null || $TM new-session -d -s cm -x 100 -y 30 "$c"
 }
 # cpu_ticks: user + system clock ticks of the console's crankmon so far
 cpu_ticks() {
@@ -107,6 +108,13 @@ if [ -d /proc/self ] && command -v pgrep >/dev/null 2>&1; then
     b=$(cpu_ticks)
     check "standard input at its end: idle (ticks $a -> $b in 2 s)" test $((b - a)) -le 20
 fi
+# the trailing partial window, said on the message line as the batch says it
+console "'$CRANKMON' --rate 0 -c 'average 4' '$T/src'"
+check "average 4 on 10 cycles: the last 2 said" \
+    wait_for "end of the recording: 2 cycles at the end, fewer than a window of 4 (average): not analysed"
+console "'$CRANKMON' --rate 0 -c 'average 5' '$T/src'"
+check "average 5 on 10 cycles: the end" wait_for "end of the recording: 10 cycles, 0 skipped as bad"
+check "average 5 on 10 cycles: nothing left over" test -z "$(screen | grep 'at the end, fewer')"
 console "'$CRANKMON' --rate 0 -c pause '$T/src'"
 check "-c pause: PAUSED from the start" wait_status " PAUSED cycle 0 0 rpm"
 sleep 1

@@ -328,6 +328,27 @@ static int pass_wait(cm_pass *p, int ms)
     return p->stdin_src && (pf.revents & POLLHUP) && !(pf.revents & POLLIN);
 }
 
+/* The cycles read into a window not yet full (at the end: left unanalysed), in words in buf
+ * (empty when none); their number. */
+static int pass_leftover(const cm_pass *p, char *buf, size_t n)
+{
+    int pending = p->n > 0 ? cm_analysis_pending(p->an[0]) : 0;
+    buf[0] = '\0';
+    if (pending > 0)
+        snprintf(buf, n, "%s%d cycles at the end, fewer than a window of %d (average): not analysed",
+                 p->results ? "" : "no result: ", pending, cm_analysis_settings(p->an[0])->average);
+    return pending;
+}
+
+int cm_session_leftover(const cm_session *s, char *buf, size_t n)
+{
+    if (!s->pass) {
+        buf[0] = '\0';
+        return 0;
+    }
+    return pass_leftover(s->pass, buf, n);
+}
+
 void cm_pass_progress(const cm_pass *p, long *done, long *total)
 {
     *done = cm_rec_counts_get(p->rec)->cycles;
@@ -353,7 +374,8 @@ int cm_pass_close(cm_pass *p, int status)
         cm_diag(sp, 0, "%ld cycles analysed, %ld skipped as bad, %ld without pressures%s",
                 k->cycles, k->skipped, k->pressure_bad, late);
     }
-    int pending = p->n > 0 ? cm_analysis_pending(p->an[0]) : 0;
+    char left[160];
+    int pending = pass_leftover(p, left, sizeof left);
     if (status < 0) {
         /* cancelled: nothing to say */
     } else if (status == 0 && k->cycles == 0) {
@@ -365,8 +387,7 @@ int cm_pass_close(cm_pass *p, int status)
         status = EX_DATAERR;
     } else if (pending > 0) {
         /* a window is analysed when it is full: say what was left over, never drop it mute */
-        cm_diag(sp, 0, "%s%d cycles at the end, fewer than a window of %d (average): not analysed",
-                p->results ? "" : "no result: ", pending, cm_analysis_settings(p->an[0])->average);
+        cm_diag(sp, 0, "%s", left);
         if (status == 0 && p->results == 0)
             status = EX_DATAERR;
     }

@@ -142,6 +142,10 @@ typedef struct cm_session_status {
     cm_rec_counts counts; /* of its reader */
 } cm_session_status;
 void cm_session_status_get(const cm_session *s, cm_session_status *st);
+/* The main run's cycles in a window not yet full, in words in buf ("2 cycles at the end,
+ * fewer than a window of 7 (average): not analysed"; empty when none): what the end of a
+ * recording leaves unanalysed, as the batch says it. Their number. */
+int cm_session_leftover(const cm_session *s, char *buf, size_t n);
 /* End the main run: its summary (bad cycles; no cycle at all is EX_DATAERR when status is 0)
  * and the exports closed. Returns status, or the first error. */
 int cm_session_close(cm_session *s, int status);

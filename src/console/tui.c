@@ -267,9 +267,15 @@ static int one_cycle(struct tui *t)
         if (!t->ended) {
             cm_session_status st;
             cm_session_status_get(t->s, &st);
-            char m[256];
-            snprintf(m, sizeof m, "end of the recording: %ld cycles, %ld skipped as bad",
-                     st.counts.cycles, st.counts.skipped);
+            char m[256], left[160];
+            /* the cycles left out first, as the batch says it: on a narrow screen the
+             * counts are what gets cut */
+            if (cm_session_leftover(t->s, left, sizeof left))
+                snprintf(m, sizeof m, "end of the recording: %s; %ld cycles, %ld skipped as bad",
+                         left, st.counts.cycles, st.counts.skipped);
+            else
+                snprintf(m, sizeof m, "end of the recording: %ld cycles, %ld skipped as bad",
+                         st.counts.cycles, st.counts.skipped);
             set_msg(t, rc < 0, m);
             if (rc < 0)
                 t->status = -rc;
