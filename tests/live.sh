@@ -132,4 +132,22 @@ check "live: step 3 analyses three cycles" wait_status " PAUSED cycle 2 "
 sleep 1
 check "live: and no more" wait_status " PAUSED cycle 2 "
 $TM send-keys -t cm "quit" Enter
+# the cycles whose pressures came too late, counted on the status line: three with their
+# pressures 0.3 s behind, then two whose pressures never come
+mkdir "$T/cell2"
+head -n 5 "$S" >"$T/cell2/speed.csv"
+head -n 1 "$P" >"$T/cell2/pressure.csv"
+console "'$CRANKMON' --follow '$T/cell2'"
+check "a live cell: LIVE" wait_status " LIVE "
+for c in 0 1 2; do
+    speed_cycles $c $((c + 1)) >>"$T/cell2/speed.csv"
+    sleep 0.3
+    pressure_cycles $c $((c + 1)) >>"$T/cell2/pressure.csv"
+done
+check "pressures 0.3 s behind: cycle 2 shown" wait_status " LIVE cycle 2 "
+check "pressures 0.3 s behind: no speed-only cycle counted" test -z "$(status_line | grep 'speed-only')"
+speed_cycles 3 5 >>"$T/cell2/speed.csv"
+check "pressures that never come: 2 speed-only on the status line" \
+    wait_status " LIVE cycle 4 .* | 2 speed-only (pressures late) | "
+$TM send-keys -t cm "quit" Enter
 summary
