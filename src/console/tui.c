@@ -933,7 +933,7 @@ int cm_tui_run(cm_session *s)
         int want_cycle = !t->ended && (!t->paused || t->step_left > 0);
         if (want_cycle) {
             if (t->live)
-                tmo = 0.2; /* live: look at the files again (truncated, replaced, grown) */
+                tmo = cm_rec_poll_ms() / 1e3; /* live: look at the files again (grown, ...) */
             else
                 tmo = fmax(0, t->next_due - now());
         }

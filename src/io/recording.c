@@ -612,9 +612,11 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     }
     r->pr_progress = now_s();
 #ifdef HAVE_SYS_INOTIFY_H
-    /* following: the recording's directory, and a pickup file's */
+    /* following: the recording's directory, and a pickup file's; CRANKMON_FOLLOW_INOTIFY=0
+     * (for tests): the poll, as where there is no inotify */
     int pk_file = r->pk && strcmp(po->path, "-") != 0;
-    if (follow && (pp[0] || pk_file)) {
+    const char *ino = getenv("CRANKMON_FOLLOW_INOTIFY");
+    if (follow && (pp[0] || pk_file) && !(ino && strcmp(ino, "0") == 0)) {
         r->ino_fd = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
         char dirs[2][CM_PATH_MAX];
         int nd = 0, watched = 0;
@@ -856,6 +858,18 @@ static void follow_look(cm_rec *r)
     char msg[CM_PATH_MAX + 128];
     if (cm_rec_check(r, msg, sizeof msg))
         cm_diag(msg, 0, "(following)");
+}
+
+int cm_rec_poll_ms(void)
+{
+    static int ms;
+    if (!ms) {
+        const char *v = getenv("CRANKMON_FOLLOW_POLL_MS");
+        char *end;
+        long l = v ? strtol(v, &end, 10) : 0;
+        ms = v && *v && !*end && l >= 1 && l <= 60000 ? (int)l : CM_REC_POLL_MS;
+    }
+    return ms;
 }
 
 int cm_rec_fd(const cm_rec *r)

@@ -56,6 +56,12 @@ enum {
  * long (a cell without pressures, or a writer that stopped). */
 #define CM_REC_PRESSURE_WAIT_S 2.0
 
+/* Following, how often the files are looked at when nothing wakes the reader (no inotify,
+ * or nothing written) [ms]: CM_REC_POLL_MS, or CRANKMON_FOLLOW_POLL_MS (for tests, 1 to
+ * 60000). */
+#define CM_REC_POLL_MS 200
+int cm_rec_poll_ms(void);
+
 /* Open PATH (a directory with speed.csv and optionally pressure.csv, or "-" for speed rows
  * on standard input). On failure returns NULL with *status < 0, after reporting why.
  * Following (follow != 0), a directory or a speed.csv not there yet is waited for (said
