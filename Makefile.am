@@ -63,6 +63,8 @@ src_crankmon_SOURCES = src/crankmon.c \
 	src/console/tui.c src/console/tui.h
 src_crankmon_CFLAGS = $(AM_CFLAGS) $(NCURSESW_CFLAGS) $(READLINE_CFLAGS)
 src_crankmon_LDADD = $(LIBCONSOLE) $(READLINE_LIBS) $(NCURSESW_LIBS)
+# crankmon's own allocations through src/crankmon.c's wrappers, which count the failed ones
+src_crankmon_LDFLAGS = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc
 src_crankmon_sim_SOURCES = src/sim/crankmon-sim.c \
 	src/sim/cylinder.c src/sim/cylinder.h \
 	src/sim/driveline.c src/sim/driveline.h \
@@ -181,11 +183,16 @@ CM_PLOT = yes
 else
 CM_PLOT = no
 endif
+# malloc, calloc and realloc that fail on demand, for LD_PRELOAD (tests/oom.sh)
+check_PROGRAMS += tests/failmalloc.so
+tests_failmalloc_so_SOURCES = tests/failmalloc.c
+tests_failmalloc_so_CFLAGS = $(WARN_CFLAGS) -fPIC
+tests_failmalloc_so_LDFLAGS = -shared
 
 SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/combustion.sh tests/console.sh tests/session.sh tests/follow.sh \
 	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
 SH_TESTS += tests/pickup.sh tests/pickup_live.sh
-SH_TESTS += tests/integrity.sh tests/live.sh
+SH_TESTS += tests/integrity.sh tests/live.sh tests/oom.sh tests/inotify.sh
 SH_TESTS += tests/store.sh tests/store_pg.sh tests/store_console.sh
 SH_TESTS += tests/commission.sh
 SH_TESTS += tests/views.sh
@@ -198,6 +205,7 @@ AM_TESTS_ENVIRONMENT = \
 	MKREC='$(abs_top_builddir)/tests/mkrec'; export MKREC; \
 	PNGSTAT='$(abs_top_builddir)/tests/pngstat'; export PNGSTAT; \
 	CM_PLOT='$(CM_PLOT)'; export CM_PLOT; \
+	FAILMALLOC='$(abs_top_builddir)/tests/failmalloc.so'; export FAILMALLOC; \
 	FUZZDIR='$(abs_top_builddir)/tests/fuzz'; export FUZZDIR; \
 	srcdir='$(abs_top_srcdir)'; export srcdir; \
 	LC_ALL=C; export LC_ALL;

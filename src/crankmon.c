@@ -12,6 +12,7 @@
 #include <sysexits.h>
 #include <unistd.h>
 
+#include <curses.h>
 #include <gsl/gsl_errno.h>
 
 #include "console/commands.h"
@@ -86,6 +87,43 @@ static void close_store(void)
     cm_storectl_close(g_session);
 }
 
+/* The allocations of crankmon's own code (the link wraps them: Makefile.am), counted when
+ * they fail, so that a run that met one ends with status 70 however the step took it. */
+void *__real_malloc(size_t n);
+void *__real_calloc(size_t k, size_t n);
+void *__real_realloc(void *p, size_t n);
+void *__wrap_malloc(size_t n);
+void *__wrap_calloc(size_t k, size_t n);
+void *__wrap_realloc(void *p, size_t n);
+void *__wrap_malloc(size_t n)
+{
+    void *p = __real_malloc(n);
+    if (!p && n)
+        cm_diag_oom_note();
+    return p;
+}
+void *__wrap_calloc(size_t k, size_t n)
+{
+    void *p = __real_calloc(k, n);
+    if (!p && k && n)
+        cm_diag_oom_note();
+    return p;
+}
+void *__wrap_realloc(void *q, size_t n)
+{
+    void *p = __real_realloc(q, n);
+    if (!p && n)
+        cm_diag_oom_note();
+    return p;
+}
+
+/* Before a fatal message (out of memory in GSL): the terminal back from the console. */
+static void leave_screen(void)
+{
+    if (stdscr && !isendwin())
+        endwin();
+}
+
 static void stop_following(int sig)
 {
     (void)sig;
@@ -134,7 +172,7 @@ static int batch_run(cm_session *s, const char *output, int rows)
             status = -rc;
             break;
         }
-        if (rc == CM_REC_AGAIN && (cm_session_stopped() || cm_session_wait(s, 200)))
+        if (rc == CM_REC_AGAIN && (cm_session_stopped() || cm_session_wait(s, cm_rec_poll_ms())))
             break;
     }
     s->on_window = NULL;
@@ -185,7 +223,10 @@ static int run(int argc, char **argv)
     cm_pickup_opts po;
     cm_pickup_defaults(&po);
 
-    gsl_set_error_handler_off();     /* every GSL status is checked where it is returned */
+    /* every GSL status is checked where it is returned; its memory running out ends the run
+     * (status 70), since GSL's own routines do not all check their allocations */
+    gsl_set_error_handler(cm_diag_gsl_handler);
+    cm_diag_set_fatal_hook(leave_screen);
     cm_diag_set_program("crankmon"); /* messages on standard error: "crankmon: FILE:LINE: ..." */
     opterr = 0;
     while ((c = getopt_long(argc, argv, ":e:bfr:o:c:x:hV", opts, NULL)) != -1) {
@@ -408,6 +449,8 @@ static int run(int argc, char **argv)
 int main(int argc, char **argv)
 {
     int status = run(argc, argv);
+    if (status && cm_diag_oom_count() > 0)
+        status = EX_SOFTWARE; /* it failed because memory ran out, whatever the step said */
     int err = 0;
     if (fflush(stdout) == EOF)
         err = errno;

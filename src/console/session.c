@@ -295,8 +295,15 @@ int cm_pass_step(cm_pass *p, const cm_cycle **cyp)
     }
     for (int i = 0; i < p->n; i++) {
         cm_result r;
-        if (!cm_analysis_cycle(p->an[i], cy->cycle, cy->omega, cy->filled, cy->has_p ? cy->p : NULL,
-                               cy->rpm, &r))
+        long oom = cm_diag_oom_count();
+        int done = cm_analysis_cycle(p->an[i], cy->cycle, cy->omega, cy->filled,
+                                     cy->has_p ? cy->p : NULL, cy->rpm, &r);
+        if (cm_diag_oom_count() > oom || (done && (r.why == cm_oom || r.recon_why == cm_oom))) {
+            /* not a window that failed: the run cannot go on */
+            cm_diag(cm_rec_speed_path(p->rec), cy->line, "cycle %ld: out of memory", cy->cycle);
+            return -EX_SOFTWARE;
+        }
+        if (!done)
             continue;
         if (r.why && i == 0)
             cm_diag(cm_rec_speed_path(p->rec), cy->line, "cycle %ld: no identification: %s",

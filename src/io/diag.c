@@ -1,6 +1,9 @@
 /* diag.c — the diagnostics sink. */
+#include <gsl/gsl_errno.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <sysexits.h>
 
 #include "diag.h"
 
@@ -53,4 +56,36 @@ void cm_diag(const char *file, long line, const char *fmt, ...)
         fputc('\n', stderr);
         fflush(stderr);
     }
+}
+
+static void (*g_fatal_hook)(void);
+
+void cm_diag_set_fatal_hook(void (*hook)(void))
+{
+    g_fatal_hook = hook;
+}
+
+void cm_diag_gsl_handler(const char *reason, const char *file, int line, int gsl_errno)
+{
+    (void)file;
+    (void)line;
+    if (gsl_errno != GSL_ENOMEM)
+        return; /* returned to the caller, who checks it */
+    if (g_fatal_hook)
+        g_fatal_hook();
+    fprintf(stderr, "%s%sout of memory (GSL: %s)\n", g_program ? g_program : "",
+            g_program ? ": " : "", reason ? reason : "");
+    exit(EX_SOFTWARE);
+}
+
+static long g_oom;
+
+void cm_diag_oom_note(void)
+{
+    g_oom++;
+}
+
+long cm_diag_oom_count(void)
+{
+    return g_oom;
 }

@@ -344,8 +344,7 @@ double cm_engine_template_rcond(const cm_engine *e)
             gsl_matrix_set(X, (size_t)(2 * (h - 1) + 1), (size_t)i, s->b[h]);
         }
     }
-    if (gsl_multifit_linear_svd(X, w) == 0)
-        rcond = gsl_multifit_linear_rcond(w);
+    rcond = gsl_multifit_linear_svd(X, w) == 0 ? gsl_multifit_linear_rcond(w) : 0;
 out:
     gsl_multifit_linear_free(w);
     gsl_matrix_free(X);
@@ -443,7 +442,10 @@ static void check_whole(struct ctx *c)
         return;
     }
     double rc = cm_engine_template_rcond(e);
-    if (!(rc >= CM_ENGINE_MIN_RCOND)) {
+    if (isnan(rc)) {
+        cm_diag(c->path, 0, "out of memory checking the cylinders' template torques");
+        c->errors++;
+    } else if (!(rc >= CM_ENGINE_MIN_RCOND)) {
         snprintf(m, sizeof m,
                  "the cylinders' template torques cannot be told apart in the %g orders "
                  "of the analysis (template matrix reciprocal condition %.2g, below %g)",
@@ -464,6 +466,8 @@ int cm_engine_load(const char *path, cm_engine *e)
     c.ini.ctx = &c;
     c.ini.fp = fopen(path, "r");
     if (!c.ini.fp) {
+        if (errno == ENOMEM)
+            cm_diag_oom_note(); /* the C library's own allocation: status 70 */
         cm_diag(path, 0, "cannot open engine file: %s", strerror(errno));
         return -1;
     }

@@ -8,7 +8,7 @@
 /* Read and validate; 0 on success, -1 after reporting each error (exit status 78). */
 int cm_engine_load(const char *path, cm_engine *e);
 /* Reciprocal condition number of the reconstruction's template matrix (recon.h) for the
- * engine file's template and the default analysis band; NAN when it cannot be built. */
+ * engine file's template and the default analysis band; NAN out of memory. */
 double cm_engine_template_rcond(const cm_engine *e);
 /* An engine whose template matrix is worse conditioned than this is refused at load: its
  * cylinders cannot be told apart from the speed's harmonics. */

@@ -264,7 +264,7 @@ int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *out, const char 
     learn L;
     memset(&L, 0, sizeof L);
     int n = e->ncyl, status = -1;
-    *why = "out of memory";
+    *why = cm_oom;
     if (geom_init(&L.g, e))
         goto done;
     int np = L.g.np;
@@ -581,6 +581,7 @@ static double work_of(const cm_comb_fit *f, const double *tr)
     return w;
 }
 
+/* The fit's tables for c at m harmonics: 0; -1 when they cannot serve m; -2 out of memory. */
 static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int m)
 {
     drop_tables(f);
@@ -617,9 +618,10 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     f->gn = gsl_matrix_alloc(npar, npar);
     f->ga = gsl_matrix_alloc(npar, npar);
     if (!f->gr || !f->gr2 || !f->gg || !f->gd || !f->gx || !f->gj || !f->gj2 || !f->gn || !f->ga)
-        return -1;
-    if (!f->cz || !f->cw || !f->cpk || !f->rr || !f->ri || !f->tmp || !f->w || !f->x ||
-        f->tmp->m != m)
+        return -2;
+    if (!f->cz || !f->cw || !f->cpk || !f->rr || !f->ri || !f->tmp || !f->w || !f->x)
+        return -2;
+    if (f->tmp->m != m)
         return -1;
     parts(&f->g, c, 0.0, 1.0, f->ftr, f->mtr, NULL);
     torque_harmonics(f, d, f->ftr, f->fzr, f->fzi);
@@ -628,7 +630,7 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     f->mw = work_of(f, f->mtr);
     double *tr = malloc((size_t)np * sizeof *tr);
     if (!tr)
-        return -1;
+        return -2;
     for (int k = 0; k < f->ns; k++)
         for (int l = 0; l < f->nd; l++) {
             size_t e = (size_t)k * f->nd + l;
@@ -1005,9 +1007,10 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
         return -1;
     }
     if (!f->have || f->m != m || memcmp(&f->key, c, sizeof *c) != 0) {
-        if (build_tables(f, d, c, m)) {
+        int bt = build_tables(f, d, c, m);
+        if (bt) {
             drop_tables(f);
-            *why = "the combustion model does not fit the analysis band";
+            *why = bt == -2 ? cm_oom : "the combustion model does not fit the analysis band";
             return -1;
         }
     }

@@ -4,6 +4,8 @@
 #include "engine.h"
 #include "geometry.h"
 
+const char cm_oom[] = "out of memory";
+
 double cm_engine_cycle_angle(const cm_engine *e)
 {
     return M_PI * e->strokes;

@@ -56,4 +56,8 @@ double cm_engine_swept_volume(const cm_engine *e);
 /* Minimum over a cycle of the effective inertia J(theta) [kg m^2]; must be > 0. */
 double cm_engine_min_inertia(const cm_engine *e);
 
+/* The "why" of a step that ran out of memory, the same pointer wherever it is said: a run
+ * that meets it cannot go on as if a window had merely failed (crankmon(1): status 70). */
+extern const char cm_oom[];
+
 #endif

@@ -214,7 +214,7 @@ static void sls(cm_ident *id, const double *theta, const double *wdot, const dou
         id->wcount = id->wnext = 0;
         if (!id->X || !id->Y) {
             id->wcap = 0;
-            r->why = "out of memory";
+            r->why = cm_oom;
             return;
         }
     }

@@ -174,13 +174,15 @@ static void put_rows(const cm_series *s, int m, double *out, size_t stride)
     }
 }
 
+/* The template's bases for t: 0; -1 when the band has too few orders for them; -2 out of
+ * memory. */
 static int build_cache(cm_recon *r, const cm_deriv *d, const cm_tpl *t)
 {
     free_cache(r);
     r->s = cm_series_alloc(d);
     r->tmp = cm_series_alloc(d);
     if (!r->s || !r->tmp)
-        return -1;
+        return -2;
     r->m = r->s->m;
     int rows = rows_of(r->m), n = r->n;
     const cm_engine *e = r->e;
@@ -191,7 +193,9 @@ static int build_cache(cm_recon *r, const cm_deriv *d, const cm_tpl *t)
     r->y = gsl_vector_alloc((size_t)rows);
     r->c = gsl_vector_alloc((size_t)n);
     r->cov = gsl_matrix_alloc((size_t)n, (size_t)n);
-    if (!r->basis || !r->tgrid || !r->full || !r->y || !r->c || !r->cov || rows <= n)
+    if (!r->basis || !r->tgrid || !r->full || !r->y || !r->c || !r->cov)
+        return -2;
+    if (rows <= n)
         return -1;
     for (int c = 0; c < NCAND; c++) {
         double peak = cand_peak(t, c);
@@ -212,7 +216,7 @@ static int build_cache(cm_recon *r, const cm_deriv *d, const cm_tpl *t)
         r->X[c] = gsl_matrix_alloc((size_t)rows, (size_t)n);
         r->svd[c] = gsl_multifit_linear_alloc((size_t)rows, (size_t)n);
         if (!r->X[c] || !r->svd[c])
-            return -1;
+            return -2;
         for (int k = 0; k < rows; k++)
             for (int i = 0; i < n; i++)
                 gsl_matrix_set(r->X[c], (size_t)k, (size_t)i, B[(size_t)k * n + i]);
@@ -434,8 +438,9 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     for (int i = 0; i < r->n; i++)
         res->ca50[i] = NAN;
     (void)load;
-    if (!cache_valid(r, d, t) && build_cache(r, d, t)) {
-        res->why = "the template does not fit the analysis band (too few orders)";
+    int bc = cache_valid(r, d, t) ? 0 : build_cache(r, d, t);
+    if (bc) {
+        res->why = bc == -2 ? cm_oom : "the template does not fit the analysis band (too few orders)";
         free_cache(r);
         return -1;
     }
@@ -544,7 +549,7 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
         const double *B2 = r->basis + (size_t)nb * rows * n;
         X = gsl_matrix_alloc((size_t)rows, (size_t)n);
         if (!X) {
-            res->why = "out of memory";
+            res->why = cm_oom;
             return -1;
         }
         for (int k = 0; k < rows; k++)

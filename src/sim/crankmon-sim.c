@@ -302,7 +302,7 @@ int main(int argc, char **argv)
     cm_cyl_point pt;
     cm_cyl_point_defaults(&pt);
 
-    gsl_set_error_handler_off();
+    gsl_set_error_handler(cm_diag_gsl_handler); /* out of memory: status 70; else checked */
     opterr = 0;
     while ((c = getopt_long(argc, argv, ":e:n:s:hV", opts, NULL)) != -1) {
         double *dst = NULL, lo = 0, hi = 0;
