@@ -415,8 +415,8 @@ static int report_tables(struct report *R)
     out(R, "%ld cycles read, windows of %d cycle%s; derivative cut-off %g orders; %s form",
         k.cycles, st->average, st->average == 1 ? "" : "s", st->deriv_orders,
         cm_form_name(st->ident.form));
-    out(R, "mean speed %.1f rpm; lambda %g; gain %g", acc[0].speed / fmax(1, (double)acc[0].nspeed),
-        st->ident.lambda, st->ident.gain);
+    out(R, "mean speed %.1f rpm; lambda %g; gain %g",
+        acc[0].speed / fmax(1, (double)acc[0].nspeed), st->ident.lambda, st->ident.gain);
     if (s->engine.crank_mode_hz > 0)
         out(R, "crank: first mode against the flywheel %.0f Hz (%s)", s->engine.crank_mode_hz,
             s->crank_src);

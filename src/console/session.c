@@ -342,7 +342,8 @@ static int pass_leftover(const cm_pass *p, char *buf, size_t n)
     int pending = p->n > 0 ? cm_analysis_pending(p->an[0]) : 0;
     buf[0] = '\0';
     if (pending > 0)
-        snprintf(buf, n, "%s%d cycles at the end, fewer than a window of %d (average): not analysed",
+        snprintf(buf, n,
+                 "%s%d cycles at the end, fewer than a window of %d (average): not analysed",
                  p->results ? "" : "no result: ", pending, cm_analysis_settings(p->an[0])->average);
     return pending;
 }

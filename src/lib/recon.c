@@ -440,7 +440,8 @@ int cm_recon_window(cm_recon *r, const cm_deriv *d, const cm_tpl *t, const doubl
     (void)load;
     int bc = cache_valid(r, d, t) ? 0 : build_cache(r, d, t);
     if (bc) {
-        res->why = bc == -2 ? cm_oom : "the template does not fit the analysis band (too few orders)";
+        res->why =
+            bc == -2 ? cm_oom : "the template does not fit the analysis band (too few orders)";
         free_cache(r);
         return -1;
     }
