@@ -89,11 +89,11 @@ command -v tmux >/dev/null 2>&1 || { echo "tmux missing: console checks skipped"
 # wait_status PATTERN: the status line matches
 wait_status() { retry status_has -- "$1"; }
 # console ARGS...: crankmon in tmux session cm (what ran there before ended)
-# (the pane is respawned, never the session killed: the server would go with its last
-# session, and a new session could reach it as it went)
+# (140 columns: the status line whole; the pane is respawned, never the session killed:
+# the server would go with its last session, and a new session could reach it as it went)
 console() {
     c="env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$CRANKMON_DATADIR' XDG_STATE_HOME='$T' $*; sleep 60"
-    $TM respawn-pane -k -t cm "$c" 2>/dev/null || $TM new-session -d -s cm -x 100 -y 30 "$c"
+    $TM respawn-pane -k -t cm "$c" 2>/dev/null || $TM new-session -d -s cm -x 140 -y 30 "$c"
 }
 # cpu_ticks: user + system clock ticks of the console's crankmon so far
 cpu_ticks() {
