@@ -50,7 +50,7 @@ noinst_LIBRARIES += src/libcmconsole.a
 src_libcmconsole_a_SOURCES = \
 	src/console/session.c src/console/session.h \
 	src/console/commands.c src/console/commands.h \
-	src/console/report.c src/console/calibrate.c \
+	src/console/report.c src/console/calibrate.c src/console/commission.c \
 	src/console/plot.c src/console/plot.h \
 	src/console/storectl.c src/console/storectl.h
 src_libcmconsole_a_CFLAGS = $(AM_CFLAGS) $(PLPLOT_CFLAGS)

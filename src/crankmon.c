@@ -27,7 +27,7 @@
 #define DEFAULT_ENGINE "ddc-6v92ta"
 #define DEFAULT_RECORDING "healthy"
 #define MAX_CMDS 256
-enum { OPT_STORE = 256, OPT_NO_STORE, OPT_CELL }; /* long options without a letter */
+enum { OPT_STORE = 256, OPT_NO_STORE, OPT_CELL, OPT_PROFILE, OPT_NO_PROFILE }; /* no letter */
 
 static void usage(FILE *fp)
 {
@@ -51,6 +51,10 @@ static void usage(FILE *fp)
             "      --baseline FILE       healthy baseline written by 'baseline save'\n"
             "      --calibration FILE    drive-line calibration written by 'calibrate save'\n"
             "      --wheel FILE          tooth-wheel errors written by 'wheel learn'\n"
+            "      --profile FILE        the test cell's profile written by 'commission': engine,\n"
+            "                            wheel, calibration, baseline and average (default:\n"
+            "                            $XDG_CONFIG_HOME/crankmon/ENGINE.profile when there)\n"
+            "      --no-profile          no profile, not even the default one\n"
             "      --pickup FILE|-       tooth edges from a pickup signal (WAV, FLAC, ..., raw\n"
             "                            with --pickup-rate; '-': standard input); with\n"
             "                            --follow a WAV or raw file is read as it grows\n"
@@ -71,8 +75,8 @@ static void usage(FILE *fp)
             "  -V, --version             show the version and exit\n"
             "\n"
             "Commands (crankmon -b -c help): estimator, lambda, gain, average, orders, form,\n"
-            "template, baseline, calibrate, wheel, threshold, export, show, report, store,\n"
-            "history, source, help, quit.\n"
+            "template, baseline, calibrate, wheel, commission, threshold, export, show, report,\n"
+            "store, history, source, help, quit.\n"
             "\n"
             "Exit status: 0 success, 64 usage error, 65 bad data or a failing command that\n"
             "stopped the run, 66 input not found, 69 the store asked for does not open,\n"
@@ -207,18 +211,21 @@ static int run(int argc, char **argv)
                                          {"store", required_argument, NULL, OPT_STORE},
                                          {"no-store", no_argument, NULL, OPT_NO_STORE},
                                          {"cell", required_argument, NULL, OPT_CELL},
+                                         {"profile", required_argument, NULL, OPT_PROFILE},
+                                         {"no-profile", no_argument, NULL, OPT_NO_PROFILE},
                                          {"command", required_argument, NULL, 'c'},
                                          {"command-file", required_argument, NULL, 'x'},
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     const char *engine_arg = DEFAULT_ENGINE, *output = NULL, *basefile = NULL, *calfile = NULL,
-               *wheelfile = NULL, *store = NULL, *cell = NULL;
+               *wheelfile = NULL, *store = NULL, *cell = NULL, *profile = NULL;
     struct {
         int file;
         const char *text;
     } cmds[MAX_CMDS];
-    int ncmds = 0, format = CM_FMT_CSV, batch = 0, follow = 0, no_store = 0, c;
+    int ncmds = 0, format = CM_FMT_CSV, batch = 0, follow = 0, no_store = 0, no_profile = 0,
+        engine_given = 0, c;
     double rate = 1.0;
     cm_pickup_opts po;
     cm_pickup_defaults(&po);
@@ -233,6 +240,7 @@ static int run(int argc, char **argv)
         switch (c) {
         case 'e':
             engine_arg = optarg;
+            engine_given = 1;
             break;
         case 'b':
             batch = 1;
@@ -312,6 +320,12 @@ static int run(int argc, char **argv)
         case OPT_NO_STORE:
             no_store = 1;
             break;
+        case OPT_PROFILE:
+            profile = optarg;
+            break;
+        case OPT_NO_PROFILE:
+            no_profile = 1;
+            break;
         case OPT_CELL:
             cell = optarg;
             if (!*cell) {
@@ -344,6 +358,10 @@ static int run(int argc, char **argv)
             return EX_USAGE;
         }
     }
+    if (profile && no_profile) {
+        fprintf(stderr, "crankmon: --profile and --no-profile: one or the other\n");
+        return EX_USAGE;
+    }
     if (argc - optind > 1) {
         fprintf(stderr, "crankmon: one recording at a time ('%s' is extra)\n", argv[optind + 1]);
         return EX_USAGE;
@@ -366,9 +384,53 @@ static int run(int argc, char **argv)
         recpath = defrec;
     }
 
+    /* the profile: asked for, or the engine's default one when it is there; what a flag
+     * gives is the flag's */
+    static cm_profile prof;
+    char defprof[4200] = "", en[4096] = "";
+    if (!profile && !no_profile) {
+        char ep[4096];
+        cm_engine_path(engine_arg, ep, sizeof ep);
+        const char *b = strrchr(ep, '/');
+        snprintf(en, sizeof en, "%s", b ? b + 1 : ep);
+        size_t len = strlen(en);
+        if (len > 4 && strcmp(en + len - 4, ".ini") == 0)
+            en[len - 4] = '\0';
+        if (cm_profile_default(en, defprof, 4096) == 0 && access(defprof, F_OK) == 0)
+            profile = defprof;
+    }
+    if (profile) {
+        int rc = cm_profile_load(profile, &prof);
+        if (rc)
+            return rc == -2 ? EX_NOINPUT : EX_CONFIG;
+        if (!engine_given)
+            engine_arg = prof.engine;
+        wheelfile = wheelfile ? wheelfile : prof.file[CM_PROF_WHEEL][0] ? prof.file[CM_PROF_WHEEL] : NULL;
+        calfile = calfile ? calfile : prof.file[CM_PROF_CALIB][0] ? prof.file[CM_PROF_CALIB] : NULL;
+        basefile = basefile ? basefile : prof.file[CM_PROF_BASE][0] ? prof.file[CM_PROF_BASE] : NULL;
+    }
+
     static cm_session s;
     if (cm_session_init(&s, engine_arg, recpath))
         return EX_CONFIG;
+    if (profile == defprof && strcmp(s.engine_name, en) != 0) {
+        cm_diag(profile, prof.engine_line,
+                "engine: '%s': the default profile of %s names another engine (--profile to use "
+                "it, --no-profile to go without)",
+                prof.engine, en);
+        return EX_CONFIG;
+    }
+    if (profile && prof.average > 0) {
+        cm_settings ns = s.settings;
+        const char *why;
+        ns.average = prof.average;
+        if (cm_session_set(&s, &ns, &why)) {
+            cm_diag(profile, 0, "average: %s", why);
+            return EX_CONFIG;
+        }
+    }
+    if (profile)
+        snprintf(s.profile, sizeof s.profile, "%s", profile);
     s.follow = follow;
     s.rate = rate;
     s.format = format;
@@ -427,6 +489,9 @@ static int run(int argc, char **argv)
         cm_session_free(&s);
         return EX_DATAERR;
     }
+    if (profile && batch)
+        cm_note(&s, "profile %s%s", profile,
+                profile == defprof ? " (the engine's default; --no-profile goes without)" : "");
     if (s.quit)
         return 0;
     if (!batch) {

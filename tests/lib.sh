@@ -8,6 +8,9 @@ trap 'rm -rf "$T"' EXIT
 # the console's default store and the spools go here, not into the home directory
 XDG_DATA_HOME=$T/xdg-data
 export XDG_DATA_HOME
+# and no profile of the engine is found by default (a test that wants one makes it)
+XDG_CONFIG_HOME=$T/xdg-config
+export XDG_CONFIG_HOME
 passed=0 failed=0
 
 ok() { passed=$((passed + 1)); }

@@ -33,6 +33,7 @@ struct calib_job {
     cm_session *s;
     cm_job_snap snap;
     char path[4096];
+    char rec[4096]; /* the commissioning recording */
     cm_settings st; /* the settings when it started */
     cm_analysis *an;
     cm_pass *pass;
@@ -179,7 +180,7 @@ static int calib_pass(struct calib_job *C, int phase)
         return -1;
     cm_analysis_set_calibration(C->an, cal);
     int status;
-    C->pass = cm_pass_open(C->s, C->s->recpath, 0, &C->an, 1, learn_window,
+    C->pass = cm_pass_open(C->s, C->rec, 0, &C->an, 1, learn_window,
                            phase == 1 ? &C->wa : &C->wb, &status);
     return C->pass ? 0 : -1;
 }
@@ -221,20 +222,23 @@ static int calib_step(cm_job *j)
     return calib_done(C);
 }
 
-int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
+cm_job *cm_calibrate_job(cm_session *s, const char *rec, const char *path, const char *where,
+                         long line)
 {
     const cm_engine *e = &s->engine;
     struct calib_job *C = calloc(1, sizeof *C);
     if (!C) {
         cm_diag(where, line, "calibrate: out of memory");
-        return -1;
+        return NULL;
     }
     C->job = (cm_job){"calibrate save", calib_step, calib_progress, calib_free};
     C->s = s;
     snprintf(C->path, sizeof C->path, "%s", path);
+    snprintf(C->rec, sizeof C->rec, "%s", rec);
     C->st = s->settings;
     int st;
-    if (cm_job_snap_take(&C->snap, s, "calibrate save", 1, where, line))
+    if (cm_job_snap_take(&C->snap, s, "calibrate save", strcmp(rec, s->recpath) == 0, where,
+                         line))
         goto fail;
     if (cm_calib_learn_init(&C->L, e) || cm_calib_learn_init(&C->A, e) ||
         cm_calib_learn_init(&C->B, e)) {
@@ -248,15 +252,21 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
     C->wl = (struct learn){e, C->an, &C->L};
     C->wa = (struct learn){e, C->an, &C->A};
     C->wb = (struct learn){e, C->an, &C->B};
-    C->pass = cm_pass_open(s, s->recpath, 0, &C->an, 1, learn_window, &C->wl, &st);
+    C->pass = cm_pass_open(s, C->rec, 0, &C->an, 1, learn_window, &C->wl, &st);
     if (!C->pass) {
         cm_diag(where, line, "calibrate: the recording could not be read through");
         goto fail;
     }
-    return cm_session_start_job(s, &C->job, where, line);
+    return &C->job;
 fail:
     calib_free(&C->job);
-    return -1;
+    return NULL;
+}
+
+int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
+{
+    cm_job *j = cm_calibrate_job(s, s->recpath, path, where, line);
+    return j ? cm_session_start_job(s, j, where, line) : -1;
 }
 
 /* wheel learn: the recordings one after the other, each through its own reader; of each
@@ -418,8 +428,8 @@ static int same_recording(const char *a, const char *b)
     return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
-int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, const char *where,
-                       long line)
+cm_job *cm_wheel_learn_job(cm_session *s, const char *path, int npts, char **recs,
+                           const char *where, long line)
 {
     const cm_engine *e = &s->engine;
     int nt = cm_engine_cycle_teeth(e);
@@ -432,12 +442,12 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
                         "wheel learn: %s and %s are the same recording: one operating point, "
                         "not two",
                         recs[j], recs[i]);
-                return -1;
+                return NULL;
             }
     struct wheel_job *W = calloc(1, sizeof *W);
     if (!W) {
         cm_diag(where, line, "wheel learn: out of memory");
-        return -1;
+        return NULL;
     }
     W->job = (cm_job){"wheel learn", wheel_step, wheel_progress, wheel_free};
     W->s = s;
@@ -458,7 +468,7 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
                     "wheel learn: standard input is the live source: it cannot be read a "
                     "second time");
             wheel_free(&W->job);
-            return -1;
+            return NULL;
         }
         W->w[i] = calloc((size_t)nt, sizeof *W->w[i]);
         W->p[i] = calloc(pn, sizeof *W->p[i]);
@@ -467,9 +477,16 @@ int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, c
         if (!W->w[i] || !W->p[i] || !W->recs[i] || !W->f[i])
             goto oom;
     }
-    return cm_session_start_job(s, &W->job, where, line);
+    return &W->job;
 oom:
     cm_diag(where, line, "wheel learn: out of memory");
     wheel_free(&W->job);
-    return -1;
+    return NULL;
+}
+
+int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, const char *where,
+                       long line)
+{
+    cm_job *j = cm_wheel_learn_job(s, path, npts, recs, where, line);
+    return j ? cm_session_start_job(s, j, where, line) : -1;
 }

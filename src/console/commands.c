@@ -648,6 +648,11 @@ static int c_store(struct ctx *c, int argc, char **argv)
     return cm_storectl_cmd_store(c->s, argc, argv, c->where, c->line);
 }
 
+static int c_commission(struct ctx *c, int argc, char **argv)
+{
+    return cm_commission_cmd(c->s, argc, argv, c->where, c->line);
+}
+
 static int c_history(struct ctx *c, int argc, char **argv)
 {
     return cm_storectl_cmd_history(c->s, argc, argv, c->where, c->line);
@@ -663,6 +668,7 @@ static const char *const template_args[] = {"w", "pmax", "p0", "peak", "refine",
 static const char *const export_args[] = {"results", "pressure", NULL};
 static const char *const store_args[] = {"off", "sqlite:", "postgresql://", NULL};
 static const char *const model_args[] = {"thesis", "combustion", NULL};
+static const char *const commission_args[] = {"save", NULL};
 
 static const struct cmd cmds[] = {
     {"estimator", "estimator sls | ge [normalised|plain] | lsef [discrete|bounded]",
@@ -685,6 +691,9 @@ static const struct cmd cmds[] = {
     {"wheel", "wheel learn FILE REC... | load FILE | off",
      "the tooth wheel's pitch errors, learned from runs with pressures at two or more loads",
      c_wheel, wheel_args},
+    {"commission", "commission [PROFILE REC1 REC2... | save PROFILE]",
+     "wheel, calibration and baseline from the recordings, and the profile naming them",
+     c_commission, commission_args},
     {"threshold", "threshold K", "a cylinder is faulty below its baseline mean - K sd", c_threshold,
      NULL},
     {"export", "export results|pressure FILE",

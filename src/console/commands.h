@@ -28,4 +28,13 @@ int cm_calibrate(cm_session *s, const char *path, const char *where, long line);
 int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, const char *where,
                        long line);
 
+/* The same two as jobs not yet started (cm_session_start_job, or stepped by another job):
+ * calibrate on recording rec; NULL after reporting. */
+cm_job *cm_calibrate_job(cm_session *s, const char *rec, const char *path, const char *where,
+                         long line);
+cm_job *cm_wheel_learn_job(cm_session *s, const char *path, int npts, char **recs,
+                           const char *where, long line);
+/* commission [PROFILE REC1 REC2... | save PROFILE] (commission.c). */
+int cm_commission_cmd(cm_session *s, int argc, char **argv, const char *where, long line);
+
 #endif

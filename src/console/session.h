@@ -54,6 +54,7 @@ typedef struct cm_session {
     char crank_src[4200];     /* where the figure in force comes from */
     char export_results[4096], export_pressure[4096];
     char files[CM_NFILES][4096]; /* the wheel, calibration and baseline files in use, or "" */
+    char profile[4096];          /* the profile read at the start, or "" */
     int quit;       /* a quit command was given */
     int reported;   /* a report was printed */
     int calibrated; /* a calibration was learned */

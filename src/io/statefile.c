@@ -178,6 +178,11 @@ struct rd {
     long *wseen;   /* [teeth] line where given, 0: not yet */
     double wteeth; /* teeth = */
     double wmode;  /* mode_Hz = */
+    /* profile */
+    cm_profile *prof;
+    char dir[4096]; /* the profile's directory, for its relative paths */
+    long prof_file_line[CM_PROF_NFILES];
+    int missing; /* files it names that cannot be read */
 };
 
 static void rd_err(struct rd *r, const char *key, const char *what)
@@ -333,6 +338,57 @@ static int comb_key(struct rd *r, const char *name, const char *value)
     return 1;
 }
 
+/* PATH as the profile names it: absolute, or relative to the profile's directory. */
+static void profile_path(struct rd *r, const char *key, const char *v, char *out, size_t n)
+{
+    int len = v[0] == '/' || !r->dir[0] ? snprintf(out, n, "%s", v)
+                                        : snprintf(out, n, "%s/%s", r->dir, v);
+    if (len < 0 || (size_t)len >= n)
+        rd_err(r, key, "path too long");
+}
+
+static const char *const prof_keys[CM_PROF_NFILES] = {"wheel", "calibration", "baseline"};
+
+static int profile_key(struct rd *r, const char *section, const char *name, const char *value)
+{
+    cm_profile *p = r->prof;
+    double v;
+    if (strcmp(section, "profile") != 0) {
+        rd_err(r, name, section[0] ? "not in [profile]" : "before [profile]");
+        return 1;
+    }
+    if (!value[0]) {
+        rd_err(r, name, "empty");
+        return 1;
+    }
+    if (strcmp(name, "engine") == 0) {
+        size_t len = strlen(value);
+        if (strchr(value, '/') || (len > 4 && strcmp(value + len - 4, ".ini") == 0))
+            profile_path(r, name, value, p->engine, sizeof p->engine);
+        else
+            snprintf(p->engine, sizeof p->engine, "%s", value);
+        p->engine_line = r->ini.line;
+        return 1;
+    }
+    if (strcmp(name, "average") == 0) {
+        if (num(r, name, value, &v) == 0) {
+            if (v != floor(v) || v < 1 || v > 100000)
+                rd_err(r, name, "not a whole number of cycles from 1 to 100000");
+            else
+                p->average = (int)v;
+        }
+        return 1;
+    }
+    for (int k = 0; k < CM_PROF_NFILES; k++)
+        if (strcmp(name, prof_keys[k]) == 0) {
+            profile_path(r, name, value, p->file[k], sizeof p->file[k]);
+            r->prof_file_line[k] = r->ini.line;
+            return 1;
+        }
+    rd_err(r, name, "not a key of [profile] (engine, wheel, calibration, baseline, average)");
+    return 1;
+}
+
 static int rd_handler(void *user, const char *section, const char *name, const char *value)
 {
     struct rd *r = user;
@@ -342,6 +398,8 @@ static int rd_handler(void *user, const char *section, const char *name, const c
     int indexed = (strcmp(section, "error_ppm") == 0 || strcmp(section, "gain") == 0);
     if (!indexed && repeated(r, section, name, NULL))
         return 1;
+    if (r->prof)
+        return profile_key(r, section, name, value);
     if (strcmp(name, "engine") == 0) {
         snprintf(r->engine, sizeof r->engine, "%s", value);
         r->engine_line = r->ini.line;
@@ -486,6 +544,8 @@ static int rd_run(struct rd *r)
         cm_diag(r->path, rc, "not an INI line");
         return -1;
     }
+    if (r->prof)
+        return r->errors ? -1 : 0;
     if (!r->engine[0]) {
         r->ini.line = 0;
         rd_err(r, "engine", "missing: the file does not say which engine it was made for");
@@ -670,4 +730,115 @@ out:
     free(r.wheel);
     free(r.wseen);
     return rc;
+}
+
+int cm_profile_load(const char *path, cm_profile *p)
+{
+    static struct rd r; /* large: not on the stack */
+    memset(&r, 0, sizeof r);
+    memset(p, 0, sizeof *p);
+    r.path = path;
+    r.prof = p;
+    if (access(path, F_OK) != 0) {
+        cm_diag(path, 0, "cannot open: %s", strerror(errno));
+        return -2; /* a profile asked for that is not there: input not found */
+    }
+    const char *slash = strrchr(path, '/');
+    if (slash)
+        snprintf(r.dir, sizeof r.dir, "%.*s", (int)(slash == path ? 1 : slash - path), path);
+    if (rd_run(&r))
+        return -1;
+    if (!p->engine[0]) {
+        cm_diag(path, r.line, "engine: missing from [profile]");
+        return -1;
+    }
+    /* a file named that is not there is said here, by the line that names it */
+    for (int k = 0; k < CM_PROF_NFILES; k++)
+        if (p->file[k][0] && access(p->file[k], R_OK) != 0) {
+            cm_diag(path, r.prof_file_line[k], "%s: %s: %s", prof_keys[k], p->file[k],
+                    strerror(errno));
+            return -2;
+        }
+    return 0;
+}
+
+/* How the profile at dir names file: by its name when it is in dir, else absolutely. */
+static void profile_name(const char *dir, const char *file, char *out, size_t n)
+{
+    char *rd = realpath(dir, NULL), *rf = realpath(file, NULL);
+    const char *b = rf ? strrchr(rf, '/') : NULL;
+    if (rd && b && (size_t)(b - rf) == strlen(rd) && strncmp(rf, rd, strlen(rd)) == 0)
+        snprintf(out, n, "%s", b + 1);
+    else
+        snprintf(out, n, "%s", rf ? rf : file);
+    free(rd);
+    free(rf);
+}
+
+int cm_make_dir_of(const char *path)
+{
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (!slash || slash == dir)
+        return 0;
+    *slash = '\0';
+    for (char *q = dir + 1;; q++)
+        if (*q == '/' || !*q) {
+            char c = *q;
+            *q = '\0';
+            if (mkdir(dir, 0777) && errno != EEXIST) {
+                cm_diag(path, 0, "cannot make the directory %s: %s", dir, strerror(errno));
+                return -1;
+            }
+            if (!(*q = c))
+                break;
+        }
+    return 0;
+}
+
+int cm_profile_save(const char *path, const cm_profile *p)
+{
+    if (cm_make_dir_of(path))
+        return -1;
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    if (slash)
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash == path ? 1 : slash - path), path);
+    else
+        snprintf(dir, sizeof dir, ".");
+    cm_atomic a;
+    if (cm_atomic_open(&a, path))
+        return -1;
+    fprintf(a.fp, "# crankmon test-cell profile (crankmon-files(5)): the engine, its commissioning\n"
+                  "# and the window length; paths relative to this file's directory\n"
+                  "[profile]\n");
+    char name[4096];
+    size_t len = strlen(p->engine);
+    if (strchr(p->engine, '/') || (len > 4 && strcmp(p->engine + len - 4, ".ini") == 0)) {
+        profile_name(dir, p->engine, name, sizeof name);
+        fprintf(a.fp, "engine = %s\n", name);
+    } else {
+        fprintf(a.fp, "engine = %s\n", p->engine);
+    }
+    for (int k = 0; k < CM_PROF_NFILES; k++)
+        if (p->file[k][0]) {
+            profile_name(dir, p->file[k], name, sizeof name);
+            fprintf(a.fp, "%s = %s\n", prof_keys[k], name);
+        }
+    if (p->average > 0)
+        fprintf(a.fp, "average = %d\n", p->average);
+    return cm_atomic_commit(&a);
+}
+
+int cm_profile_default(const char *engine_name, char *buf, size_t n)
+{
+    const char *d = getenv("XDG_CONFIG_HOME"), *home = getenv("HOME");
+    if (d && *d)
+        snprintf(buf, n, "%s/crankmon/%s.profile", d, engine_name);
+    else if (home && *home)
+        snprintf(buf, n, "%s/.config/crankmon/%s.profile", home, engine_name);
+    else
+        return -1;
+    return 0;
 }

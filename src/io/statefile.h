@@ -30,6 +30,31 @@ int cm_wheel_save(const char *path, const char *engine_name, const cm_engine *e,
 int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name, double *err,
                   double *mode_hz);
 
+/* A test cell's profile (commission save, commission, --profile, the default profile): one
+ * INI file, [profile] with engine, wheel, calibration, baseline and average. Paths in it are
+ * relative to its own directory; an engine without a slash and without .ini is a name
+ * (looked up as --engine looks it up). */
+enum { CM_PROF_WHEEL, CM_PROF_CALIB, CM_PROF_BASE, CM_PROF_NFILES };
+typedef struct cm_profile {
+    char engine[4096];                 /* a name, or a path resolved; "" when not given */
+    char file[CM_PROF_NFILES][4096];   /* wheel, calibration, baseline resolved; "" none */
+    int average;                       /* cycles per window; 0 when not given */
+    long engine_line;                  /* where engine = was given */
+} cm_profile;
+/* Read PATH: 0; -1 after "PATH:LINE: key: what is wrong" for a bad line, a key given twice,
+ * an unknown key or section, a missing engine (exit status 78); -2 after "PATH:LINE: key:
+ * FILE: why" when a file it names cannot be read (66). */
+int cm_profile_load(const char *path, cm_profile *p);
+/* Write p to PATH (its directory made when missing), paths in PATH's directory by their
+ * name, others absolute. 0, or -1 after reporting. */
+int cm_profile_save(const char *path, const cm_profile *p);
+/* The default profile of an engine: $XDG_CONFIG_HOME/crankmon/ENGINE.profile (without
+ * XDG_CONFIG_HOME, ~/.config/crankmon/...). 0, or -1 when there is no home. */
+int cm_profile_default(const char *engine_name, char *buf, size_t n);
+
+/* Make PATH's directory and those above it when missing; 0, or -1 after reporting. */
+int cm_make_dir_of(const char *path);
+
 /* Open a temporary file beside PATH for writing; on commit flush, fsync and rename it to
  * PATH, so that a crash leaves the old file or the new, never half of one. A PATH that is
  * not a regular file (a device, a pipe) is written in place. Every write error, and the

@@ -1,5 +1,6 @@
-/* fuzz_state.c — the state-file readers (baseline, calibration, wheel) on arbitrary bytes.
- * The first byte picks the reader (mod 3), the rest is the file. What a reader accepts must
+/* fuzz_state.c — the state-file readers (baseline, calibration, wheel, profile) on arbitrary
+ * bytes. The first byte picks the reader (0xf0 and above the profile, else mod 3), the rest
+ * is the file. What a reader accepts must
  * be a state the analysis can use: every value finite and in its documented range. */
 #include <math.h>
 #include <stdlib.h>
@@ -33,6 +34,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fwrite(data + 1, 1, size - 1, fp);
     fclose(fp);
     const char *name = "ddc-6v92ta";
+    if (data[0] >= 0xf0) {
+        static cm_profile p;
+        if (cm_profile_load(path, &p) == 0 &&
+            (!p.engine[0] || p.average < 0 || p.average > 100000))
+            abort();
+        unlink(path);
+        return 0;
+    }
     switch (data[0] % 3) {
     case 0: {
         cm_baseline b;
