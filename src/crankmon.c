@@ -405,9 +405,13 @@ static int run(int argc, char **argv)
             return rc == -2 ? EX_NOINPUT : EX_CONFIG;
         if (!engine_given)
             engine_arg = prof.engine;
-        wheelfile = wheelfile ? wheelfile : prof.file[CM_PROF_WHEEL][0] ? prof.file[CM_PROF_WHEEL] : NULL;
+        wheelfile = wheelfile                     ? wheelfile
+                    : prof.file[CM_PROF_WHEEL][0] ? prof.file[CM_PROF_WHEEL]
+                                                  : NULL;
         calfile = calfile ? calfile : prof.file[CM_PROF_CALIB][0] ? prof.file[CM_PROF_CALIB] : NULL;
-        basefile = basefile ? basefile : prof.file[CM_PROF_BASE][0] ? prof.file[CM_PROF_BASE] : NULL;
+        basefile = basefile                     ? basefile
+                   : prof.file[CM_PROF_BASE][0] ? prof.file[CM_PROF_BASE]
+                                                : NULL;
     }
 
     static cm_session s;

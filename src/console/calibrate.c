@@ -180,8 +180,8 @@ static int calib_pass(struct calib_job *C, int phase)
         return -1;
     cm_analysis_set_calibration(C->an, cal);
     int status;
-    C->pass = cm_pass_open(C->s, C->rec, 0, &C->an, 1, learn_window,
-                           phase == 1 ? &C->wa : &C->wb, &status);
+    C->pass = cm_pass_open(C->s, C->rec, 0, &C->an, 1, learn_window, phase == 1 ? &C->wa : &C->wb,
+                           &status);
     return C->pass ? 0 : -1;
 }
 
@@ -237,8 +237,7 @@ cm_job *cm_calibrate_job(cm_session *s, const char *rec, const char *path, const
     snprintf(C->rec, sizeof C->rec, "%s", rec);
     C->st = s->settings;
     int st;
-    if (cm_job_snap_take(&C->snap, s, "calibrate save", strcmp(rec, s->recpath) == 0, where,
-                         line))
+    if (cm_job_snap_take(&C->snap, s, "calibrate save", strcmp(rec, s->recpath) == 0, where, line))
         goto fail;
     if (cm_calib_learn_init(&C->L, e) || cm_calib_learn_init(&C->A, e) ||
         cm_calib_learn_init(&C->B, e)) {

@@ -29,17 +29,20 @@ static int write_profile(cm_session *s, const char *path, const char *where, lon
     engine_of(s, p.engine, sizeof p.engine);
     const cm_baseline *b = &s->baseline;
     if (b->learn_left > 0)
-        return cm_diag(where, line, "commission save: the baseline is being learned (%ld windows "
-                                    "to go): save the profile once it is",
+        return cm_diag(where, line,
+                       "commission save: the baseline is being learned (%ld windows "
+                       "to go): save the profile once it is",
                        b->learn_left),
                -1;
     if (b->windows > 0 && !s->files[CM_FILE_BASE][0])
-        return cm_diag(where, line, "commission save: the baseline is learned and not saved "
-                                    "(baseline save FILE first)"),
+        return cm_diag(where, line,
+                       "commission save: the baseline is learned and not saved "
+                       "(baseline save FILE first)"),
                -1;
     if (!s->wheel && !s->calib.m && !s->files[CM_FILE_BASE][0])
-        return cm_diag(where, line, "commission save: nothing to save: no wheel, calibration or "
-                                    "baseline in use (commission PROFILE REC... learns them)"),
+        return cm_diag(where, line,
+                       "commission save: nothing to save: no wheel, calibration or "
+                       "baseline in use (commission PROFILE REC... learns them)"),
                -1;
     if (s->wheel)
         snprintf(p.file[CM_PROF_WHEEL], sizeof p.file[0], "%s", s->files[CM_FILE_WHEEL]);
@@ -123,8 +126,8 @@ static int baseline_start(struct commission_job *J)
         return -1;
     J->st = s->settings;
     cm_baseline_defaults(&s->engine, &J->base);
-    J->an = cm_session_analysis(s, &J->st, &J->base, &J->snap.cal, J->snap.wheel, J->where,
-                                J->line);
+    J->an =
+        cm_session_analysis(s, &J->st, &J->base, &J->snap.cal, J->snap.wheel, J->where, J->line);
     if (!J->an)
         return -1;
     int st;
@@ -264,8 +267,7 @@ int cm_commission_cmd(cm_session *s, int argc, char **argv, const char *where, l
         cm_session_commissioning(s, c, sizeof c);
         cm_say(s, "commissioning %s", c);
         cm_say(s, "profile     %s", s->profile[0] ? s->profile : "none");
-        static const char *const names[CM_NFILES] = {"wheel      ", "calibration",
-                                                     "baseline   "};
+        static const char *const names[CM_NFILES] = {"wheel      ", "calibration", "baseline   "};
         for (int k = 0; k < CM_NFILES; k++)
             cm_say(s, "%s %s", names[k], s->files[k][0] ? s->files[k] : "no file");
         return 0;

@@ -158,8 +158,8 @@ int cm_out_row(cm_out *o, const cm_result *r)
             break;
         if (c->type == T_MODEL || c->type == T_JUDGE) {
             int v = *(const int *)p;
-            const char *name = c->type == T_JUDGE ? cm_judge_name(v)
-                               : v < 0            ? NULL
+            const char *name = c->type == T_JUDGE         ? cm_judge_name(v)
+                               : v < 0                    ? NULL
                                : v == CM_MODEL_COMBUSTION ? "combustion"
                                                           : "thesis";
             if (name)

@@ -36,8 +36,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const char *name = "ddc-6v92ta";
     if (data[0] >= 0xf0) {
         static cm_profile p;
-        if (cm_profile_load(path, &p) == 0 &&
-            (!p.engine[0] || p.average < 0 || p.average > 100000))
+        if (cm_profile_load(path, &p) == 0 && (!p.engine[0] || p.average < 0 || p.average > 100000))
             abort();
         unlink(path);
         return 0;
