@@ -219,6 +219,13 @@ if command -v tmux >/dev/null 2>&1; then
     check "console: commission says what is loaded" \
         retry sh -c "$TM capture-pane -p -t cm2 | grep -qF '|commissioning W:ddc-6v92ta-whee'"
     $TM send-keys -t cm2 "quit" Enter
+    # and with --profile, no default one there
+    $TM new-session -d -s cm3 -x 80 -y 24 \
+        "env LC_ALL=C TERM=xterm XDG_STATE_HOME='$T/state' XDG_CONFIG_HOME='$T/none' \
+         '$CRANKMON' --no-store --rate 0 --profile '$P' '$D/underfuel-3L'; sleep 60"
+    check "console, --profile: FAULT 3L" \
+        retry sh -c "$TM capture-pane -p -t cm3 | grep -qF 'FAULT: cylinder 3 3L under-fuel'"
+    $TM send-keys -t cm3 "quit" Enter
 fi
 
 summary

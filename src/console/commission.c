@@ -79,10 +79,9 @@ struct commission_job {
     long line;
     char profile[4096];
     char file[CM_PROF_NFILES][4200]; /* wheel, calibration, baseline beside the profile */
-    int nrec;
-    char **recs;
-    int phase;   /* 0 wheel learn, 1 calibrate save, 2 the baseline */
-    cm_job *sub; /* the phase's job */
+    char *rec0;                      /* the first recording: the commissioning point */
+    int phase;                       /* 0 wheel learn, 1 calibrate save, 2 the baseline */
+    cm_job *sub;                     /* the phase's job */
     /* the baseline: a pass over the first recording learning every window */
     cm_job_snap snap;
     cm_settings st;
@@ -100,6 +99,7 @@ static void commission_free(cm_job *j)
     cm_pass_close(J->pass, -1);
     cm_analysis_free(J->an);
     cm_job_snap_free(&J->snap);
+    free(J->rec0);
     free(J);
 }
 
@@ -131,7 +131,7 @@ static int baseline_start(struct commission_job *J)
     if (!J->an)
         return -1;
     int st;
-    J->pass = cm_pass_open(s, J->recs[0], 0, &J->an, 1, NULL, NULL, &st);
+    J->pass = cm_pass_open(s, J->rec0, 0, &J->an, 1, NULL, NULL, &st);
     if (!J->pass)
         return -1;
     long done, total;
@@ -141,7 +141,7 @@ static int baseline_start(struct commission_job *J)
         cm_diag(J->where, J->line,
                 "commission: %s: %ld windows of %d cycles (average): the baseline needs 2 at "
                 "least",
-                J->recs[0], J->windows, J->st.average);
+                J->rec0, J->windows, J->st.average);
         return -1;
     }
     cm_baseline_learn(&J->base, J->windows);
@@ -156,7 +156,7 @@ static int baseline_done(struct commission_job *J)
         cm_diag(J->where, J->line,
                 "commission: %s: the baseline had %ld of its %ld windows (cycles skipped, or "
                 "windows without a reconstruction): not learned",
-                J->recs[0], J->windows - J->base.learn_left, J->windows);
+                J->rec0, J->windows - J->base.learn_left, J->windows);
         return -1;
     }
     if (cm_baseline_save(J->file[CM_PROF_BASE], &s->engine, s->engine_name, &J->base,
@@ -196,7 +196,7 @@ static int commission_step(cm_job *j)
             return -1;
         }
         if (++J->phase == 1) {
-            J->sub = cm_calibrate_job(s, J->recs[0], J->file[CM_PROF_CALIB], J->where, J->line);
+            J->sub = cm_calibrate_job(s, J->rec0, J->file[CM_PROF_CALIB], J->where, J->line);
             return J->sub ? 1 : -1;
         }
         return baseline_start(J) ? -1 : 1;
@@ -207,7 +207,7 @@ static int commission_step(cm_job *j)
     int st = cm_pass_close(J->pass, rc < 0 ? -rc : 0);
     J->pass = NULL;
     if (st) {
-        cm_diag(J->where, J->line, "commission: %s could not be read through", J->recs[0]);
+        cm_diag(J->where, J->line, "commission: %s could not be read through", J->rec0);
         return -1;
     }
     return baseline_done(J);
@@ -236,8 +236,6 @@ static int commission_start(cm_session *s, const char *profile, int nrec, char *
     static const char *const suffix[CM_PROF_NFILES] = {"-wheel.ini", "-cal.ini", "-base.ini"};
     for (int k = 0; k < CM_PROF_NFILES; k++)
         snprintf(J->file[k], sizeof J->file[k], "%s%s", stem, suffix[k]);
-    J->nrec = nrec;
-    J->recs = recs; /* the command's words: used at once by the wheel's job, which copies them */
     /* the profile's directory first: the files go there */
     if (cm_make_dir_of(profile)) {
         commission_free(&J->job);
@@ -248,9 +246,9 @@ static int commission_start(cm_session *s, const char *profile, int nrec, char *
         commission_free(&J->job);
         return -1;
     }
-    /* the first recording is needed after the command's words are gone */
-    J->recs = calloc(1, sizeof *J->recs);
-    if (!J->recs || !(J->recs[0] = strdup(recs[0]))) {
+    /* the wheel's job copies the recordings; the first is needed after the command's words
+     * are gone */
+    if (!(J->rec0 = strdup(recs[0]))) {
         cm_diag(where, line, "commission: out of memory");
         commission_free(&J->job);
         return -1;
