@@ -6,6 +6,9 @@ set -u
 ENGINE=$srcdir/share/engines/ddc-6v92ta.ini
 B=$(mktemp -d "${TMPDIR:-/tmp}/crankmon-bench.XXXXXX")
 trap 'rm -rf "$B"' EXIT
+# the figures of crankmon as it comes, not of a profile the user has commissioned
+XDG_CONFIG_HOME=$B/xdg-config
+export XDG_CONFIG_HOME
 ING=$(dirname "$MKREC")/bench_ingest
 cpu() { awk -F: '/model name/ { print $2; exit }' /proc/cpuinfo | sed 's/^ *//'; }
 echo "machine: $(cpu), $(nproc) cores, $(awk '/MemTotal/ { printf "%.0f GiB", $2 / 1048576 }' /proc/meminfo)"
