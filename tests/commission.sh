@@ -216,8 +216,9 @@ if command -v tmux >/dev/null 2>&1; then
     check "console: the 3L bar is the faulty one" \
         sh -c "$TM capture-pane -p -t cm2 | grep -q '!3 3L .*#'"
     $TM send-keys -t cm2 "commission" Enter
-    check "console: commission says what is loaded" \
-        retry sh -c "$TM capture-pane -p -t cm2 | grep -qF '|commissioning W:ddc-6v92ta-whee'"
+    check "console: commission says what is loaded, whole (the pager)" \
+        retry sh -c "$TM capture-pane -p -t cm2 | grep -qF 'profile     $P'"
+    $TM send-keys -t cm2 q
     $TM send-keys -t cm2 "quit" Enter
     # and with --profile, no default one there
     $TM new-session -d -s cm3 -x 80 -y 24 \
