@@ -27,6 +27,7 @@
 #define DEFAULT_ENGINE "ddc-6v92ta"
 #define DEFAULT_RECORDING "healthy"
 #define MAX_CMDS 256
+#define CM_BATCH_GROUP_MS 100 /* the batch's group commit (crankmon(1), THE STORE) */
 enum { OPT_STORE = 256, OPT_NO_STORE, OPT_CELL, OPT_PROFILE, OPT_NO_PROFILE }; /* no letter */
 
 static void usage(FILE *fp)
@@ -134,31 +135,20 @@ static void stop_following(int sig)
     cm_session_stop();
 }
 
-struct batch {
-    cm_out *out; /* -o */
-};
-
-static int write_row(void *ctx, int which, const cm_result *r, const cm_cycle *last)
-{
-    (void)which;
-    (void)last;
-    struct batch *b = ctx;
-    return b->out && cm_out_row(b->out, r) ? EX_IOERR : 0;
-}
-
 /* The batch run: the session stepped as fast as it goes (following: until SIGINT or SIGTERM,
  * or the end of standard input), rows to -o and the exports. */
 static int batch_run(cm_session *s, const char *output, int rows)
 {
-    struct batch b = {NULL};
+    cm_out *out = NULL; /* -o */
     int status = cm_session_open(s);
     if (status)
         return status;
     /* -o only once the input is there: a missing recording writes no header */
-    if (rows && !(b.out = cm_out_open(output ? output : "-", s->format, &s->engine)))
+    if (rows && !(out = cm_out_open(output ? output : "-", s->format, &s->engine)))
         return cm_session_close(s, EX_IOERR);
-    s->on_window = write_row;
-    s->on_window_ctx = &b;
+    s->rows = out; /* the session writes the rows as the store commits their windows */
+    /* the batch's windows in groups of 100 ms, one transaction each (crankmon(1), THE STORE) */
+    cm_storectl_group(s, CM_BATCH_GROUP_MS);
     if (s->follow) {
         /* following never ends by itself: SIGINT or SIGTERM ends it, results kept */
         struct sigaction sa;
@@ -176,12 +166,17 @@ static int batch_run(cm_session *s, const char *output, int rows)
             status = -rc;
             break;
         }
+        /* nothing to read now: what is stored committed, and its rows shown, before waiting */
+        if (rc == CM_REC_AGAIN && cm_session_commit(s)) {
+            status = EX_IOERR;
+            break;
+        }
         if (rc == CM_REC_AGAIN && (cm_session_stopped() || cm_session_wait(s, cm_rec_poll_ms())))
             break;
     }
-    s->on_window = NULL;
     status = cm_session_close(s, status);
-    if (b.out && cm_out_close(b.out) && status == 0)
+    s->rows = NULL;
+    if (out && cm_out_close(out) && status == 0)
         status = EX_IOERR;
     if (s->baseline_save[0]) {
         cm_diag(s->baseline_save, 0, "baseline not saved: the run ended before it was learned");

@@ -44,8 +44,9 @@ for n in 20k 100k; do
     awk -v a="$t0" -v b="$t1" -v c="$cycles" -v n="$n" 'BEGIN { s = b - a;
         printf "speed-only batch, reconstruction and fault decision on, %s cycles: %.2f s, %.0f cycles/s, %.0f x real time at 1200 rpm\n", n, s, c / s, c / s / 20 }'
 done
-# the same with the SQLite store (one transaction per window), beside the run without it:
-# wall time, and processor time (user + system), which a loaded machine disturbs less
+# the same with the SQLite store (the batch's group commit: 100 ms or 500 windows a
+# transaction), beside the run without it: wall time, and processor time (user + system),
+# which a loaded machine disturbs less
 secs() { t0=$(date +%s.%N); "$@" >/dev/null 2>&1; t1=$(date +%s.%N); awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.3f", b - a }'; }
 cpu() { ( "$@" >/dev/null 2>&1; times ) | tail -n 1 | awk '{ s = 0; for (i = 1; i <= 2; i++) { split($i, p, "m"); s += p[1] * 60 + p[2] } printf "%.3f", s }'; }
 cycles=20000
@@ -58,7 +59,7 @@ for avg in 1 10; do
     c_no=$(cpu "$CRANKMON" -b -c "average $avg" -o /dev/null "$B/s20k")
     c_st=$(cpu "$CRANKMON" -b -c "average $avg" --store "$B/h.sqlite" -o /dev/null "$B/s20k")
     awk -v a="$t_no" -v b="$t_st" -v ca="$c_no" -v cb="$c_st" -v c=$cycles -v avg=$avg -v w="$w" 'BEGIN {
-        printf "speed-only batch, 20k cycles, average %d: %.0f cycles/s without the store, %.0f cycles/s with the SQLite store (%s windows, one transaction each): the store costs %.0f %% of wall time, %.0f %% of processor time (%.2f s -> %.2f s)\n",
+        printf "speed-only batch, 20k cycles, average %d: %.0f cycles/s without the store, %.0f cycles/s with the SQLite store (%s windows, committed in groups): the store costs %.0f %% of wall time, %.0f %% of processor time (%.2f s -> %.2f s)\n",
             avg, c / a, c / b, w, 100 * (b - a) / a, 100 * (cb - ca) / ca, ca, cb }'
 done
 if command -v sqlite3 >/dev/null 2>&1; then

@@ -1,6 +1,7 @@
 #!/bin/sh
 # store.sh — the results store on SQLite: two batch runs into one file match their CSV, a
-# kill -9 mid-run leaves a sound file with every window the CSV shows, history gives the
+# kill -9 mid-run (following, and over a file, whose windows are stored in groups) leaves a
+# sound file with every window the CSV shows, history gives the
 # known means, a store that does not open stops the run before it starts (exit 69), and an
 # older store gains the columns a newer crankmon has. (PostgreSQL: store_pg.sh.)
 . "$srcdir/tests/lib.sh"
@@ -35,6 +36,10 @@ check "a fixed column: J_E of the last window as in the CSV" \
     within "$(q 'SELECT je_kgm2 FROM windows WHERE run_id = 1 AND win = 29')" \
     "$(awk -v v="$(col "$T/a.csv" JE_kgm2 30)" 'BEGIN { print v - 5e-5 }')" \
     "$(awk -v v="$(col "$T/a.csv" JE_kgm2 30)" 'BEGIN { print v + 5e-5 }')"
+check "the text columns as in the CSV: model and fault_label of run 1's windows" \
+    test "$(q "SELECT model || ',' || fault_label FROM windows WHERE run_id = 1 ORDER BY win" | sort | uniq -c)" = \
+    "$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { if ($i == "model") m = i; if ($i == "fault_label") f = i }; next }
+       { print $m "," $f }' "$T/a.csv" | sort | uniq -c)"
 check "the engine file by content (SHA-256, as sha256sum)" \
     test "$(q 'SELECT engine_sha256 FROM runs WHERE run_id = 1')" = "$(sha256sum <"$ENGINE" | cut -c1-64)"
 check "the engine file among the products" test "$(q "SELECT COUNT(*) FROM products WHERE kind = 'engine'")" -eq 1
@@ -98,6 +103,37 @@ check "after kill -9: at most one window more than the CSV" test "$(wc -l <"$T/k
 check "after kill -9: the store opens again and takes a run" \
     "$CRANKMON" -b --store "$DB" -o /dev/null "$T/rec"
 check "after kill -9: a second run with its 40 windows" test "$(q 'SELECT windows FROM runs WHERE run_id = 2')" -eq 40
+
+# --- kill -9 of a batch run over a file: its windows stored in groups (100 ms or 500 windows,
+# one transaction each), each row shown in the CSV only once its group is committed ---------
+mkdir -p "$T/long"
+awk -F, -v n=20000 'NR <= 5 { print; next } { rows[++m] = $2 "," $3 }
+    END { for (c = 0; c < n; c++) for (k = 0; k < 118; k++) print c "," rows[(c % 40) * 118 + k + 1] }' \
+    "$T/rec/speed.csv" >"$T/long/speed.csv"
+"$CRANKMON" -b --store "$T/g.sqlite" -o "$T/g.csv" "$T/long" 2>"$T/gerr" &
+pid=$!
+i=0
+while [ $i -lt 600 ] && { [ ! -f "$T/g.csv" ] || [ "$(rows "$T/g.csv")" -lt 500 ]; }; do sleep 0.02; i=$((i + 1)); done
+check "kill -9 of the grouped batch while it runs" kill -9 $pid
+wait $pid 2>/dev/null
+DB=$T/g.sqlite
+ng=$(rows "$T/g.csv")
+check "grouped: killed between 500 and 19 000 windows ($ng)" test "$ng" -ge 500 -a "$ng" -lt 19000
+check "grouped, after kill -9: integrity_check ok" test "$(q 'PRAGMA integrity_check')" = ok
+tail -n +2 "$T/g.csv" | cut -d, -f1 | sort -n >"$T/gc"
+q "SELECT cycle FROM windows ORDER BY cycle" >"$T/gd"
+check "grouped, after kill -9: every window the CSV shows is in the store" \
+    test -z "$(comm -23 "$T/gc" "$T/gd" | head -1)"
+check "grouped, after kill -9: the CSV's last row is whole" \
+    test "$(tail -n 1 "$T/g.csv" | awk -F, '{ print NF }')" -eq "$(head -n 1 "$T/g.csv" | awk -F, '{ print NF }')"
+check "grouped, after kill -9: every stored window has its six cylinders" \
+    test "$(q 'SELECT COUNT(*) FROM windows w WHERE (SELECT COUNT(*) FROM cylinders y WHERE y.run_id = w.run_id AND y.win = w.win) != 6')" -eq 0
+run_cm -b --store "$T/g2.sqlite" -o "$T/g2.csv" "$T/long"
+expect_status 0 "the grouped batch to its end"
+DB=$T/g2.sqlite
+check "grouped, to the end: the store's windows are the CSV's 20 000" \
+    test "$(q 'SELECT COUNT(*) FROM windows')" -eq 20000 -a "$(rows "$T/g2.csv")" -eq 20000
+check "grouped, to the end: 120 000 cylinder rows" test "$(q 'SELECT COUNT(*) FROM cylinders')" -eq 120000
 
 # --- stores that do not open: one line, 69, no analysis -----------------------------------
 run_cm -b --store "$T/no/such/dir/h.sqlite" -o "$T/x.csv" "$T/rec"

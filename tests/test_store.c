@@ -1,10 +1,11 @@
 /* test_store.c — the store on SQLite from its interface: SHA-256 against FIPS 180-4's
  * examples; windows of known values in, history's means, standard deviation and fault
- * counts out; a window outside a run refused; an unknown cylinder refused. */
+ * counts out; a window outside a run refused; an unknown cylinder refused; group commit. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "check.h"
@@ -118,6 +119,45 @@ int main(void)
     CHECK(strstr(cm_store_error(st), "'7' is not a cylinder") != NULL, "its reason: %s",
           cm_store_error(st));
     CHECK(cm_store_state(st) == NULL, "no trouble to show");
+
+    /* group commit: the windows wait in memory, not in the file, whose write lock stays free
+     * for a second writer; they are there once committed; 500 windows commit by themselves */
+    cm_store_group(st, 60000);
+    CHECK(cm_store_begin_run(st, &ru) == 0, "begin run 3");
+    r.recon_ok = 1;
+    for (int c = 0; c < e.ncyl; c++)
+        r.dp[c] = 1, r.pmax[c] = 10e6, r.thpk[c] = 0.1, r.imep[c] = 0.8e6, r.ca50[c] = NAN;
+    r.fault = 0;
+    for (int w = 0; w < 3; w++)
+        CHECK(cm_store_window(st, &r) == 0, "grouped window %d", w);
+    CHECK(cm_store_pending(st) == 3, "three windows pending: %ld", cm_store_pending(st));
+    time_t t0 = time(NULL);
+    cm_store *other = cm_store_open(path, &e, "unit", dir, err, sizeof err);
+    CHECK(other != NULL && time(NULL) - t0 < 3, "a second writer opens at once (%ld s): %s",
+          (long)(time(NULL) - t0), other ? "" : err);
+    double w3 = -1;
+    nlines = 0;
+    if (other && cm_store_history(other, "3L", CM_FMT_CSV, grab, NULL) == 0 && nlines == 4)
+        w3 = field(lines[3], 3);
+    CHECK(w3 == 0, "the second sees run 3 without its pending windows: %g", w3);
+    CHECK(cm_store_commit(st) == 0 && cm_store_pending(st) == 0, "commit: %s",
+          cm_store_error(st));
+    nlines = 0;
+    w3 = -1;
+    if (other && cm_store_history(other, "3L", CM_FMT_CSV, grab, NULL) == 0 && nlines == 4)
+        w3 = field(lines[3], 3);
+    CHECK(w3 == 3, "committed: the second sees run 3's three windows: %g", w3);
+    long left = -1;
+    int refused = 0;
+    for (int w = 0; w < 500; w++) {
+        refused += cm_store_window(st, &r) != 0;
+        if (w == 498)
+            left = cm_store_pending(st);
+    }
+    CHECK(refused == 0, "500 windows stored (%d refused)", refused);
+    CHECK(left == 499 && cm_store_pending(st) == 0, "the 500th window commits: %ld, %ld", left,
+          cm_store_pending(st));
+    cm_store_close(other);
     cm_store_close(st);
 
     char cmd[512];

@@ -429,11 +429,15 @@ static int main_window(void *ctx, int which, const cm_result *r, const cm_cycle 
     cm_session *s = ctx;
     if (which == 0)
         cm_cylrun_feed(&s->cyl, r, s->settings.k);
-    /* the store first: a window in a results file is in the store too */
+    /* the store first: a window in a results file is in the store too; while the store's
+     * group is not committed, the rows wait (cm_out_hold) */
     if (cm_storectl_window(s, r))
         return EX_IOERR;
-    if (s->xres && cm_out_row(s->xres, r))
-        return EX_IOERR;
+    int held = cm_storectl_pending(s) > 0;
+    cm_out *outs[2] = {s->xres, s->rows};
+    for (int i = 0; i < 2; i++)
+        if (outs[i] && (cm_out_hold(outs[i], held) || cm_out_row(outs[i], r)))
+            return EX_IOERR;
     if (s->xpres_open && r->recon_ok &&
         cm_pressure_rows(s->xpres.fp, &s->engine, r->cycle,
                          cm_recon_pressure(cm_analysis_recon(s->an))))
@@ -537,6 +541,16 @@ void cm_session_status_get(const cm_session *s, cm_session_status *st)
         st->live = s->pass->live;
         st->counts = *cm_pass_counts(s->pass);
     }
+}
+
+int cm_session_commit(cm_session *s)
+{
+    int rc = cm_storectl_commit(s); /* a store that fails has said so; the rows are kept */
+    cm_out *outs[2] = {s->xres, s->rows};
+    for (int i = 0; i < 2; i++)
+        if (outs[i] && cm_out_hold(outs[i], 0))
+            rc = -1;
+    return rc;
 }
 
 int cm_session_close(cm_session *s, int status)

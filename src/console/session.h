@@ -77,6 +77,7 @@ typedef struct cm_session {
     cm_result_fn on_window; /* each window of the main run (batch: the -o row) */
     void *on_window_ctx;
     cm_out *xres; /* export results, open */
+    cm_out *rows; /* the batch's -o, written like xres (its owner closes it) */
     cm_atomic xpres;
     int xpres_open;
     cm_job *job; /* the console's running job */
@@ -133,6 +134,9 @@ int cm_session_step(cm_session *s, const cm_cycle **cy);
 /* Live: wait up to ms for more data, noticing a file truncated or replaced (said through
  * cm_diag); 1 when the stream has ended (its writer closed a pipe). */
 int cm_session_wait(cm_session *s, int ms);
+/* The store's open group committed and the rows that waited for it written (before waiting
+ * for input): 0, or -1 after reporting. */
+int cm_session_commit(cm_session *s);
 /* Live: the descriptor to poll for more data (standard input, or inotify on the followed
  * directory), or -1. */
 int cm_session_fd(const cm_session *s);

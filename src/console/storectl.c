@@ -19,6 +19,7 @@ struct cm_storectl {
     cm_store *st;
     char files[3][4096]; /* wheel, calibration, baseline in use */
     int failed;          /* a window could not be stored: said once */
+    int group_ms;        /* cm_store_group for the stores opened */
 };
 
 static const char *const kinds[3] = {"wheel", "calibration", "baseline"};
@@ -90,7 +91,34 @@ int cm_storectl_open(cm_session *s, int asked)
     c->st = st;
     c->failed = 0;
     cm_store_on_news(st, news, s);
+    cm_store_group(st, c->group_ms);
     return 0;
+}
+
+void cm_storectl_group(cm_session *s, int ms)
+{
+    struct cm_storectl *c = ctl(s);
+    if (!c)
+        return;
+    c->group_ms = ms;
+    if (c->st)
+        cm_store_group(c->st, ms);
+}
+
+int cm_storectl_commit(cm_session *s)
+{
+    struct cm_storectl *c = s->store;
+    if (!c || !c->st || cm_store_commit(c->st) == 0)
+        return 0;
+    cm_diag(c->uri, 0, "store: %s", cm_store_error(c->st));
+    c->failed = 1;
+    return -1;
+}
+
+long cm_storectl_pending(const cm_session *s)
+{
+    const struct cm_storectl *c = s->store;
+    return c && c->st ? cm_store_pending(c->st) : 0;
 }
 
 int cm_storectl_window(cm_session *s, const cm_result *r)
@@ -209,6 +237,7 @@ int cm_storectl_cmd_store(cm_session *s, int argc, char **argv, const char *wher
     c->st = st;
     c->failed = 0;
     cm_store_on_news(st, news, s);
+    cm_store_group(st, c->group_ms);
     snprintf(c->uri, sizeof c->uri, "%s", argv[1]);
     cm_say(s, "store: %s (cell %s)", c->uri, c->cell);
     return 0;

@@ -16,6 +16,14 @@ int cm_storectl_open(cm_session *s, int asked);
 /* After each window of the session's main analysis: the run begins with its first window.
  * 0, or -1 after reporting (the window could not be stored). */
 int cm_storectl_window(cm_session *s, const cm_result *r);
+/* Group commit (cm_store_group): the batch mode's windows of up to ms milliseconds in one
+ * transaction; 0, the default, each window its own. Set before or after cm_storectl_open. */
+void cm_storectl_group(cm_session *s, int ms);
+/* Commit the open group now (before waiting for input, at the end): 0, or -1 after
+ * reporting. */
+int cm_storectl_commit(cm_session *s);
+/* Windows stored but not yet committed: their rows in the result files wait for them. */
+long cm_storectl_pending(const cm_session *s);
 /* The recording ends or another is opened: its run ends. */
 void cm_storectl_end(cm_session *s);
 void cm_storectl_close(cm_session *s);

@@ -61,9 +61,12 @@ static const struct col cols[] = {
 
 struct cm_out {
     const cm_engine *e;
-    FILE *fp;
+    FILE *fp; /* the file, or while rows are held, mem */
     char path[1024];
     int format, is_stdout, failed;
+    FILE *file, *mem; /* held rows (cm_out_hold): fp is mem, the file waits in file */
+    char *buf;
+    size_t len;
 };
 
 static int check(cm_out *o, int rc)
@@ -124,6 +127,30 @@ cm_out *cm_out_open(const char *path, int format, const cm_engine *e)
         check(o, rc);
     }
     return o;
+}
+
+int cm_out_hold(cm_out *o, int hold)
+{
+    if (o->failed)
+        return -1;
+    if (hold && !o->file) {
+        if (!o->mem && !(o->mem = open_memstream(&o->buf, &o->len)))
+            return check(o, -1);
+        o->file = o->fp;
+        o->fp = o->mem;
+    } else if (!hold && o->file) {
+        off_t n = ftello(o->mem);
+        o->fp = o->file;
+        o->file = NULL;
+        int rc = fflush(o->mem) == EOF || n < 0 ? -1 : 0;
+        if (rc == 0 && n > 0 && fwrite(o->buf, 1, (size_t)n, o->fp) != (size_t)n)
+            rc = -1;
+        if (rc == 0)
+            rc = fflush(o->fp) == EOF ? -1 : 0;
+        rewind(o->mem);
+        return check(o, rc);
+    }
+    return 0;
 }
 
 int cm_out_row(cm_out *o, const cm_result *r)
@@ -191,7 +218,7 @@ int cm_out_row(cm_out *o, const cm_result *r)
     }
     if (rc >= 0)
         rc = fputs(json ? "}\n" : "\n", o->fp);
-    if (rc >= 0)
+    if (rc >= 0 && !o->file) /* held rows wait in memory */
         rc = fflush(o->fp) == EOF ? -1 : 0;
     return check(o, rc);
 }
@@ -200,6 +227,10 @@ int cm_out_close(cm_out *o)
 {
     if (!o)
         return 0;
+    cm_out_hold(o, 0);
+    if (o->mem)
+        fclose(o->mem);
+    free(o->buf);
     int rc = o->failed ? -1 : 0;
     if (!o->failed && fflush(o->fp) == EOF)
         rc = check(o, -1);

@@ -1,5 +1,6 @@
 /* results.h — per-cycle results (crankmon-files(5)) as CSV or JSON lines, written and flushed
- * row by row so that nothing already computed is lost if the run stops. */
+ * row by row (or, held, as the store commits them) so that nothing already computed is lost
+ * if the run stops. */
 #ifndef CM_RESULTS_H
 #define CM_RESULTS_H
 
@@ -15,7 +16,12 @@ typedef struct cm_out cm_out;
 cm_out *cm_out_open(const char *path, int format, const cm_engine *e);
 /* 0, or -1 on a write error (reported). */
 int cm_out_row(cm_out *o, const cm_result *r);
-/* Flush and close; 0 or -1 on a write error (reported). */
+/* hold 1: the rows from now on wait in memory; hold 0: the rows held are written and
+ * flushed, and rows go to the file again. The store's group commit (store.h) holds the rows
+ * of the windows not yet committed, so that a file never shows a window the store may lose.
+ * 0, or -1 on a write error (reported). */
+int cm_out_hold(cm_out *o, int hold);
+/* The rows held written, flush and close; 0 or -1 on a write error (reported). */
 int cm_out_close(cm_out *o);
 
 /* The result columns one by one, for the store (store.c): what cm_out_row writes, in its

@@ -50,6 +50,9 @@ static const char *const *const migrations[CM_STORE_SCHEMA] = {NULL};
 enum { Q_WINDOW, Q_CYL, Q_END, Q_EVENT, Q_PRODUCT, Q_RUN, NQ };
 static const int q_has_run[NQ] = {1, 1, 1, 1, 0, 0}; /* $1 is the run */
 
+#define CYL_ROWS 8        /* cylinder rows in one INSERT (SQLite, grouped) */
+#define GROUP_WINDOWS 500 /* windows in one group at most */
+
 struct stmt {
     int q, n;
     db_val v[MAXP];
@@ -61,8 +64,11 @@ struct cm_store {
     char cell[256], uri[4096];
     long long cell_id;
     char *sql[NQ];
-    int wcol[MAXP], nw; /* the fixed result columns (not cycle: it has its own) */
-    int ccol[MAXP], nc; /* the per-cylinder ones */
+    char *cyl_rows[CYL_ROWS + 1]; /* Q_CYL for 2 .. CYL_ROWS cylinders in one statement */
+    int wcol[MAXP], wtype[MAXP], nw; /* the fixed result columns, CM_COLT_* */
+    int ccol[MAXP], ctype[MAXP], nc; /* the per-cylinder ones */
+    time_t utc_t;                     /* utc: utc_t as text (one gmtime a second) */
+    char utc[32];
     /* the run */
     long long run;
     int in_run;
@@ -70,6 +76,9 @@ struct cm_store {
     double rpm_sum, load_sum;
     long rpm_n, load_n;
     long long next_local; /* runs begun while the server was away: -1, -2, ... */
+    /* the group (SQLite, cm_store_group): windows waiting in memory for one transaction */
+    int group_ms;
+    struct group *group;
     /* the spool */
     db *spool;
     char spool_dir[2048], spool_path[2400];
@@ -299,9 +308,11 @@ fail:
     return -1;
 }
 
-static char *build_insert(const char *table, const char *first, int nfirst, const int *cols, int n)
+/* INSERT INTO table (first, cols...) VALUES (...) for rows rows, $1, $2 ... in order. */
+static char *build_insert(const char *table, const char *first, int nfirst, const int *cols, int n,
+                          int rows)
 {
-    size_t len = 256 + (size_t)n * 80;
+    size_t len = 256 + (size_t)n * 80 + (size_t)rows * (size_t)(nfirst + n) * 8;
     char *s = malloc(len);
     if (!s)
         return NULL;
@@ -311,10 +322,12 @@ static char *build_insert(const char *table, const char *first, int nfirst, cons
         db_name(cols[i], name, sizeof name);
         k += snprintf(s + k, len - (size_t)k, ", %s", name);
     }
-    k += snprintf(s + k, len - (size_t)k, ") VALUES (");
-    for (int i = 0; i < nfirst + n; i++)
-        k += snprintf(s + k, len - (size_t)k, "%s$%d", i ? ", " : "", i + 1);
-    snprintf(s + k, len - (size_t)k, ") ON CONFLICT DO NOTHING");
+    k += snprintf(s + k, len - (size_t)k, ") VALUES ");
+    for (int r = 0; r < rows; r++)
+        for (int i = 0; i < nfirst + n; i++)
+            k += snprintf(s + k, len - (size_t)k, "%s$%d%s", i ? ", " : r ? ", (" : "(",
+                          r * (nfirst + n) + i + 1, i == nfirst + n - 1 ? ")" : "");
+    snprintf(s + k, len - (size_t)k, " ON CONFLICT DO NOTHING");
     return s;
 }
 
@@ -326,12 +339,16 @@ static int prepare_sql(cm_store *st)
         cm_result_col(i, &d);
         if (d.per_cyl) {
             if (st->nc < MAXP - 4)
-                st->ccol[st->nc++] = i;
+                st->ctype[st->nc] = d.type, st->ccol[st->nc++] = i;
         } else if (st->nw < MAXP - 3)
-            st->wcol[st->nw++] = i;
+            st->wtype[st->nw] = d.type, st->wcol[st->nw++] = i;
     }
-    st->sql[Q_WINDOW] = build_insert("windows", "run_id, win, utc", 3, st->wcol, st->nw);
-    st->sql[Q_CYL] = build_insert("cylinders", "run_id, win, cyl, label", 4, st->ccol, st->nc);
+    st->sql[Q_WINDOW] = build_insert("windows", "run_id, win, utc", 3, st->wcol, st->nw, 1);
+    st->sql[Q_CYL] = build_insert("cylinders", "run_id, win, cyl, label", 4, st->ccol, st->nc, 1);
+    for (int k = 2; k <= CYL_ROWS; k++)
+        if (!(st->cyl_rows[k] =
+                  build_insert("cylinders", "run_id, win, cyl, label", 4, st->ccol, st->nc, k)))
+            return ferr(st, "out of memory");
     st->sql[Q_END] = strdup("UPDATE runs SET ended_utc = $2, windows = $3, rpm = $4, "
                             "load_nm = $5 WHERE run_id = $1");
     st->sql[Q_EVENT] =
@@ -668,6 +685,158 @@ static void recover(cm_store *st)
     st->spooled = 0;
 }
 
+/* The group's statements, in order, their values in one array and their texts in one
+ * arena (offsets in .i until the group is written). */
+struct gstmt {
+    int q, n;
+    size_t off;
+};
+struct group {
+    struct gstmt *s;
+    size_t ns, caps;
+    db_val *v;
+    size_t nv, capv;
+    char *text;
+    size_t nt, capt;
+    long windows;
+    double t0; /* when its first window came [ms, monotonic] */
+};
+
+static int grow(void **p, size_t *cap, size_t need, size_t size)
+{
+    if (need <= *cap)
+        return 0;
+    size_t c = *cap ? *cap : 256;
+    while (c < need)
+        c *= 2;
+    void *q = realloc(*p, c * size);
+    if (!q)
+        return -1;
+    *p = q;
+    *cap = c;
+    return 0;
+}
+
+/* Keep statements g[0..n) in the group. */
+static int group_add(struct group *G, const struct stmt *g, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (grow((void **)&G->s, &G->caps, G->ns + 1, sizeof *G->s) ||
+            grow((void **)&G->v, &G->capv, G->nv + (size_t)g[i].n, sizeof *G->v))
+            return -1;
+        G->s[G->ns++] = (struct gstmt){g[i].q, g[i].n, G->nv};
+        for (int k = 0; k < g[i].n; k++) {
+            db_val v = g[i].v[k];
+            if (v.t == DB_TEXT) {
+                size_t len = strlen(v.s) + 1;
+                if (grow((void **)&G->text, &G->capt, G->nt + len, 1))
+                    return -1;
+                memcpy(G->text + G->nt, v.s, len);
+                v.i = (long long)G->nt;
+                v.s = NULL;
+                G->nt += len;
+            }
+            G->v[G->nv++] = v;
+        }
+    }
+    return 0;
+}
+
+static void group_clear(struct group *G)
+{
+    G->ns = G->nv = G->nt = 0;
+    G->windows = 0;
+}
+
+static void group_free(struct group *G)
+{
+    if (!G)
+        return;
+    free(G->s);
+    free(G->v);
+    free(G->text);
+    free(G);
+}
+
+static double mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+/* The group written in one transaction, a window's cylinders CYL_ROWS to a statement. A
+ * statement refused rolls the whole group back: no window is half-written. */
+int cm_store_commit(cm_store *st)
+{
+    struct group *G = st->group;
+    if (!G || G->ns == 0)
+        return 0;
+    db *d = st->d;
+    for (size_t k = 0; k < G->nv; k++)
+        if (G->v[k].t == DB_TEXT)
+            G->v[k].s = G->text + G->v[k].i;
+    int rc = d->ops->exec(d, "BEGIN IMMEDIATE", 0, NULL, NULL, NULL);
+    for (size_t i = 0; i < G->ns && rc == DB_OK;) {
+        const struct gstmt *g = &G->s[i];
+        size_t k = 1;
+        while (g->q == Q_CYL && i + k < G->ns && k < CYL_ROWS && g[k].q == Q_CYL && g[k].n == g->n)
+            k++;
+        /* consecutive statements' values follow each other in G->v */
+        rc = d->ops->exec(d, k > 1 ? st->cyl_rows[k] : st->sql[g->q], (int)k * g->n, G->v + g->off,
+                          NULL, NULL);
+        i += k;
+    }
+    if (rc == DB_OK)
+        rc = d->ops->exec(d, "COMMIT", 0, NULL, NULL, NULL);
+    long n = G->windows;
+    group_clear(G);
+    if (rc == DB_OK)
+        return 0;
+    ferr(st, "%s (%ld windows not stored)", d->err, n);
+    d->ops->exec(d, "ROLLBACK", 0, NULL, NULL, NULL);
+    return -1;
+}
+
+long cm_store_pending(const cm_store *st)
+{
+    return st->group ? st->group->windows : 0;
+}
+
+void cm_store_group(cm_store *st, int ms)
+{
+    if (ms <= 0)
+        cm_store_commit(st);
+    st->group_ms = ms > 0 ? ms : 0;
+    if (st->group_ms && !st->group)
+        st->group = calloc(1, sizeof *st->group);
+}
+
+/* Grouping (SQLite): windows and events wait in memory and are written together, in one
+ * short transaction, once the oldest is group_ms old or GROUP_WINDOWS have come, so that
+ * the file's write lock is free most of the time for another writer. A run's beginning
+ * and end (which return an id, or close the run) are written at once, after the group. */
+static int grouped(cm_store *st, struct stmt *g, int n, long long *returned)
+{
+    struct group *G = st->group;
+    int window = n > 0 && g[0].q == Q_WINDOW;
+    if (!window && !(n > 0 && g[0].q == Q_EVENT)) {
+        if (cm_store_commit(st))
+            return -1;
+        return apply(st, st->d, g, n, returned) == DB_OK ? 0 : -1;
+    }
+    if (group_add(G, g, n)) {
+        group_clear(G);
+        return ferr(st, "out of memory");
+    }
+    if (!window)
+        return 0;
+    double now = mono_ms();
+    if (G->windows++ == 0)
+        G->t0 = now;
+    return G->windows >= GROUP_WINDOWS || now - G->t0 >= st->group_ms ? cm_store_commit(st) : 0;
+}
+
 /* Write a group: to the server, or, while it is away, to the spool. */
 static int submit(cm_store *st, struct stmt *g, int n, long long *returned)
 {
@@ -685,6 +854,8 @@ static int submit(cm_store *st, struct stmt *g, int n, long long *returned)
             }
         }
     }
+    if (st->group_ms > 0 && !st->d->pg)
+        return grouped(st, g, n, returned);
     if (!st->away) {
         int rc = apply(st, st->d, g, n, returned);
         if (rc == DB_OK)
@@ -815,18 +986,17 @@ int cm_store_begin_run(cm_store *st, const cm_store_run *ru)
     return 0;
 }
 
-static db_val value(const cm_result *r, const cm_engine *e, int col, int cyl)
+/* Result column col (its type: type) of r for cylinder cyl. */
+static db_val value(const cm_result *r, const cm_engine *e, int col, int type, int cyl)
 {
     double v;
     const char *s;
     int k = cm_result_value(r, e, col, cyl, &v, &s);
-    cm_col_desc d;
-    cm_result_col(col, &d);
     if (k == 0)
         return V_NULL();
     if (k == 2)
         return V_TEXT(s);
-    return d.type == CM_COLT_INT ? V_INT((long long)v) : (db_val){DB_REAL, v, 0, NULL};
+    return type == CM_COLT_INT ? V_INT((long long)v) : (db_val){DB_REAL, v, 0, NULL};
 }
 
 int cm_store_window(cm_store *st, const cm_result *r)
@@ -834,8 +1004,12 @@ int cm_store_window(cm_store *st, const cm_result *r)
     if (!st->in_run)
         return ferr(st, "a window outside a run");
     static struct stmt g[CM_MAX_CYL + 1];
-    char now[32];
-    utc_now(now, sizeof now);
+    time_t t = time(NULL);
+    if (t != st->utc_t) {
+        st->utc_t = t;
+        utc_now(st->utc, sizeof st->utc);
+    }
+    const char *now = st->utc;
     int n = 0;
     g[0].q = Q_WINDOW;
     g[0].n = 0;
@@ -843,7 +1017,7 @@ int cm_store_window(cm_store *st, const cm_result *r)
     put(&g[0], V_INT(st->win));
     put(&g[0], V_TEXT(now));
     for (int i = 0; i < st->nw; i++)
-        put(&g[0], value(r, st->e, st->wcol[i], 0));
+        put(&g[0], value(r, st->e, st->wcol[i], st->wtype[i], 0));
     n = 1;
     for (int c = 0; c < st->e->ncyl; c++) {
         struct stmt *s = &g[n];
@@ -855,7 +1029,7 @@ int cm_store_window(cm_store *st, const cm_result *r)
         put(s, V_TEXT(st->e->label[c]));
         int any = 0;
         for (int i = 0; i < st->nc; i++) {
-            put(s, value(r, st->e, st->ccol[i], c));
+            put(s, value(r, st->e, st->ccol[i], st->ctype[i], c));
             any |= s->v[s->n - 1].t != DB_NULL;
         }
         if (any) /* a window without reconstruction has no cylinder rows */
@@ -903,7 +1077,9 @@ int cm_store_end_run(cm_store *st)
     put(&g, V_INT(st->win));
     put(&g, st->rpm_n ? (db_val){DB_REAL, st->rpm_sum / st->rpm_n, 0, NULL} : V_NULL());
     put(&g, st->load_n ? (db_val){DB_REAL, st->load_sum / st->load_n, 0, NULL} : V_NULL());
-    return submit(st, &g, 1, NULL);
+    if (submit(st, &g, 1, NULL))
+        return -1;
+    return cm_store_commit(st);
 }
 
 void cm_store_close(cm_store *st)
@@ -911,6 +1087,8 @@ void cm_store_close(cm_store *st)
     if (!st)
         return;
     if (st->d && st->in_run && cm_store_end_run(st))
+        say_news(st, "store: %s", st->err);
+    if (st->d && cm_store_commit(st))
         say_news(st, "store: %s", st->err);
     if (st->away && st->d) { /* a last try to send the spool */
         if (st->d->ops->reconnect(st->d) == 0 && drain(st) == DB_OK) {
@@ -930,6 +1108,9 @@ void cm_store_close(cm_store *st)
         st->d->ops->close(st->d);
     for (int q = 0; q < NQ; q++)
         free(st->sql[q]);
+    for (int k = 0; k <= CYL_ROWS; k++)
+        free(st->cyl_rows[k]);
+    group_free(st->group);
     free(st);
 }
 

@@ -1,6 +1,6 @@
 /* store.h — the results store: every window of every run in a database, SQLite (a file) or
  * PostgreSQL (a site's server), one schema in both (crankmon(1), THE STORE). Each window is
- * one transaction. When the PostgreSQL server goes away, windows wait in a local SQLite
+ * whole in one transaction, its own or a group's (cm_store_group). When the PostgreSQL server goes away, windows wait in a local SQLite
  * spool and are sent when it is back. */
 #ifndef CM_STORE_H
 #define CM_STORE_H
@@ -30,7 +30,14 @@ int cm_store_begin_run(cm_store *st, const cm_store_run *run);
 int cm_store_in_run(const cm_store *st);
 int cm_store_window(cm_store *st, const cm_result *r);
 int cm_store_event(cm_store *st, long cycle, const char *kind, const char *text);
-int cm_store_end_run(cm_store *st);
+int cm_store_end_run(cm_store *st); /* commits */
+/* Group commit (SQLite; a PostgreSQL store ignores it): the windows of up to ms milliseconds
+ * in one transaction, committed by the first window after that, cm_store_commit, the end of
+ * the run or cm_store_close. A window is never split between transactions. ms 0 (the
+ * default): each window its own transaction. */
+void cm_store_group(cm_store *st, int ms);
+int cm_store_commit(cm_store *st);           /* the open group now: 0 or -1 */
+long cm_store_pending(const cm_store *st);   /* windows written, not yet committed */
 /* A commissioning product (kind: wheel, calibration, baseline, engine) by its content;
  * sha (65 bytes, or NULL) gets its SHA-256. */
 int cm_store_product(cm_store *st, const char *kind, const char *path, char *sha);

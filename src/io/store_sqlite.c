@@ -72,6 +72,8 @@ static int s_exec(db *d, const char *sql, int n, const db_val *p, db_row_fn fn, 
     if (!st)
         return DB_ERR;
     int rc = SQLITE_OK;
+    if (n < sqlite3_bind_parameter_count(st)) /* the others NULL, not the last call's */
+        sqlite3_clear_bindings(st);
     for (int i = 0; i < n && rc == SQLITE_OK; i++) {
         switch (p[i].t) {
         case DB_REAL:
@@ -81,7 +83,7 @@ static int s_exec(db *d, const char *sql, int n, const db_val *p, db_row_fn fn, 
             rc = sqlite3_bind_int64(st, i + 1, p[i].i);
             break;
         case DB_TEXT:
-            rc = sqlite3_bind_text(st, i + 1, p[i].s, -1, SQLITE_TRANSIENT);
+            rc = sqlite3_bind_text(st, i + 1, p[i].s, -1, SQLITE_STATIC); /* kept to reset */
             break;
         default:
             rc = sqlite3_bind_null(st, i + 1);
@@ -107,8 +109,7 @@ static int s_exec(db *d, const char *sql, int n, const db_val *p, db_row_fn fn, 
     int ok = rc == SQLITE_DONE;
     if (!ok)
         fail(s, "step");
-    sqlite3_reset(st);
-    sqlite3_clear_bindings(st);
+    sqlite3_reset(st); /* the bindings stay: every call binds all its parameters again */
     return ok ? DB_OK : DB_ERR;
 }
 
@@ -148,7 +149,10 @@ db *db_sqlite_open(const char *path, char *err, size_t n)
         return NULL;
     }
     s->d.ops = &ops;
-    if (sqlite3_open_v2(path, &s->h, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) !=
+    /* NOMUTEX: one thread uses a connection, so SQLite need not lock it at every call */
+    if (sqlite3_open_v2(path, &s->h,
+                        SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                        NULL) !=
         SQLITE_OK) {
         snprintf(err, n, "%s", s->h ? sqlite3_errmsg(s->h) : "cannot open");
         s_close(&s->d);
