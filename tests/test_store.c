@@ -1,6 +1,7 @@
 /* test_store.c — the store on SQLite from its interface: SHA-256 against FIPS 180-4's
  * examples; windows of known values in, history's means, standard deviation and fault
- * counts out; a window outside a run refused; an unknown cylinder refused; group commit. */
+ * counts out; a window outside a run refused; an unknown cylinder refused; group commit;
+ * the trend's means of the last runs. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -158,6 +159,37 @@ int main(void)
     CHECK(left == 499 && cm_store_pending(st) == 0, "the 500th window commits: %ld, %ld", left,
           cm_store_pending(st));
     cm_store_close(other);
+    CHECK(cm_store_end_run(st) == 0, "end run 3");
+
+    /* the trend: history's numbers per run and cylinder, the last 12 runs */
+    cm_trend t;
+    CHECK(cm_store_trend(st, &t) == 0, "trend: %s", cm_store_error(st));
+    CHECK(t.n == 3 && t.ncyl == 6, "trend: 3 runs of 6 cylinders: %d, %d", t.n, t.ncyl);
+    if (t.n == 3) {
+        CHECK(t.r[0].run == 1 && t.r[2].run == 3, "trend: oldest first");
+        CHECK_NEAR(t.r[0].imep_MPa[2], 0.6, 5e-9, "trend: run 1's mean IMEP of 3L [MPa]");
+        CHECK_NEAR(t.r[0].imep_sd_MPa[2], 0.1, 5e-9, "trend: run 1's IMEP sd of 3L [MPa]");
+        CHECK_NEAR(t.r[0].imep_MPa[0], 0.8, 5e-9, "trend: run 1's mean IMEP of 1L [MPa]");
+        CHECK_NEAR(t.r[0].faults[2], 1, 0, "trend: run 1's fault windows of 3L");
+        CHECK_NEAR(t.r[0].dp[2], 1, 5e-9, "trend: run 1's mean dP of 3L");
+        CHECK_NEAR(t.r[0].rpm, 1201, 5e-9, "trend: run 1's mean speed [rpm]");
+        CHECK(isnan(t.r[1].imep_MPa[2]) && t.r[1].windows == 1, "trend: run 2 has no cylinders");
+        CHECK_NEAR(t.r[2].windows, 503, 0, "trend: run 3's windows");
+        CHECK(strcmp(t.r[0].recording, "rec") == 0 && strlen(t.r[0].started) == 20,
+              "trend: run 1's recording and start: %s %s", t.r[0].recording, t.r[0].started);
+    }
+    for (int k = 0; k < 11; k++) {
+        cm_store_begin_run(st, &ru);
+        r.imep[2] = (1.0 + k) * 1e6;
+        cm_store_window(st, &r);
+        cm_store_end_run(st);
+    }
+    CHECK(cm_store_trend(st, &t) == 0 && t.n == CM_TREND_RUNS, "trend of 14 runs: %d", t.n);
+    if (t.n == CM_TREND_RUNS) {
+        CHECK(t.r[0].run == 3 && t.r[11].run == 14, "the last 12: runs %lld to %lld", t.r[0].run,
+              t.r[11].run);
+        CHECK_NEAR(t.r[11].imep_MPa[2], 11.0, 5e-9, "the last run's IMEP of 3L [MPa]");
+    }
     cm_store_close(st);
 
     char cmd[512];

@@ -1220,20 +1220,81 @@ static const char *ftext(char *buf, size_t n, const char *s, int format)
     return buf;
 }
 
+/* The cell's last $2 runs (all: a huge $2), oldest first; their cylinders ($3: one label,
+ * or '' for all). */
 static const char *const RUN_SQL =
     "SELECT r.run_id, c.name, r.started_utc, r.recording, r.engine, "
     "(SELECT COUNT(*) FROM windows w WHERE w.run_id = r.run_id), "
     "(SELECT AVG(w.rpm) FROM windows w WHERE w.run_id = r.run_id), "
     "(SELECT AVG(w.load_nm) FROM windows w WHERE w.run_id = r.run_id), "
     "(SELECT COUNT(*) FROM windows w WHERE w.run_id = r.run_id AND w.fault > 0) "
-    "FROM runs r JOIN cells c ON c.cell_id = r.cell_id WHERE c.name = $1 ORDER BY r.run_id";
+    "FROM runs r JOIN cells c ON c.cell_id = r.cell_id WHERE r.run_id IN (SELECT r2.run_id "
+    "FROM runs r2 JOIN cells c2 ON c2.cell_id = r2.cell_id WHERE c2.name = $1 "
+    "ORDER BY r2.run_id DESC LIMIT $2) ORDER BY r.run_id";
 static const char *const CYL_SQL =
     "SELECT y.run_id, y.cyl, y.label, AVG(y.imep_mpa), AVG(y.dp), "
     "SUM(CASE WHEN w.fault = y.cyl THEN 1 ELSE 0 END), AVG(y.imep_mpa * y.imep_mpa), "
     "COUNT(y.imep_mpa) FROM cylinders y JOIN windows w ON w.run_id = y.run_id AND w.win = y.win "
     "WHERE y.run_id IN (SELECT r.run_id FROM runs r JOIN cells c ON c.cell_id = r.cell_id "
-    "WHERE c.name = $1) AND ($2 = '' OR y.label = $2) "
+    "WHERE c.name = $1 ORDER BY r.run_id DESC LIMIT $2) AND ($3 = '' OR y.label = $3) "
     "GROUP BY y.run_id, y.cyl, y.label ORDER BY y.run_id, y.cyl";
+
+/* The one query of history and the trend: the last `last` runs (0: all) of the cell, and
+ * their cylinders (label: one, or "" for all), into h. 0 or -1 (the reason in st->err). */
+static int fetch(cm_store *st, long last, const char *label, struct hist *h)
+{
+    memset(h, 0, sizeof *h);
+    db_val p[3] = {V_TEXT(st->cell), V_INT(last > 0 ? last : (1LL << 62)), V_TEXT(label)};
+    if (st->away)
+        return ferr(st, "history: the server is away");
+    if (st->d->ops->exec(st->d, RUN_SQL, 2, p, take_run, h) ||
+        st->d->ops->exec(st->d, CYL_SQL, 3, p, take_cyl, h))
+        return ferr(st, "history: %s", st->d->err);
+    if (h->oom)
+        return ferr(st, "history: out of memory");
+    return 0;
+}
+
+/* IMEP's sample standard deviation of a run's cylinder [MPa], from its means. */
+static double imep_sd(const struct hcyl *c)
+{
+    return c && c->n > 1 ? sqrt(fmax(0, (c->imep2 - c->imep * c->imep) * c->n / (c->n - 1)))
+                         : NAN;
+}
+
+int cm_store_trend(cm_store *st, cm_trend *t)
+{
+    memset(t, 0, sizeof *t);
+    t->ncyl = st->e->ncyl;
+    struct hist h;
+    int rc = fetch(st, CM_TREND_RUNS, "", &h);
+    for (int i = 0; rc == 0 && i < h.nr && t->n < CM_TREND_RUNS; i++) {
+        cm_trend_run *o = &t->r[t->n++];
+        const struct hrun *r = &h.r[i];
+        o->run = r->id;
+        snprintf(o->started, sizeof o->started, "%s", r->started);
+        const char *rec = strrchr(r->recording, '/');
+        snprintf(o->recording, sizeof o->recording, "%s", rec && rec[1] ? rec + 1 : r->recording);
+        o->windows = r->windows;
+        o->rpm = r->rpm;
+        o->load_Nm = r->load;
+        o->fault_windows = r->faults;
+        for (int c = 0; c < CM_MAX_CYL; c++)
+            o->imep_MPa[c] = o->imep_sd_MPa[c] = o->dp[c] = o->faults[c] = NAN;
+        for (int k = 0; k < h.nc; k++) {
+            const struct hcyl *c = &h.c[k];
+            if (c->run != r->id || c->cyl < 1 || c->cyl > t->ncyl)
+                continue;
+            o->imep_MPa[c->cyl - 1] = c->imep;
+            o->imep_sd_MPa[c->cyl - 1] = imep_sd(c);
+            o->dp[c->cyl - 1] = c->dp;
+            o->faults[c->cyl - 1] = c->faults;
+        }
+    }
+    free(h.r);
+    free(h.c);
+    return rc;
+}
 
 int cm_store_history(cm_store *st, const char *cyl, int format,
                      void (*fn)(void *ctx, const char *line), void *ctx)
@@ -1253,16 +1314,7 @@ int cm_store_history(cm_store *st, const char *cyl, int format,
         label = st->e->label[k];
     }
     struct hist h;
-    memset(&h, 0, sizeof h);
-    db_val p[2] = {V_TEXT(st->cell), V_TEXT(label)};
-    int rc = 0;
-    if (st->away)
-        rc = ferr(st, "history: the server is away");
-    else if (st->d->ops->exec(st->d, RUN_SQL, 1, p, take_run, &h) ||
-             st->d->ops->exec(st->d, CYL_SQL, 2, p, take_cyl, &h))
-        rc = ferr(st, "history: %s", st->d->err);
-    else if (h.oom)
-        rc = ferr(st, "history: out of memory");
+    int rc = fetch(st, 0, label, &h);
     char line[4096], a[8][40], t[4][600];
     if (rc == 0 && format == CM_FMT_CSV)
         fn(ctx, cyl ? "run,started_utc,recording,windows,rpm,load_Nm,cyl,label,imep_MPa,"
@@ -1286,9 +1338,7 @@ int cm_store_history(cm_store *st, const char *cyl, int format,
         rec = rec && rec[1] ? rec + 1 : r->recording;
         if (cyl) {
             const struct hcyl *c = c0 < c1 ? &h.c[c0] : NULL;
-            double sd = NAN;
-            if (c && c->n > 1)
-                sd = sqrt(fmax(0, (c->imep2 - c->imep * c->imep) * c->n / (c->n - 1)));
+            double sd = imep_sd(c);
             if (format == CM_FMT_TEXT) {
                 char bar[41] = "";
                 int len = c && top > 0 && isfinite(c->imep) ? (int)lround(30 * c->imep / top) : 0;

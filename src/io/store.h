@@ -53,4 +53,20 @@ void cm_store_on_news(cm_store *st, void (*fn)(void *ctx, const char *line), voi
 int cm_store_history(cm_store *st, const char *cyl, int format,
                      void (*fn)(void *ctx, const char *line), void *ctx);
 
+/* The console's trend: the cell's last CM_TREND_RUNS runs, oldest first, each cylinder's
+ * means over the run (history's numbers, from the same query); NAN where there are none. */
+#define CM_TREND_RUNS 12
+typedef struct cm_trend_run {
+    long long run;
+    char started[32], recording[512]; /* UTC; the recording's file name */
+    double windows, rpm, load_Nm, fault_windows;
+    double imep_MPa[CM_MAX_CYL], imep_sd_MPa[CM_MAX_CYL], dp[CM_MAX_CYL], faults[CM_MAX_CYL];
+} cm_trend_run;
+typedef struct cm_trend {
+    int n, ncyl;
+    cm_trend_run r[CM_TREND_RUNS];
+} cm_trend;
+/* 0, or -1 (the reason in cm_store_error). */
+int cm_store_trend(cm_store *st, cm_trend *t);
+
 #endif
