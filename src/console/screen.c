@@ -577,11 +577,102 @@ static int key_cylinder(cm_view *v, int ch)
     return 1;
 }
 
+/* One quantity of the trend: a row per cylinder, a column per run (oldest left), the value
+ * of a run whose windows named the cylinder faulty marked '*', and a sparkline of the row
+ * over the runs on one scale for all cylinders. Returns the rows drawn. */
+static int trend_block(const cm_view *v, int y, int h, int cols, int first, int nrun, int what)
+{
+    static const char *const names[2] = {"mean IMEP [MPa]", "mean dP"};
+    static const char spark[] = "_.-=+*#";
+    const cm_trend *t = v->trend;
+    if (h < 2)
+        return 0;
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = first; k < first + nrun; k++)
+        for (int c = 0; c < t->ncyl; c++) {
+            double x = what ? t->r[k].dp[c] : t->r[k].imep_MPa[c];
+            if (isfinite(x))
+                lo = fmin(lo, x), hi = fmax(hi, x);
+        }
+    char line[512], a[32];
+    snprintf(line, sizeof line, "%-*s  %s: low to high", 6 + 8 * nrun, names[what], spark);
+    title(v, y, 0, cols, line);
+    int rows = 1;
+    for (int c = 0; c < t->ncyl && rows < h; c++, rows++) {
+        int n = snprintf(line, sizeof line, "%-6s", v->labels ? v->labels[c] : "");
+        char sp[CM_TREND_RUNS + 1];
+        int ns = 0;
+        for (int k = first; k < first + nrun; k++) {
+            double x = what ? t->r[k].dp[c] : t->r[k].imep_MPa[c];
+            num(a, sizeof a, 6, 3, x);
+            n += snprintf(line + n, sizeof line - (size_t)n, "%s%c", a,
+                          t->r[k].faults[c] > 0 ? '*' : ' ');
+            int lev = !isfinite(x) ? -1
+                      : hi > lo   ? (int)lround((x - lo) / (hi - lo) * (sizeof spark - 2))
+                                  : (int)(sizeof spark - 2) / 2;
+            sp[ns++] = lev < 0 ? ' ' : spark[lev];
+        }
+        sp[ns] = '\0';
+        snprintf(line + n, sizeof line - (size_t)n, "  %s", sp);
+        clip_print(y + rows, 0, cols, line);
+    }
+    return rows;
+}
+
+/* trend: the cell's last runs from the store, per cylinder: mean IMEP and dP of each run,
+ * as history gives them */
+static void view_trend(cm_view *v, const cm_settings *st, int y0, int h, int cols)
+{
+    (void)st;
+    const cm_trend *t = v->trend;
+    if (!t) {
+        title(v, y0, 0, cols, "trend  the last runs from the store");
+        char line[400];
+        snprintf(line, sizeof line, "  %s",
+                 v->trend_why && v->trend_why[0] ? v->trend_why : "no store");
+        clip_print(y0 + 1, 0, cols, line);
+        return;
+    }
+    char line[512];
+    int nrun = (cols - 6 - 2 - CM_TREND_RUNS) / 8;
+    if (nrun > t->n)
+        nrun = t->n;
+    if (nrun < 1)
+        nrun = t->n ? 1 : 0;
+    int first = t->n - nrun;
+    snprintf(line, sizeof line,
+             "trend  the store's last %d runs of this cell, oldest left; *: named faulty", nrun);
+    title(v, y0, 0, cols, line);
+    if (t->n == 0) {
+        clip_print(y0 + 1, 0, cols, "  no runs of this cell in the store yet");
+        return;
+    }
+    int y = y0 + 1, n = snprintf(line, sizeof line, "%-6s", "run");
+    for (int k = first; k < first + nrun; k++)
+        n += snprintf(line + n, sizeof line - (size_t)n, " %6lld ", t->r[k].run);
+    clip_print(y++, 0, cols, line);
+    n = snprintf(line, sizeof line, "%-6s", "rpm");
+    char a[32];
+    for (int k = first; k < first + nrun; k++) {
+        num(a, sizeof a, 6, 0, t->r[k].rpm);
+        n += snprintf(line + n, sizeof line - (size_t)n, "%s ", a);
+    }
+    clip_print(y++, 0, cols, line);
+    n = snprintf(line, sizeof line, "%-6s", "wins");
+    for (int k = first; k < first + nrun; k++)
+        n += snprintf(line + n, sizeof line - (size_t)n, " %6.0f ", t->r[k].windows);
+    clip_print(y++, 0, cols, line);
+    y += trend_block(v, y, y0 + h - y, cols, first, nrun, 0);
+    if (y < y0 + h - 1)
+        trend_block(v, y + 1, y0 + h - y - 1, cols, first, nrun, 1);
+}
+
 /* The views, in the order Tab and F2 go through them. A view is one entry. */
 const cm_view_def cm_views[] = {
     {"overview", view_overview, NULL, NULL},
     {"cylinders", view_cylinders, NULL, NULL},
     {"cylinder", view_cylinder, "n/p cylinder", key_cylinder},
+    {"trend", view_trend, NULL, NULL},
     {NULL, NULL, NULL, NULL},
 };
 

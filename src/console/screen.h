@@ -5,6 +5,7 @@
 #ifndef CM_SCREEN_H
 #define CM_SCREEN_H
 
+#include "io/store.h"
 #include "lib/analysis.h"
 #include "lib/cylrun.h"
 
@@ -64,6 +65,8 @@ typedef struct cm_view {
     const cm_engine *engine;
     cm_result last;         /* the last window's result (have: there is one) */
     const cm_cylrun *run;   /* each cylinder over the run, the session's */
+    const cm_trend *trend;  /* the trend view: the store's last runs, or NULL */
+    const char *trend_why;  /* and why there are none */
     double *p_est, *p_meas; /* the last window's pressures, ncyl * np [Pa] */
     int has_p_est, has_p_meas;
     /* the pager: a long answer (out[]) over the whole screen */

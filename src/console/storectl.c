@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <sysexits.h>
 #include <unistd.h>
 
@@ -20,6 +21,10 @@ struct cm_storectl {
     char files[3][4096]; /* wheel, calibration, baseline in use */
     int failed;          /* a window could not be stored: said once */
     int group_ms;        /* cm_store_group for the stores opened */
+    /* the trend view's numbers, read from the store now and then */
+    cm_trend trend;
+    double trend_t; /* when read [s, monotonic], 0: to be read */
+    char trend_why[300];
 };
 
 static const char *const kinds[3] = {"wheel", "calibration", "baseline"};
@@ -152,9 +157,35 @@ int cm_storectl_window(cm_session *s, const cm_result *r)
     return 0;
 }
 
+static double mono_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+const cm_trend *cm_storectl_trend(cm_session *s, int refresh, const char **why)
+{
+    struct cm_storectl *c = s->store;
+    *why = "no store (--store URI, or store URI)";
+    if (!c || !c->st)
+        return NULL;
+    double t = mono_s();
+    if (refresh || c->trend_t == 0 || t - c->trend_t >= CM_TREND_EVERY_S) {
+        c->trend_t = t;
+        c->trend_why[0] = '\0';
+        if (cm_store_trend(c->st, &c->trend))
+            snprintf(c->trend_why, sizeof c->trend_why, "%s", cm_store_error(c->st));
+    }
+    *why = c->trend_why;
+    return c->trend_why[0] ? NULL : &c->trend;
+}
+
 void cm_storectl_end(cm_session *s)
 {
     struct cm_storectl *c = s->store;
+    if (c)
+        c->trend_t = 0; /* the run's means are final: the trend is read again */
     if (c && c->st && cm_store_end_run(c->st))
         cm_diag(c->uri, 0, "store: the run's end not stored: %s", cm_store_error(c->st));
 }

@@ -6,6 +6,7 @@
 #define CM_STORECTL_H
 
 #include "console/session.h"
+#include "io/store.h"
 
 /* --store URI, the console's default, --no-store, --cell NAME: set before cm_storectl_open. */
 void cm_storectl_setup(cm_session *s, const char *uri, const char *cell, int format);
@@ -36,6 +37,11 @@ void cm_storectl_command(cm_session *s, int argc, char **argv);
 /* The commands; 0, or -1 after reporting through cm_diag(where, line, ...). */
 int cm_storectl_cmd_store(cm_session *s, int argc, char **argv, const char *where, long line);
 int cm_storectl_cmd_history(cm_session *s, int argc, char **argv, const char *where, long line);
+/* The trend view's numbers: the store's last runs (cm_store_trend), read again when refresh
+ * is set, when a run has ended, or every CM_TREND_EVERY_S while shown; NULL with *why (no
+ * store, or the store's error). */
+#define CM_TREND_EVERY_S 10
+const cm_trend *cm_storectl_trend(cm_session *s, int refresh, const char **why);
 /* For the status line: NULL, or "STORE AWAY: N spooled". */
 const char *cm_storectl_state(cm_session *s);
 /* $XDG_DATA_HOME/crankmon (made if missing) into buf; -1 when there is no home. */

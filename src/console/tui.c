@@ -49,6 +49,7 @@ struct tui {
     double out_shown;       /* when the output panel's answer came on the screen, or 0 */
     int out_stale;          /* a command ran: its first line of output replaces the panel's */
     int in_job;             /* the running job is being stepped: what it says is its answer */
+    int trend_view;         /* the view last drawn, when it was the trend's (else -1) */
     int job_said;           /* the job's answer has begun in the panel */
     int out_lost;           /* lines of the answer beyond CM_OUT_LINES, not kept */
     char histfile[4200];
@@ -516,6 +517,11 @@ static void draw(struct tui *t)
     t->v.store_state = cm_storectl_state(t->s);
     cm_session_commissioning(t->s, t->v.commission, sizeof t->v.commission);
     t->v.base_judges = cm_baseline_judges(&t->s->baseline);
+    /* the trend view: the store's numbers, read again on coming to it and now and then */
+    int trend = strcmp(cm_views[t->v.view].name, "trend") == 0;
+    if (trend)
+        t->v.trend = cm_storectl_trend(t->s, t->trend_view != t->v.view, &t->v.trend_why);
+    t->trend_view = trend ? t->v.view : -1;
     cm_session_status st;
     cm_session_status_get(t->s, &st);
     t->v.pressure_late = st.counts.pressure_late;
