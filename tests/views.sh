@@ -78,9 +78,11 @@ check "3L under-fuelled by 10 %: IMEP 5 to 15 % below the engine's mean in the c
 check "the contribution chart" wait_for "IMEP against the engine mean [%]"
 check "the key bar on the bottom line, naming the view" \
     retry sh -c "$TM capture-pane -p -t cm | sed -n 24p | grep -q '^F1Help .*F10Quit .*cylinders'"
-# Tab cycles the views: cylinders -> cylinder -> overview
+# Tab cycles the views: cylinders -> cylinder -> trend -> overview
 $TM send-keys -t cm Tab
 check "Tab: the cylinder view" wait_for "cylinder 1 1L  pressure MPa"
+$TM send-keys -t cm Tab
+check "Tab: the trend view, without a store here" wait_for "  no store (--store URI, or store URI)"
 $TM send-keys -t cm Tab
 check "Tab: the overview" wait_for "delta omega  +-"
 check "the overview's trace has a crank-angle axis with the TDCs" wait_for "^1L "
