@@ -37,7 +37,7 @@ check "a fixed column: J_E of the last window as in the CSV" \
     "$(awk -v v="$(col "$T/a.csv" JE_kgm2 30)" 'BEGIN { print v - 5e-5 }')" \
     "$(awk -v v="$(col "$T/a.csv" JE_kgm2 30)" 'BEGIN { print v + 5e-5 }')"
 check "the text columns as in the CSV: model and fault_label of run 1's windows" \
-    test "$(q "SELECT model || ',' || fault_label FROM windows WHERE run_id = 1 ORDER BY win" | sort | uniq -c)" = \
+    test "$(q "SELECT COALESCE(model, '') || ',' || COALESCE(fault_label, '') FROM windows WHERE run_id = 1" | sort | uniq -c)" = \
     "$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { if ($i == "model") m = i; if ($i == "fault_label") f = i }; next }
        { print $m "," $f }' "$T/a.csv" | sort | uniq -c)"
 check "the engine file by content (SHA-256, as sha256sum)" \
