@@ -188,6 +188,7 @@ static void usage(FILE *fp)
             "      --mains-hz HZ          mains frequency (default 50)\n"
             "      --pickup-glitch N      a glitch every N teeth (default 0: none)\n"
             "      --pickup-cam           a cam channel (four-stroke; last channel)\n"
+            "      --pickup-start REVS    the signal starts REVS revolutions later (default 0)\n"
             "  -h, --help                 show this help and exit\n"
             "  -V, --version              show the version and exit\n"
             "See crankmon-sim(1).\n");
@@ -250,6 +251,7 @@ int main(int argc, char **argv)
         O_MAINS,
         O_PKGLITCH,
         O_PKCAM,
+        O_PKSTART,
         O_ADV,
         O_DELAY,
         O_BURN,
@@ -287,6 +289,7 @@ int main(int argc, char **argv)
                                          {"mains-hz", required_argument, NULL, O_MAINS},
                                          {"pickup-glitch", required_argument, NULL, O_PKGLITCH},
                                          {"pickup-cam", no_argument, NULL, O_PKCAM},
+                                         {"pickup-start", required_argument, NULL, O_PKSTART},
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
@@ -298,7 +301,7 @@ int main(int argc, char **argv)
     double jd = NAN;
     const char *pkout = NULL;
     cm_pu_opts po = {192000, 0.3, 0, 0.002, 0.003, 50, 0, 0, 0};
-    double pkglitch = 0;
+    double pkglitch = 0, pkstart = 0;
     cm_cyl_point pt;
     cm_cyl_point_defaults(&pt);
 
@@ -349,6 +352,9 @@ int main(int argc, char **argv)
             break;
         case O_PKGLITCH:
             dst = &pkglitch, lo = 0, hi = 1e9;
+            break;
+        case O_PKSTART:
+            dst = &pkstart, lo = 0, hi = 1e6;
             break;
         case O_RPM:
             dst = &rpm, lo = 100, hi = 10000;
@@ -421,7 +427,7 @@ int main(int argc, char **argv)
         if (dst && parse_num(optarg, lo, hi, dst))
             return bad_value(argv[optind - 1], optarg);
         if ((dst == &cycles || dst == &warmup || dst == &seed || dst == &wseed ||
-             dst == &pkglitch || dst == &po.rate) &&
+             dst == &pkglitch || dst == &pkstart || dst == &po.rate) &&
             *dst != floor(*dst))
             return bad_value(argv[optind - 1], optarg);
     }
@@ -579,7 +585,8 @@ int main(int argc, char **argv)
         po.glitch = (long)pkglitch;
         po.ref = e->nmissing == 0;
         po.cam = po.cam && e->strokes == 4;
-        pu = cm_pu_open(pkout, e, &po, (unsigned long)seed + 7, (long)warmup * nt - e->teeth / 2);
+        pu = cm_pu_open(pkout, e, &po, (unsigned long)seed + 7,
+                        (long)warmup * nt - e->teeth / 2 + (long)pkstart * e->teeth);
         snprintf(path, sizeof path, "%s/edges.csv", dir);
         fe = pu ? fopen(path, "w") : NULL;
         if (!pu || !fe) {
