@@ -22,7 +22,8 @@ src_libcmmath_a_SOURCES = \
 	src/lib/combust.c src/lib/combust.h \
 	src/lib/fdi.c src/lib/fdi.h \
 	src/lib/cylrun.c src/lib/cylrun.h \
-	src/lib/wheel.c src/lib/wheel.h
+	src/lib/wheel.c src/lib/wheel.h \
+	src/lib/camphase.c src/lib/camphase.h
 LIBMATH = src/libcmmath.a $(GSL_LIBS) -lm
 
 # The I/O library: the readers and writers (no curses, no readline), over the maths.
@@ -36,6 +37,7 @@ src_libcmio_a_SOURCES = \
 	src/io/engine_ini.c src/io/engine_ini.h \
 	src/io/recording.c src/io/recording.h \
 	src/io/pickup.c src/io/pickup.h \
+	src/io/camframe.c src/io/camframe.h \
 	src/io/results.c src/io/results.h \
 	src/io/statefile.c src/io/statefile.h \
 	src/io/sha256.c src/io/sha256.h \
@@ -123,7 +125,7 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1 man/cran
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
 	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel tests/test_calib tests/test_fdi
 FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands \
-	tests/fuzz/fuzz_state tests/fuzz/fuzz_follow
+	tests/fuzz/fuzz_state tests/fuzz/fuzz_follow tests/fuzz/fuzz_pickup
 check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest tests/pickup_edges $(FUZZ_DRIVERS)
 tests_fuzz_fuzz_recording_SOURCES = tests/fuzz/fuzz_recording.c tests/fuzz/fuzz.h
 tests_fuzz_fuzz_recording_LDADD = $(LIBCM)
@@ -135,6 +137,8 @@ tests_fuzz_fuzz_state_SOURCES = tests/fuzz/fuzz_state.c tests/fuzz/fuzz.h
 tests_fuzz_fuzz_state_LDADD = $(LIBCM)
 tests_fuzz_fuzz_follow_SOURCES = tests/fuzz/fuzz_follow.c tests/fuzz/fuzz.h
 tests_fuzz_fuzz_follow_LDADD = $(LIBCM)
+tests_fuzz_fuzz_pickup_SOURCES = tests/fuzz/fuzz_pickup.c tests/fuzz/fuzz.h
+tests_fuzz_fuzz_pickup_LDADD = $(LIBCM)
 tests_test_geometry_SOURCES = tests/test_geometry.c tests/check.h
 tests_test_geometry_LDADD = $(LIBCM)
 tests_test_model_SOURCES = tests/test_model.c tests/check.h
@@ -191,7 +195,7 @@ tests_failmalloc_so_LDFLAGS = -shared
 
 SH_TESTS = tests/engine_file.sh tests/bad_input.sh tests/batch.sh tests/man.sh tests/sim.sh tests/ident.sh tests/recon.sh tests/combustion.sh tests/console.sh tests/session.sh tests/follow.sh \
 	tests/fuzz.sh tests/numeric.sh tests/valgrind.sh tests/wheel.sh tests/bad_corpus.sh tests/layers.sh
-SH_TESTS += tests/pickup.sh tests/pickup_live.sh
+SH_TESTS += tests/pickup.sh tests/pickup_live.sh tests/camphase.sh
 SH_TESTS += tests/integrity.sh tests/live.sh tests/oom.sh tests/inotify.sh
 SH_TESTS += tests/store.sh tests/store_pg.sh tests/store_console.sh
 SH_TESTS += tests/commission.sh

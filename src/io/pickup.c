@@ -1021,7 +1021,7 @@ static int setup(cm_pickup *p)
         else
             cm_diag(p->path, 0,
                     "four-stroke without a cam channel: the cycle starts at the first "
-                    "tooth 0 found, and cylinders 360 degrees apart may be swapped");
+                    "tooth 0 found, in either revolution");
     }
     p->formatted = 1;
     return 0;

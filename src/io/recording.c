@@ -17,6 +17,7 @@
 #include <sys/inotify.h>
 #endif
 
+#include "camframe.h"
 #include "csv.h"
 #include "diag.h"
 #include "inputs.h"
@@ -68,6 +69,7 @@ struct cm_rec {
     int follow;
     struct src sp, pr;
     cm_pickup *pk; /* the speed from a pickup signal (--pickup) instead of sp */
+    cm_camframe *cf; /* a four-stroke pickup without a cam: its cycles framed, or NULL */
     int has_pr;
     /* pressure group read ahead, not yet matched */
     int pr_pending, pr_done;
@@ -569,6 +571,11 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
             return NULL;
         }
         snprintf(r->sp.path, sizeof r->sp.path, "%s", cm_pickup_path(r->pk));
+        if (e->strokes == 4 && po->cam <= 0 && !(r->cf = cm_camframe_alloc(e, r->sp.path))) {
+            cm_rec_close(r);
+            *status = CM_REC_ENOMEM;
+            return NULL;
+        }
         snprintf(pp, sizeof pp, "%s/pressure.csv", path);
         if (strcmp(path, po->path) == 0 || stat(path, &st) || !S_ISDIR(st.st_mode))
             pp[0] = '\0';
@@ -680,8 +687,10 @@ static int match_pressure(cm_rec *r, long cycle)
 
 static void follow_look(cm_rec *r);
 
-int cm_rec_next(cm_rec *r, const cm_cycle **cyc)
+/* The next cycle as read (cm_rec_next without the cam-phase framing). */
+static int rec_next(void *ctx, const cm_cycle **cyc)
 {
+    cm_rec *r = ctx;
     if (r->follow && r->waited)
         follow_look(r); /* before reading on: the file may have been rewritten meanwhile */
     r->waited = 0;
@@ -736,6 +745,11 @@ int cm_rec_next(cm_rec *r, const cm_cycle **cyc)
     r->counts.cycles++;
     *cyc = c;
     return CM_REC_CYCLE;
+}
+
+int cm_rec_next(cm_rec *r, const cm_cycle **cyc)
+{
+    return r->cf ? cm_camframe_next(r->cf, rec_next, r, cyc) : rec_next(r, cyc);
 }
 
 /* Reopen a source from its start (follow mode: truncated or replaced). */
@@ -813,6 +827,13 @@ static int pickup_check(cm_rec *r)
         return F_SAME; /* said why; the old one reads on */
     cm_pickup_close(r->pk);
     r->pk = n;
+    if (r->cf) { /* another signal: its cam phase again from its start */
+        cm_camframe *cf = cm_camframe_alloc(r->e, r->sp.path);
+        if (cf) {
+            cm_camframe_free(r->cf);
+            r->cf = cf;
+        }
+    }
     return F_REPLACED;
 }
 
@@ -899,6 +920,7 @@ void cm_rec_close(cm_rec *r)
     src_free(&r->sp);
     src_free(&r->pr);
     cm_pickup_close(r->pk);
+    cm_camframe_free(r->cf);
     free(r->cyc.filled);
     if (r->ino_fd >= 0)
         close(r->ino_fd);
