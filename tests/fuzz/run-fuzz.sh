@@ -11,7 +11,7 @@ flags="-g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefine
 lib="$src/src/lib/*.c $src/src/io/*.c"
 console="$src/src/console/session.c $src/src/console/commands.c $src/src/console/report.c $src/src/console/plot.c $src/src/console/calibrate.c $src/src/console/storectl.c"
 status=0
-for t in recording engine commands state follow; do
+for t in recording engine commands state follow pickup; do
     extra=""
     [ "$t" = commands ] && extra=$console
     # shellcheck disable=SC2086
