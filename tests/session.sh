@@ -84,21 +84,25 @@ if locale -a 2>/dev/null | grep -qix 'c.utf-\?8'; then
 fi
 
 # --- a report under --follow: the screen goes on, the prompt answers -------------------
-# (1000 cycles: the report takes seconds, during which the live cycles must go on)
+# (2500 cycles: the report takes a while, during which the live cycles must go on; on a fast
+# machine it may end before the next command is typed, whose first key then closes its
+# pager: Enter on the empty prompt brings the answer back, as crankmon(1) says)
 "$MKREC" "$T/vlong" "$ENGINE" 3000 ticks 1e7 >/dev/null || exit 99
 mkdir -p "$T/live"
-head -n $((5 + 118 * 1000)) "$T/vlong/speed.csv" >"$T/live/speed.csv"
+head -n $((5 + 118 * 2500)) "$T/vlong/speed.csv" >"$T/live/speed.csv"
 start "$ENV '$CRANKMON' --follow '$T/live'; echo crankmon-exited-\$?; sleep 60"
-check "follow: LIVE" wait_for " LIVE cycle 999 "
+check "follow: LIVE" wait_for " LIVE cycle 2499 "
 $TM send-keys -t cm "report" Enter
 check "report: the job runs, with its progress" wait_for "report: "
 $TM send-keys -t cm "lambda 0.98" Enter
 check "the prompt answers while it runs" wait_for "lambda=0.98 "
-tail -n +$((6 + 118 * 1000)) "$T/vlong/speed.csv" | head -n $((118 * 5)) >>"$T/live/speed.csv"
-check "the screen goes on: appended cycles show" wait_for " LIVE cycle 1004 "
+tail -n +$((6 + 118 * 2500)) "$T/vlong/speed.csv" | head -n $((118 * 5)) >>"$T/live/speed.csv"
+check "the screen goes on: appended cycles show" wait_for " LIVE cycle 2504 "
+retry sh -c "! $TM capture-pane -p -t cm | grep -q 'report: [0-9]*/'" # the job has ended
+$TM capture-pane -p -t cm | grep -q "crankmon report: " || $TM send-keys -t cm Enter
 check "the report ends with its answer" wait_for "crankmon report: "
-check "on the cycles there (1000 to 1005)" \
-    retry sh -c "$TM capture-pane -p -t cm | grep -qE '100[0-5] cycles read'"
+check "on the cycles there (2500 to 2505)" \
+    retry sh -c "$TM capture-pane -p -t cm | grep -qE '250[0-5] cycles read'"
 $TM send-keys -t cm "q" C-u "show params" Enter
 check "and the prompt still answers" wait_for "lambda     0.98"
 $TM send-keys -t cm "q" C-u "quit" Enter
