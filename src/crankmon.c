@@ -428,8 +428,10 @@ static int run(int argc, char **argv)
             return EX_CONFIG;
         }
     }
-    if (profile)
-        snprintf(s.profile, sizeof s.profile, "%s", profile);
+    if (profile && snprintf(s.profile, sizeof s.profile, "%s", profile) >= (int)sizeof s.profile) {
+        cm_diag(profile, 0, "the profile's path is too long");
+        return EX_USAGE;
+    }
     s.follow = follow;
     s.rate = rate;
     s.format = format;
