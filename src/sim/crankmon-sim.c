@@ -43,6 +43,8 @@ typedef struct sim {
     int np;
     double cyc, step;
     double fuel[CM_MAX_CYL];
+    long step_k; /* from own-cycle step_k on, fuel2 (--fuel-step); -1: none */
+    double fuel2[CM_MAX_CYL];
     double fuel_cov, soc_jitter;
     gsl_rng *rng;
     own_cycle ring[RING];
@@ -60,9 +62,10 @@ static void ensure(sim *s, long k)
     while (s->made <= k) {
         own_cycle *o = own(s, s->made);
         o->k = s->made;
+        const double *fuel = s->step_k >= 0 && s->made >= s->step_k ? s->fuel2 : s->fuel;
         for (int i = 0; i < s->e.ncyl; i++) {
-            double f = s->fuel[i] * (1.0 + s->fuel_cov * gsl_ran_gaussian(s->rng, 1.0));
-            if (f < 0 || s->fuel[i] == 0)
+            double f = fuel[i] * (1.0 + s->fuel_cov * gsl_ran_gaussian(s->rng, 1.0));
+            if (f < 0 || fuel[i] == 0)
                 f = 0;
             double soc = s->cp.soc_deg + s->soc_jitter * gsl_ran_gaussian(s->rng, 1.0);
             double *p = o->p + (size_t)i * (size_t)s->np;
@@ -155,6 +158,8 @@ static void usage(FILE *fp)
             "      --load NM              brake torque of the healthy engine (default 990)\n"
             "      --fuel F1,...,FN       fuel factor per cylinder in firing order (default 1)\n"
             "      --misfire CYL          no fuel in cylinder CYL (label or firing index)\n"
+            "      --fuel-step C:F1,...,FN\n"
+            "                             from recorded cycle C on, these fuel factors instead\n"
             "  -n, --cycles N             cycles recorded (default 20)\n"
             "      --warmup N             cycles simulated before recording (default 10)\n"
             "  -s, --seed N               random seed (default 1)\n"
@@ -211,6 +216,28 @@ static int parse_num(const char *s, double lo, double hi, double *v)
     return 0;
 }
 
+/* F1,...,FN into f[n]: n factors from 0 to 2; 0, or -1 after saying why (option opt). */
+static int parse_fuel(const char *opt, const char *arg, int n, double *f)
+{
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", arg);
+    int k = 0;
+    char *save = NULL;
+    for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save), k++) {
+        double v;
+        if (k >= n || parse_num(t, 0, 2, &v)) {
+            fprintf(stderr, "crankmon-sim: %s: '%s' is not a valid value\n", opt, arg);
+            return -1;
+        }
+        f[k] = v;
+    }
+    if (k != n) {
+        fprintf(stderr, "crankmon-sim: %s: %d factors for %d cylinders\n", opt, k, n);
+        return -1;
+    }
+    return 0;
+}
+
 /* the mode frequency f [Hz] of two inertias ja, jb joined by a spring: its stiffness */
 static double stiffness(double f, double ja, double jb)
 {
@@ -255,13 +282,15 @@ int main(int argc, char **argv)
         O_ADV,
         O_DELAY,
         O_BURN,
-        O_BOOST
+        O_BOOST,
+        O_FSTEP
     };
     static const struct option opts[] = {{"engine", required_argument, NULL, 'e'},
                                          {"rpm", required_argument, NULL, O_RPM},
                                          {"load", required_argument, NULL, O_LOAD},
                                          {"fuel", required_argument, NULL, O_FUEL},
                                          {"misfire", required_argument, NULL, O_MISFIRE},
+                                         {"fuel-step", required_argument, NULL, O_FSTEP},
                                          {"cycles", required_argument, NULL, 'n'},
                                          {"warmup", required_argument, NULL, O_WARMUP},
                                          {"seed", required_argument, NULL, 's'},
@@ -293,7 +322,7 @@ int main(int argc, char **argv)
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
-    const char *engine_arg = "ddc-6v92ta", *fuel_arg = NULL;
+    const char *engine_arg = "ddc-6v92ta", *fuel_arg = NULL, *fstep_arg = NULL;
     const char *misfire[CM_MAX_CYL];
     int nmisfire = 0, stiff = 0, noctl = 0, nop = 0, c;
     double rpm = 1200, load = 990, cycles = 20, warmup = 10, seed = 1, pitch = 0.005, wseed = 1;
@@ -315,6 +344,9 @@ int main(int argc, char **argv)
             break;
         case O_FUEL:
             fuel_arg = optarg;
+            break;
+        case O_FSTEP:
+            fstep_arg = optarg;
             break;
         case O_MISFIRE:
             if (nmisfire < CM_MAX_CYL)
@@ -445,27 +477,29 @@ int main(int argc, char **argv)
     const cm_engine *e = &s->e;
     for (int i = 0; i < e->ncyl; i++)
         s->fuel[i] = 1.0;
-    if (fuel_arg) {
-        char buf[1024];
-        snprintf(buf, sizeof buf, "%s", fuel_arg);
-        int n = 0;
-        char *save = NULL;
-        for (char *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save), n++) {
-            double v;
-            if (n >= e->ncyl || parse_num(t, 0, 2, &v))
-                return bad_value("--fuel", fuel_arg);
-            s->fuel[n] = v;
-        }
-        if (n != e->ncyl) {
-            fprintf(stderr, "crankmon-sim: --fuel: %d factors for %d cylinders\n", n, e->ncyl);
-            return EX_USAGE;
-        }
-    }
+    if (fuel_arg && parse_fuel("--fuel", fuel_arg, e->ncyl, s->fuel))
+        return EX_USAGE;
     for (int m = 0; m < nmisfire; m++) {
         int i = find_label(e, misfire[m]);
         if (i < 0)
             return bad_value("--misfire", misfire[m]);
         s->fuel[i] = 0.0;
+    }
+    s->step_k = -1;
+    if (fstep_arg) {
+        /* C:F1,...,FN: the factors from recorded cycle C on (the misfires stay) */
+        char *end;
+        errno = 0;
+        long c0 = strtol(fstep_arg, &end, 10);
+        if (end == fstep_arg || *end != ':' || errno || c0 < 0 || c0 > 10000000) {
+            fprintf(stderr, "crankmon-sim: --fuel-step: '%s' is not CYCLE:F1,...,FN\n", fstep_arg);
+            return EX_USAGE;
+        }
+        if (parse_fuel("--fuel-step", end + 1, e->ncyl, s->fuel2))
+            return EX_USAGE;
+        for (int m = 0; m < nmisfire; m++)
+            s->fuel2[find_label(e, misfire[m])] = 0.0;
+        s->step_k = (long)warmup + c0;
     }
     s->fuel_cov = cov;
     s->soc_jitter = socj;
