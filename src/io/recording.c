@@ -81,6 +81,8 @@ struct cm_rec {
     int held;                  /* the speed cycle in cyc waits for its pressures */
     double held_since, pr_progress; /* when it began to wait; the last pressure cycle read */
     int ino_fd;                /* inotify on the recording's directory, or -1: poll */
+    int news;                  /* CM_REC_NEWS_* not yet taken by cm_rec_news */
+    char news_msg[CM_PATH_MAX + 64];
 };
 
 static double now_s(void)
@@ -767,6 +769,7 @@ static int src_reopen(struct src *s, const char *path)
     return s->fd < 0 ? -1 : 0;
 }
 
+/* in the order of CM_REC_NEWS_* */
 enum { F_SAME, F_TRUNCATED, F_REPLACED, F_APPEARED, F_DELETED, F_REWRITTEN };
 
 /* Has the start of the open file changed under the reader (rewritten in place)? */
@@ -861,9 +864,20 @@ int cm_rec_check(cm_rec *r, char *msg, size_t n)
     }
     if (a || b) {
         snprintf(msg, n, "%s %s", a ? r->sp.path : r->pr.path, what_happened[a ? a : b]);
+        r->news = a ? a : b;
+        snprintf(r->news_msg, sizeof r->news_msg, "%s", msg);
         return 1;
     }
     return 0;
+}
+
+int cm_rec_news(cm_rec *r, char *msg, size_t n)
+{
+    int k = r->news;
+    r->news = CM_REC_NEWS_NONE;
+    if (k)
+        snprintf(msg, n, "%s", r->news_msg);
+    return k;
 }
 
 /* After a wait: take the inotify events, and look at the files. */

@@ -79,6 +79,17 @@ void cm_rec_close(cm_rec *r);
  * its start; 1 with a message when it happened. cm_rec_next also looks, after it said
  * CM_REC_AGAIN, and reports through cm_diag. */
 int cm_rec_check(cm_rec *r, char *msg, size_t n);
+/* What the files last did (however it was noticed), once: CM_REC_NEWS_* with its message
+ * in msg, or CM_REC_NEWS_NONE. */
+enum {
+    CM_REC_NEWS_NONE,
+    CM_REC_NEWS_TRUNCATED,
+    CM_REC_NEWS_REPLACED,
+    CM_REC_NEWS_APPEARED,
+    CM_REC_NEWS_DELETED,
+    CM_REC_NEWS_REWRITTEN
+};
+int cm_rec_news(cm_rec *r, char *msg, size_t n);
 /* A descriptor to poll for more data: standard input, or (following files) an inotify
  * descriptor on the recording's directory; -1 where there is none (sleep and look again). */
 int cm_rec_fd(const cm_rec *r);
