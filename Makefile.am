@@ -54,7 +54,8 @@ src_libcmconsole_a_SOURCES = \
 	src/console/commands.c src/console/commands.h \
 	src/console/report.c src/console/calibrate.c src/console/commission.c \
 	src/console/plot.c src/console/plot.h \
-	src/console/storectl.c src/console/storectl.h
+	src/console/storectl.c src/console/storectl.h \
+	src/console/events.c src/console/events.h
 src_libcmconsole_a_CFLAGS = $(AM_CFLAGS) $(PLPLOT_CFLAGS)
 LIBCONSOLE = src/libcmconsole.a $(LIBCM) $(PLPLOT_LIBS)
 
@@ -201,6 +202,7 @@ SH_TESTS += tests/store.sh tests/store_pg.sh tests/store_console.sh
 SH_TESTS += tests/commission.sh
 SH_TESTS += tests/views.sh
 SH_TESTS += tests/report_plot.sh
+SH_TESTS += tests/events.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

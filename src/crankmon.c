@@ -16,19 +16,31 @@
 #include <gsl/gsl_errno.h>
 
 #include "console/commands.h"
+#include "console/events.h"
 #include "console/screen.h"
 #include "console/session.h"
 #include "console/storectl.h"
 #include "console/tui.h"
 #include "io/diag.h"
 #include "io/engine_ini.h"
+#include "io/inputs.h"
 #include "io/pickup.h"
 
 #define DEFAULT_ENGINE "ddc-6v92ta"
 #define DEFAULT_RECORDING "healthy"
 #define MAX_CMDS 256
 #define CM_BATCH_GROUP_MS 100 /* the batch's group commit (crankmon(1), THE STORE) */
-enum { OPT_STORE = 256, OPT_NO_STORE, OPT_CELL, OPT_PROFILE, OPT_NO_PROFILE }; /* no letter */
+/* long options without a letter */
+enum {
+    OPT_STORE = 256,
+    OPT_NO_STORE,
+    OPT_CELL,
+    OPT_PROFILE,
+    OPT_NO_PROFILE,
+    OPT_EVENTS,
+    OPT_ON_FAULT,
+    OPT_FAIL_ON_FAULT
+};
 
 static void usage(FILE *fp)
 {
@@ -70,6 +82,10 @@ static void usage(FILE *fp)
             "                            is $XDG_DATA_HOME/crankmon/history.sqlite\n"
             "      --no-store            the console stores nothing\n"
             "      --cell NAME           the test cell's name in the store (default the host's)\n"
+            "      --events FILE         append every change of state to FILE as CSV\n"
+            "      --on-fault CMD        run CMD (/bin/sh -c) at each fault onset, the cylinder\n"
+            "                            and cycle in its environment (CRANKMON_CYLINDER, ...)\n"
+            "      --fail-on-fault       exit status 1 when any window found a fault\n"
             "  -c, --command CMD         run one command first (repeatable)\n"
             "  -x, --command-file FILE   run the commands in FILE first (repeatable)\n"
             "  -h, --help                show this help and exit\n"
@@ -77,11 +93,11 @@ static void usage(FILE *fp)
             "\n"
             "Commands (crankmon -b -c help): estimator, lambda, gain, average, orders, form,\n"
             "template, baseline, calibrate, wheel, commission, threshold, export, show, report,\n"
-            "store, history, source, help, quit.\n"
+            "store, history, events, bell, source, help, quit.\n"
             "\n"
-            "Exit status: 0 success, 64 usage error, 65 bad data or a failing command that\n"
-            "stopped the run, 66 input not found, 69 the store asked for does not open,\n"
-            "74 I/O error, 78 bad engine file.\n"
+            "Exit status: 0 success, 1 a fault found (--fail-on-fault), 64 usage error,\n"
+            "65 bad data or a failing command that stopped the run, 66 input not found,\n"
+            "69 the store asked for does not open, 74 I/O error, 78 bad engine file.\n"
             "See crankmon(1).\n",
             DEFAULT_ENGINE);
 }
@@ -186,6 +202,24 @@ static int batch_run(cm_session *s, const char *output, int rows)
     return status;
 }
 
+/* The session's end: the batch run's fault summary on standard error, the events file
+ * closed (a write that failed is 74), --fail-on-fault's 1 where no error came first. */
+static int finish(cm_session *s, int status, int fail_on_fault, int summary)
+{
+    if (summary) {
+        char line[1024];
+        if (cm_events_summary(s, line, sizeof line) > 0 || status == 0)
+            fprintf(stderr, "crankmon: %s\n", line);
+    }
+    int any = cm_events_any_fault(s);
+    if (cm_events_free(s, s->console ? 0.5 : 10) && status == 0)
+        status = EX_IOERR;
+    cm_session_free(s);
+    if (fail_on_fault && any && status == 0)
+        status = 1;
+    return status;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct option opts[] = {{"engine", required_argument, NULL, 'e'},
@@ -208,19 +242,24 @@ static int run(int argc, char **argv)
                                          {"cell", required_argument, NULL, OPT_CELL},
                                          {"profile", required_argument, NULL, OPT_PROFILE},
                                          {"no-profile", no_argument, NULL, OPT_NO_PROFILE},
+                                         {"events", required_argument, NULL, OPT_EVENTS},
+                                         {"on-fault", required_argument, NULL, OPT_ON_FAULT},
+                                         {"fail-on-fault", no_argument, NULL, OPT_FAIL_ON_FAULT},
                                          {"command", required_argument, NULL, 'c'},
                                          {"command-file", required_argument, NULL, 'x'},
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     const char *engine_arg = DEFAULT_ENGINE, *output = NULL, *basefile = NULL, *calfile = NULL,
-               *wheelfile = NULL, *store = NULL, *cell = NULL, *profile = NULL;
+               *wheelfile = NULL, *store = NULL, *cell = NULL, *profile = NULL, *events = NULL,
+               *on_fault = NULL;
     struct {
         int file;
         const char *text;
     } cmds[MAX_CMDS];
     int ncmds = 0, format = CM_FMT_CSV, batch = 0, follow = 0, no_store = 0, no_profile = 0,
         engine_given = 0, c;
+    int fail_on_fault = 0;
     double rate = 1.0;
     cm_pickup_opts po;
     cm_pickup_defaults(&po);
@@ -327,6 +366,19 @@ static int run(int argc, char **argv)
                 fprintf(stderr, "crankmon: --cell: an empty name\n");
                 return EX_USAGE;
             }
+            break;
+        case OPT_EVENTS:
+            events = optarg;
+            break;
+        case OPT_ON_FAULT:
+            on_fault = optarg;
+            if (!*on_fault) {
+                fprintf(stderr, "crankmon: --on-fault: an empty command\n");
+                return EX_USAGE;
+            }
+            break;
+        case OPT_FAIL_ON_FAULT:
+            fail_on_fault = 1;
             break;
         case 'c':
         case 'x':
@@ -473,6 +525,16 @@ static int run(int argc, char **argv)
     int st = cm_storectl_open(&s, store && !no_store);
     if (st)
         return st;
+    cm_events_on_fault(&s, on_fault);
+    if (events) {
+        for (int i = 0; i < ncmds; i++)
+            if (cmds[i].file)
+                cm_input_add(cmds[i].text); /* read later: never the events file either */
+        if (cm_events_file(&s, events, "--events", 0)) {
+            cm_session_free(&s);
+            return EX_CANTCREAT;
+        }
+    }
     for (int i = 0; i < ncmds && !s.quit; i++) {
         int rc =
             cmds[i].file ? cm_cmd_file(&s, cmds[i].text) : cm_cmd_exec(&s, cmds[i].text, "-c", 0);
@@ -497,17 +559,15 @@ static int run(int argc, char **argv)
         return 0;
     if (!batch) {
         st = cm_tui_run(&s);
-        cm_session_free(&s);
-        return st;
+        return finish(&s, st, fail_on_fault, 0);
     }
     /* a report is the answer asked for; results per cycle then only where -o or export
      * says (a calibration is followed by the results it gives) */
     int rows = !s.reported || output;
     if (!rows && !s.export_results[0] && !s.export_pressure[0] && !s.baseline.learn_left)
-        return 0;
+        return finish(&s, 0, fail_on_fault, 0);
     int status = batch_run(&s, output, rows);
-    cm_session_free(&s);
-    return status;
+    return finish(&s, status, fail_on_fault, 1);
 }
 
 /* Standard output is checked once at the end: a report, help or results that could not all

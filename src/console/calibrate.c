@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "console/commands.h"
+#include "console/events.h"
 #include "io/diag.h"
 #include "lib/calib.h"
 
@@ -132,6 +133,9 @@ static int calib_done(struct calib_job *C)
     const cm_tpl *t = &C->ns.tpl;
     cm_note(s, "calibration learned from %ld windows at %.0f rpm, saved to %s", L->nw, cal.rpm,
             C->path);
+    cm_event_add(s, "learned", NULL,
+                 "calibration learned from %ld windows at %.0f rpm, saved to %s", L->nw, cal.rpm,
+                 C->path);
     cm_note(s,
             "  drive line: gain %.3f to %.3f, phase up to %.1f deg over %d harmonics (%d "
             "measured, the others interpolated)",
@@ -343,6 +347,9 @@ static int wheel_done(struct wheel_job *W)
     cm_session_set_crank(s, fit.mode_hz, src);
     cm_note(s, "wheel learned from %d operating points (%ld cycles), saved to %s", W->npts,
             W->total, W->path);
+    cm_event_add(s, "learned", NULL,
+                 "wheel learned from %d operating points (%ld cycles), saved to %s", W->npts,
+                 W->total, W->path);
     cm_note(s, "  interval errors %.4f deg rms (first order left out)", fit.rms_deg);
     cm_note(s,
             "  the points' speed against the model %.3f %% rms; left after one wheel pattern and "

@@ -13,6 +13,7 @@
 
 #include "console/commands.h"
 #include "console/plot.h"
+#include "console/events.h"
 #include "console/storectl.h"
 #include "io/diag.h"
 #include "io/inputs.h"
@@ -658,6 +659,16 @@ static int c_history(struct ctx *c, int argc, char **argv)
     return cm_storectl_cmd_history(c->s, argc, argv, c->where, c->line);
 }
 
+static int c_events(struct ctx *c, int argc, char **argv)
+{
+    return cm_events_cmd(c->s, argc, argv, c->where, c->line);
+}
+
+static int c_bell(struct ctx *c, int argc, char **argv)
+{
+    return cm_events_bell_cmd(c->s, argc, argv, c->where, c->line);
+}
+
 static const char *const est_args[] = {"sls", "ge", "lsef", NULL};
 static const char *const show_args[] = {"params", "engine", "faults", NULL};
 static const char *const form_args[] = {"speed", "energy", "torque", NULL};
@@ -669,6 +680,8 @@ static const char *const export_args[] = {"results", "pressure", NULL};
 static const char *const store_args[] = {"off", "sqlite:", "postgresql://", NULL};
 static const char *const model_args[] = {"thesis", "combustion", NULL};
 static const char *const commission_args[] = {"save", NULL};
+static const char *const events_args[] = {"off", NULL};
+static const char *const bell_args[] = {"on", "off", NULL};
 
 static const struct cmd cmds[] = {
     {"estimator", "estimator sls | ge [normalised|plain] | lsef [discrete|bounded]",
@@ -719,6 +732,11 @@ static const struct cmd cmds[] = {
     {"view", "view NAME [CYLINDER]",
      "the console's view (overview, cylinders, cylinder N ...; Tab and F2 cycle them)", c_view,
      NULL},
+    {"events", "events [FILE|off]",
+     "the last events; or append every event to FILE as CSV from now on, or stop", c_events,
+     events_args},
+    {"bell", "bell [on|off]", "ring the terminal's bell at each fault onset (console)", c_bell,
+     bell_args},
     {"source", "source FILE", "run the commands in FILE", c_source, NULL},
     {"help", "help [COMMAND]", "list the commands, or explain one", c_help, NULL},
     {"quit", "quit", "leave crankmon", c_quit, NULL},
@@ -805,8 +823,10 @@ int cm_cmd_exec(cm_session *s, const char *text, const char *where, long line)
     for (size_t i = 0; i < NCMD; i++)
         if (strcmp(w[0], cmds[i].name) == 0) {
             int rc = cmds[i].fn(&c, argc, w);
-            if (rc == 0)
+            if (rc == 0) {
                 cm_storectl_command(s, argc, w); /* files loaded or saved, for the store */
+                cm_events_command(s, argc, w);   /* a setting changed: an event */
+            }
             return rc;
         }
     return fail(&c, "unknown command '%s' (try 'help')", w[0]);

@@ -1,6 +1,7 @@
 /* session.c — the engine, the settings, the main run stepped one cycle at a time, passes
  * over a recording and the jobs that make them. */
 #include <limits.h>
+#include <math.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -11,6 +12,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "console/events.h"
 #include "console/session.h"
 #include "console/storectl.h"
 #include "io/diag.h"
@@ -48,6 +50,7 @@ void cm_session_free(cm_session *s)
     }
     if (s->pass)
         cm_session_close(s, 0);
+    cm_events_free(s, s->console ? 0.5 : 10);
     cm_analysis_free(s->an);
     s->an = NULL;
     free(s->wheel);
@@ -205,6 +208,9 @@ cm_analysis *cm_session_analysis(const cm_session *s, const cm_settings *st, cm_
 
 struct cm_pass {
     const cm_session *s;
+    cm_session *main; /* the session whose main run this is, or NULL */
+    double t_s;       /* the cycles read so far lasted this long [s] */
+    int ended;        /* its end was an event */
     cm_rec *rec;
     cm_analysis **an;
     int n, live, checked, stdin_src;
@@ -271,11 +277,28 @@ cm_pass *cm_pass_open(const cm_session *s, const char *path, int live, cm_analys
     return p;
 }
 
+/* The main run's reader noticed its files change: an event. */
+static void pass_news(cm_pass *p)
+{
+    char msg[4200];
+    int k = cm_rec_news(p->rec, msg, sizeof msg);
+    if (k && p->main)
+        cm_events_recording(p->main, k, msg);
+}
+
 int cm_pass_step(cm_pass *p, const cm_cycle **cyp)
 {
     const cm_cycle *cy;
     for (;;) {
         int rc = cm_rec_next(p->rec, &cy);
+        pass_news(p);
+        if (rc == CM_REC_END && p->main && !p->ended) {
+            const cm_rec_counts *k = cm_rec_counts_get(p->rec);
+            p->ended = 1;
+            cm_event_add(p->main, "end", NULL,
+                         "end of the recording: %ld cycles, %ld skipped as bad", k->cycles,
+                         k->skipped);
+        }
         const cm_meta *m = cm_rec_meta(p->rec);
         if (!p->checked && m->engine[0]) {
             p->checked = 1;
@@ -287,6 +310,10 @@ int cm_pass_step(cm_pass *p, const cm_cycle **cyp)
         if (rc != CM_REC_CYCLE)
             return rc;
         p->last = cy->cycle;
+        if (isfinite(cy->period_s))
+            p->t_s += cy->period_s;
+        if (p->main)
+            cm_events_where(p->main, cy->cycle, p->t_s);
         if (cy->cycle < p->seek) {
             p->before_seek++;
             continue;
@@ -327,6 +354,7 @@ static int pass_wait(cm_pass *p, int ms)
     char msg[512];
     if (cm_rec_check(p->rec, msg, sizeof msg))
         cm_diag(msg, 0, "(following)");
+    pass_news(p);
     struct pollfd pf = {cm_rec_fd(p->rec), POLLIN, 0};
     if (pf.fd >= 0) /* standard input, or inotify on the directory */
         poll(&pf, 1, ms);
@@ -445,10 +473,13 @@ static int main_window(void *ctx, int which, const cm_result *r, const cm_cycle 
     int st = s->on_window ? s->on_window(s->on_window_ctx, which, r, last) : 0;
     if (st)
         return st;
+    cm_events_window(s, r);
     if (!r->baseline_done)
         return 0;
     cm_baseline *b = &s->baseline;
     cm_note(s, "baseline learned from %ld windows at %.0f rpm", b->windows, b->rpm);
+    cm_event_add(s, "learned", NULL, "baseline learned from %ld windows at %.0f rpm", b->windows,
+                 b->rpm);
     if (s->baseline_save[0]) {
         int rc =
             cm_baseline_save(s->baseline_save, &s->engine, s->engine_name, b, s->settings.average);
@@ -507,6 +538,8 @@ int cm_session_open(cm_session *s)
     if (!s->pass)
         return st;
     cm_cylrun_init(&s->cyl, s->engine.ncyl, CM_COV_WINDOWS); /* a run of its own */
+    s->pass->main = s;
+    cm_events_run_open(s);
     /* the outputs only once the input is there */
     if ((s->export_results[0] && open_export(s, 0)) ||
         (s->export_pressure[0] && open_export(s, 1))) {

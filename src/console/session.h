@@ -71,6 +71,7 @@ typedef struct cm_session {
     long step_req;
     int console; /* commands run at the console */
     struct cm_storectl *store; /* the results store (console/storectl.h), or NULL */
+    struct cm_events *events;  /* the log of changes and the alarms (console/events.h) */
     /* the main run (cm_session_open .. close) */
     cm_analysis *an;
     cm_pass *pass;

@@ -25,6 +25,12 @@ struct cm_storectl {
     cm_trend trend;
     double trend_t; /* when read [s, monotonic], 0: to be read */
     char trend_why[300];
+    /* events before the run's first window, sent when it begins */
+    struct {
+        long cycle;
+        char kind[16], text[272];
+    } pending[32];
+    int npending;
 };
 
 static const char *const kinds[3] = {"wheel", "calibration", "baseline"};
@@ -148,6 +154,13 @@ int cm_storectl_window(cm_session *s, const cm_result *r)
             c->failed = 1;
             return -1;
         }
+        for (int i = 0; i < c->npending; i++)
+            if (cm_store_event(c->st, c->pending[i].cycle, c->pending[i].kind,
+                               c->pending[i].text)) {
+                cm_diag(c->uri, 0, "store: an event not stored: %s", cm_store_error(c->st));
+                break;
+            }
+        c->npending = 0;
     }
     if (cm_store_window(c->st, r)) {
         cm_diag(c->uri, 0, "store: cycle %ld not stored: %s", r->cycle, cm_store_error(c->st));
@@ -181,11 +194,36 @@ const cm_trend *cm_storectl_trend(cm_session *s, int refresh, const char **why)
     return c->trend_why[0] ? NULL : &c->trend;
 }
 
+void cm_storectl_event(cm_session *s, long cycle, const char *kind, const char *cyl,
+                       const char *text)
+{
+    struct cm_storectl *c = s->store;
+    if (!c || !c->st || c->failed)
+        return;
+    char t[272];
+    snprintf(t, sizeof t, "%s%s%s", cyl && *cyl ? cyl : "", cyl && *cyl ? ": " : "", text);
+    if (!cm_store_in_run(c->st)) {
+        if (c->npending < (int)(sizeof c->pending / sizeof c->pending[0])) {
+            c->pending[c->npending].cycle = cycle;
+            snprintf(c->pending[c->npending].kind, sizeof c->pending[0].kind, "%s", kind);
+            snprintf(c->pending[c->npending].text, sizeof c->pending[0].text, "%s", t);
+            c->npending++;
+        }
+        return;
+    }
+    if (cm_store_event(c->st, cycle, kind, t)) {
+        cm_diag(c->uri, 0, "store: an event not stored: %s", cm_store_error(c->st));
+        c->failed = 1;
+    }
+}
+
 void cm_storectl_end(cm_session *s)
 {
     struct cm_storectl *c = s->store;
-    if (c)
-        c->trend_t = 0; /* the run's means are final: the trend is read again */
+    if (c) {
+        c->trend_t = 0;  /* the run's means are final: the trend is read again */
+        c->npending = 0; /* a run that never began has no events either */
+    }
     if (c && c->st && cm_store_end_run(c->st))
         cm_diag(c->uri, 0, "store: the run's end not stored: %s", cm_store_error(c->st));
 }

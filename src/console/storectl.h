@@ -25,6 +25,10 @@ void cm_storectl_group(cm_session *s, int ms);
 int cm_storectl_commit(cm_session *s);
 /* Windows stored but not yet committed: their rows in the result files wait for them. */
 long cm_storectl_pending(const cm_session *s);
+/* An event (console/events.h) into the store's events table: kept until the run begins
+ * with its first window, dropped if it never does. */
+void cm_storectl_event(cm_session *s, long cycle, const char *kind, const char *cyl,
+                       const char *text);
 /* The recording ends or another is opened: its run ends. */
 void cm_storectl_end(cm_session *s);
 void cm_storectl_close(cm_session *s);

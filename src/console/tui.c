@@ -26,6 +26,7 @@
 #include <readline/readline.h>
 
 #include "console/commands.h"
+#include "console/events.h"
 #include "console/screen.h"
 #include "console/storectl.h"
 #include "console/tui.h"
@@ -526,6 +527,8 @@ static void draw(struct tui *t)
     cm_session_status_get(t->s, &st);
     t->v.pressure_late = st.counts.pressure_late;
     cm_screen_draw(&t->v, &t->s->settings, t->rows, t->cols);
+    if (cm_events_bell_take(t->s))
+        beep(); /* bell on: a fault onset since the last frame */
     if (t->v.show_out && t->v.nout && !t->out_shown)
         t->out_shown = now();
     redisplay();
