@@ -62,13 +62,13 @@ run_cm -b -o "$T/crlf.csv" "$T/crlf"
 expect_status 0 crlf
 run_cm -b -o "$T/lf.csv" "$T/good"
 check "CRLF gives the same results" cmp -s "$T/crlf.csv" "$T/lf.csv"
-check "CRLF: no messages" test ! -s "$T/err"
+check "CRLF: no messages" quiet
 
 # a gap in cycle numbers is a gap, not an error
 variant gap "$(L 2 0),$(L 2 117)d"
 run_cm -b -o "$T/gap.csv" "$T/gap"
 expect_status 0 gap
-check "gap: no messages" test ! -s "$T/err"
+check "gap: no messages" quiet
 expect_rows "$T/gap.csv" 4 gap
 
 # files that stop the run

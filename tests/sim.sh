@@ -14,7 +14,7 @@ check "another seed: other speeds" sh -c "! cmp -s '$T/a/speed.csv' '$T/c/speed.
 # crankmon reads it without a complaint, a row a cycle
 run_cm -b -o "$T/a.csv" "$T/a"
 expect_status 0 "crankmon reads the simulated recording"
-check "no messages reading it: $(head -c 200 "$T/err")" test ! -s "$T/err"
+check "no messages reading it: $(head -c 200 "$T/err")" quiet
 expect_rows "$T/a.csv" 3 "simulated recording"
 check "118 teeth a cycle" test "$(grep -c '^1,' "$T/a/speed.csv")" -eq 118
 check "720 pressure points a cycle" test "$(grep -c '^1,' "$T/a/pressure.csv")" -eq 720
