@@ -15,6 +15,16 @@ parses() {
     head -1 "$1" | grep -qx 'cycle,time_s,utc,kind,cylinder,text' &&
         tail -n +2 "$1" | grep -vEc '^([0-9]+,[0-9]+\.[0-9]{3})?,?,[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}[+-][0-9]{2}:[0-9]{2},[a-z-]+,[0-9A-Za-z]*,([^,"]*|"([^"]|"")*")$' | grep -qx 0
 }
+# retry CMD...: up to 30 s for CMD to succeed
+retry() {
+    i=0
+    while [ $i -lt 300 ]; do
+        "$@" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
 # field FILE KIND N: field N of the first KIND line
 field() { awk -F, -v k="$2" -v n="$3" '$4 == k { print $n; exit }' "$1"; }
 
@@ -140,6 +150,30 @@ expect_status 73 "--events naming the baseline read"
 run_cm -b -c "events $T/rec/pressure.csv" "$T/rec"
 expect_status 65 "events FILE naming an input, in a command"
 expect_err "is an input of this run" "events FILE: the input named"
+
+# --- a followed recording replaced, then truncated: one event each --------------------------
+"$MKREC" "$T/src" "$ENGINE" 10 ticks 1e9 >/dev/null || exit 99
+S=$T/src/speed.csv
+speed_cycles() { sed -n "$((6 + 118 * $1)),$((5 + 118 * $2))p" "$S"; }
+mkdir "$T/live"
+{ head -n 5 "$S"; speed_cycles 0 4; } >"$T/live/speed.csv"
+"$CRANKMON" -b --follow --events "$T/f.csv" -o "$T/f-out.csv" "$T/live" 2>"$T/ferr" &
+pid=$!
+has_kind() { grep -q ",$2,,$3" "$1" 2>/dev/null; }
+windows_ge() { [ -f "$T/f-out.csv" ] && [ "$(rows "$T/f-out.csv")" -ge "$1" ]; }
+check "following: four windows" retry windows_ge 4
+{ head -n 5 "$S"; speed_cycles 0 6; } >"$T/live/new" && mv "$T/live/new" "$T/live/speed.csv"
+check "replaced: an event" retry has_kind "$T/f.csv" replaced "$T/live/speed.csv replaced"
+check "replaced: six more windows" retry windows_ge 10
+{ head -n 5 "$S"; speed_cycles 0 2; } >"$T/live/speed.csv"
+check "truncated in place: an event" retry has_kind "$T/f.csv" truncated "$T/live/speed.csv truncated"
+check "truncated: two more windows" retry windows_ge 12
+kill -TERM $pid
+wait $pid
+check "following: ended by SIGTERM, status 0" test $? -eq 0
+check "following: one replaced, one truncated, the file parses" \
+    test "$(grep -c ',replaced,' "$T/f.csv"),$(grep -c ',truncated,' "$T/f.csv")" = 1,1
+check "following: the events file parses" parses "$T/f.csv"
 
 # --- the store's events table --------------------------------------------------------------
 if command -v sqlite3 >/dev/null; then
