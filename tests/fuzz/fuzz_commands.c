@@ -1,12 +1,13 @@
 /* fuzz_commands.c — the command parser on arbitrary lines. A '/' is dropped and a line with
- * "save" is skipped: the fuzzer is not to write files where it runs (the shell tests cover
- * those commands). Commands that read a recording find none and fail, as they should. */
+ * "save", "store" or "events" is skipped: the fuzzer is not to write files where it runs
+ * (the shell tests cover those commands). Commands that read a recording find none and fail, as they should. */
 #include <stdlib.h>
 #include <string.h>
 
 #include <gsl/gsl_errno.h>
 
 #include "console/commands.h"
+#include "console/events.h"
 #include "console/storectl.h"
 #include "fuzz.h"
 #include "io/diag.h"
@@ -44,7 +45,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (i == size || data[i] == '\n' || n == sizeof line - 1) {
             line[n] = '\0';
             n = 0;
-            if (strstr(line, "save") || strstr(line, "store"))
+            if (strstr(line, "save") || strstr(line, "store") || strstr(line, "events"))
                 continue; /* no files written, no database made */
             cm_settings before = s.settings;
             if (cm_cmd_exec(&s, line, "fuzz", 1) != 0 &&
@@ -64,5 +65,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         line[n++] = (char)data[i];
     }
     cm_storectl_close(&s); /* the files a command loaded, noted for a store */
+    cm_events_free(&s, 0); /* the settings' events */
     return 0;
 }

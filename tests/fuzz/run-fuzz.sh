@@ -9,7 +9,7 @@ mkdir -p "$build"
 CC=${FUZZ_CC:-clang}
 flags="-g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -DCM_LIBFUZZER"
 lib="$src/src/lib/*.c $src/src/io/*.c"
-console="$src/src/console/session.c $src/src/console/commands.c $src/src/console/report.c $src/src/console/plot.c $src/src/console/calibrate.c $src/src/console/storectl.c"
+console="$src/src/console/session.c $src/src/console/commands.c $src/src/console/report.c $src/src/console/plot.c $src/src/console/calibrate.c $src/src/console/commission.c $src/src/console/storectl.c $src/src/console/events.c"
 status=0
 for t in recording engine commands state follow pickup; do
     extra=""
