@@ -95,6 +95,11 @@ comm --events "$T/h.csv" --fail-on-fault -o /dev/null "$D/healthy"
 expect_status 0 "--fail-on-fault on data/healthy: 0"
 check "healthy: no fault event" test "$(grep -c ',fault,' "$T/h.csv")" -eq 0
 check "healthy: the summary" grep -qx "crankmon: no fault found in 3 windows" "$T/err"
+# never commissioned: no window judged, and the summary says why
+run_cm -b --fail-on-fault -o /dev/null "$D/underfuel-3L"
+expect_status 0 "--fail-on-fault, no baseline: no fault found, 0"
+check "no baseline: the summary says none was judged, and why" \
+    grep -qx "crankmon: no fault judged in 30 windows (30 not judged: no baseline)" "$T/err"
 # an error's own status is kept
 comm --fail-on-fault "$T/nothing-here"
 expect_status 66 "--fail-on-fault never hides an error's status"

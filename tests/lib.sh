@@ -26,7 +26,7 @@ expect_status() { if [ "$st" -eq "$1" ]; then ok; else bad "$2: status $st, want
 # expect_err TEXT WHAT: stderr has a line containing TEXT (fixed string)
 expect_err() { if grep -qF -- "$1" "$T/err"; then ok; else bad "$2: no '$1' in: $(head -c 400 "$T/err")"; fi; }
 # quiet: standard error holds nothing but the batch run's one-line fault summary
-quiet() { test -z "$(grep -v '^crankmon: \(faults: \|no fault found in \|no fault decision in \)' "$T/err")"; }
+quiet() { test -z "$(grep -v '^crankmon: \(faults: \|no fault found in \|no fault judged in \)' "$T/err")"; }
 # rows FILE: data rows of a results CSV
 rows() { tail -n +2 "$1" | grep -c .; }
 expect_rows() { local n; n=$(rows "$1"); if [ "$n" -eq "$2" ]; then ok; else bad "$3: $n rows, want $2"; fi; }

@@ -23,7 +23,7 @@ run_cm -b -c "model thesis" -c "average 10" -c "calibrate save $T/cal.ini" -c "b
     -c "baseline save $T/base.ini" -o /dev/null "$T/comm"
 expect_status 0 "commissioning"
 check "commissioning: news but no complaint ($(head -c 300 "$T/err"))" \
-    test -z "$(grep -v '^crankmon: \(baseline\|calibration learned\|  \|no fault found in \|no fault decision in \)' "$T/err")"
+    test -z "$(grep -v '^crankmon: \(baseline\|calibration learned\|  \|no fault found in \|no fault judged in \)' "$T/err")"
 check "commissioning: the baseline was saved" grep -q "^crankmon: baseline saved to $T/base.ini" "$T/err"
 check "calibration written" grep -q '^h6 = ' "$T/cal.ini"
 check "baseline written" grep -q '^mu = ' "$T/base.ini"

@@ -34,6 +34,7 @@ struct cm_events {
     int ident; /* ident_flag of the last window that knew it */
     /* the run's faults */
     long windows, judged;
+    long unjudged, learning, none; /* windows without a decision, by why */
     long faulty[CM_MAX_CYL], first[CM_MAX_CYL];
     int any_fault; /* in any run of the session */
     /* the events file */
@@ -179,7 +180,7 @@ void cm_events_run_open(cm_session *s)
     E->fault = 0;
     E->recon = -1;
     E->ident = 0;
-    E->windows = E->judged = 0;
+    E->windows = E->judged = E->unjudged = E->learning = E->none = 0;
     for (int i = 0; i < CM_MAX_CYL; i++) {
         E->faulty[i] = 0;
         E->first[i] = -1;
@@ -219,8 +220,13 @@ void cm_events_window(cm_session *s, const cm_result *r)
         cm_event_add(s, "ident-ok", NULL, "ident_flag cleared: J_E %.4f kg m^2", r->je);
     if (r->ident_flag >= 0)
         E->ident = r->ident_flag;
-    if (r->fault < 0)
-        return; /* no decision: the states stay as they were */
+    if (r->fault < 0) {
+        /* no decision: the states stay as they were */
+        E->unjudged += r->judgement == CM_JUDGE_UNJUDGED;
+        E->learning += r->judgement == CM_JUDGE_LEARNING;
+        E->none += r->judgement != CM_JUDGE_UNJUDGED && r->judgement != CM_JUDGE_LEARNING;
+        return;
+    }
     E->judged++;
     int f = r->fault;
     if (f > 0 && f <= e->ncyl) {
@@ -538,25 +544,34 @@ long cm_events_summary(const cm_session *s, char *buf, size_t n)
 {
     const struct cm_events *E = s->events;
     long windows = E ? E->windows : 0, judged = E ? E->judged : 0;
-    char undecided[64] = "";
-    if (judged < windows)
-        snprintf(undecided, sizeof undecided, " (%ld without a decision)", windows - judged);
+    /* the windows without a decision, by why */
+    char why[160] = "";
+    size_t w = 0;
+    const long count[3] = {E ? E->unjudged : 0, E ? E->learning : 0, E ? E->none : 0};
+    static const char *const what[3] = {"not judged: no baseline", "learning the baseline",
+                                        "without an estimate"};
+    for (int i = 0; i < 3; i++)
+        if (count[i] && w < sizeof why)
+            w += (size_t)snprintf(why + w, sizeof why - w, "%s%ld %s", w ? "; " : " (", count[i],
+                                  what[i]);
+    if (w && w < sizeof why)
+        snprintf(why + w, sizeof why - w, ")");
     if (judged == 0) {
-        snprintf(buf, n, "no fault decision in %ld windows", windows);
+        snprintf(buf, n, "no fault judged in %ld windows%s", windows, why);
         return windows;
     }
     size_t k = 0;
     for (int i = 0; i < s->engine.ncyl; i++) {
-        if (!E->faulty[i])
+        if (!E->faulty[i] || k >= n)
             continue;
-        k += (size_t)snprintf(
-            buf + k, k < n ? n - k : 0, "%s%s in %ld of %ld windows, first at cycle %ld",
-            k ? "; " : "faults: ", s->engine.label[i], E->faulty[i], judged, E->first[i]);
+        k += (size_t)snprintf(buf + k, n - k, "%s%s in %ld of %ld windows, first at cycle %ld",
+                              k ? "; " : "faults: ", s->engine.label[i], E->faulty[i], judged,
+                              E->first[i]);
     }
     if (k == 0)
-        snprintf(buf, n, "no fault found in %ld windows%s", judged, undecided);
+        snprintf(buf, n, "no fault found in %ld windows%s", judged, why);
     else if (k < n)
-        snprintf(buf + k, n - k, "%s", undecided);
+        snprintf(buf + k, n - k, "%s", why);
     return windows;
 }
 
