@@ -203,12 +203,17 @@ if command -v tmux >/dev/null 2>&1; then
         $TM set-hook -g alert-bell "run-shell 'touch $T/bell'"
     }
     has_fault() { grep -q ',fault,3L,' "$1" 2>/dev/null; }
-    # a fifth of real time: 40 cycles in 10 s; the fault at cycle 29, 7.5 s in
-    start "$T/k.csv" -c "'bell on'" --rate 0.2 "'$T/step'"
+    # a tenth of real time: 40 cycles in 20 s; the fault at cycle 29, 15 s in
+    start "$T/k.csv" -c "'bell on'" --rate 0.1 "'$T/step'"
     check "console: the fault onset in the events file as it happens" retry has_fault "$T/k.csv"
     check "console: FAULT 3L said on the message line" wait_for "FAULT 3L at cycle $fc"
     check "console: bell on rang the terminal's bell" retry test -f "$T/bell"
     check "console: not at its end yet" test "$(grep -c ',end,' "$T/k.csv")" -eq 0
+    $TM send-keys -t cm "view events" Enter
+    check "console: the events view shows the fault with its cycle and time" \
+        wait_for "    $fc $(printf %8s "$(field "$T/ev.csv" fault 2)")  "
+    check "console: its text" wait_for "3L faulty: IMEP 0."
+    check "console: the commands' settings above it" retry sh -c "$TM capture-pane -p -t cm | grep -q '  setting  *average 10'"
     kill -9 "$(cat "$T/pid")"
     sleep 0.3
     check "killed with -9: the file parses" parses "$T/k.csv"

@@ -35,7 +35,7 @@ run_cm -b -c "view overview 2" -c quit
 expect_status 65 "only the cylinder view takes a cylinder"
 run_cm -b -c "view" -c quit
 expect_status 0 "view alone"
-check "view alone lists the views" grep -q "^views: overview, cylinders, cylinder" "$T/out"
+check "view alone lists the views" grep -q "^views: overview, cylinders, cylinder, events" "$T/out"
 
 # --- commissioning on the bundled data, as the README's first session ----------------------
 (cd "$T" && "$CRANKMON" -b -c "wheel learn wheel.ini $D/healthy $D/commission-600Nm $D/commission-1500rpm" \
@@ -78,11 +78,13 @@ check "3L under-fuelled by 10 %: IMEP 5 to 15 % below the engine's mean in the c
 check "the contribution chart" wait_for "IMEP against the engine mean [%]"
 check "the key bar on the bottom line, naming the view" \
     retry sh -c "$TM capture-pane -p -t cm | sed -n 24p | grep -q '^F1Help .*F10Quit .*cylinders'"
-# Tab cycles the views: cylinders -> cylinder -> trend -> overview
+# Tab cycles the views: cylinders -> cylinder -> trend -> events -> overview
 $TM send-keys -t cm Tab
 check "Tab: the cylinder view" wait_for "cylinder 1 1L  pressure MPa"
 $TM send-keys -t cm Tab
 check "Tab: the trend view, without a store here" wait_for "  no store (--store URI, or store URI)"
+$TM send-keys -t cm Tab
+check "Tab: the events view" wait_for "events  "
 $TM send-keys -t cm Tab
 check "Tab: the overview" wait_for "delta omega  +-"
 check "the overview's trace has a crank-angle axis with the TDCs" wait_for "^1L "

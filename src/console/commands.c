@@ -730,7 +730,7 @@ static const struct cmd cmds[] = {
     {"history", "history [CYLINDER]",
      "the cell's runs from the store, or one cylinder's trend over them", c_history, NULL},
     {"view", "view NAME [CYLINDER]",
-     "the console's view (overview, cylinders, cylinder N ...; Tab and F2 cycle them)", c_view,
+     "the console's view (overview, cylinders, cylinder N, events; Tab and F2 cycle them)", c_view,
      NULL},
     {"events", "events [FILE|off]",
      "the last events; or append every event to FILE as CSV from now on, or stop", c_events,

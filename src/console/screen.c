@@ -667,12 +667,71 @@ static void view_trend(cm_view *v, const cm_settings *st, int y0, int h, int col
         trend_block(v, y + 1, y0 + h - y - 1, cols, first, nrun, 1);
 }
 
+/* events: the session's log, newest at the bottom; PgUp and PgDn scroll it */
+static void view_events(cm_view *v, const cm_settings *st, int y0, int h, int cols)
+{
+    (void)st;
+    char t[512];
+    snprintf(t, sizeof t, "events  %ld since the start%s", v->ev_total,
+             v->ev_back ? "  (scrolled back: PgDn for newer)" : "");
+    title(v, y0, 0, cols, t);
+    attron(A_BOLD);
+    clip_print(y0 + 1, 0, cols, " cycle   time s  clock     kind        cyl  what");
+    attroff(A_BOLD);
+    int rows = h - 2;
+    v->ev_rows = rows;
+    if (rows <= 0)
+        return;
+    if (!v->nev) {
+        clip_print(y0 + 2, 0, cols, "  none yet");
+        return;
+    }
+    int maxback = v->nev > rows ? v->nev - rows : 0;
+    if (v->ev_back > maxback)
+        v->ev_back = maxback;
+    int last = v->nev - v->ev_back, first = last > rows ? last - rows : 0;
+    for (int k = first, y = y0 + 2; k < last; k++, y++) {
+        const cm_event *e = v->ev[k];
+        char cyc[24] = "", ts[24] = "";
+        if (e->cycle >= 0) {
+            snprintf(cyc, sizeof cyc, "%ld", e->cycle);
+            snprintf(ts, sizeof ts, "%.3f", e->t_s);
+        }
+        /* the wall clock's time of day: 2026-12-13T16:32:34+00:00 */
+        const char *clock = strlen(e->utc) >= 19 ? e->utc + 11 : e->utc;
+        snprintf(t, sizeof t, "%6s %8s  %.8s  %-11s %-4s %s", cyc, ts, clock, e->kind, e->cyl,
+                 e->text);
+        int fault = strcmp(e->kind, "fault") == 0, healthy = strcmp(e->kind, "healthy") == 0;
+        if (fault || healthy)
+            on(v, fault ? C_FAULT : C_OK);
+        if (fault)
+            attron(A_BOLD);
+        clip_print(y, 0, cols, t);
+        attroff(A_BOLD);
+        if (fault || healthy)
+            off(v, fault ? C_FAULT : C_OK);
+    }
+}
+
+static int key_events(cm_view *v, int ch)
+{
+    int page = v->ev_rows > 1 ? v->ev_rows - 1 : 1;
+    if (ch == KEY_PPAGE)
+        v->ev_back += page; /* held to the oldest when drawn */
+    else if (ch == KEY_NPAGE)
+        v->ev_back = v->ev_back > page ? v->ev_back - page : 0;
+    else
+        return 0;
+    return 1;
+}
+
 /* The views, in the order Tab and F2 go through them. A view is one entry. */
 const cm_view_def cm_views[] = {
     {"overview", view_overview, NULL, NULL},
     {"cylinders", view_cylinders, NULL, NULL},
     {"cylinder", view_cylinder, "n/p cylinder", key_cylinder},
     {"trend", view_trend, NULL, NULL},
+    {"events", view_events, "PgUp/PgDn scroll", key_events},
     {NULL, NULL, NULL, NULL},
 };
 

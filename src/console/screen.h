@@ -6,6 +6,7 @@
 #define CM_SCREEN_H
 
 #include "io/store.h"
+#include "console/events.h"
 #include "lib/analysis.h"
 #include "lib/cylrun.h"
 
@@ -69,6 +70,12 @@ typedef struct cm_view {
     const char *trend_why;  /* and why there are none */
     double *p_est, *p_meas; /* the last window's pressures, ncyl * np [Pa] */
     int has_p_est, has_p_meas;
+    /* the events view: the session's kept events, oldest first (tui.c points at them) */
+    const cm_event *ev[CM_EVENTS_KEEP];
+    int nev;
+    long ev_total; /* since the session began */
+    int ev_back;   /* rows scrolled back from the newest (PgUp, PgDn) */
+    int ev_rows;   /* rows the view showed last */
     /* the pager: a long answer (out[]) over the whole screen */
     int pager;   /* open */
     int pg_top;  /* first screen row shown (lines wrap at the width) */

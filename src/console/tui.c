@@ -526,6 +526,15 @@ static void draw(struct tui *t)
     cm_session_status st;
     cm_session_status_get(t->s, &st);
     t->v.pressure_late = st.counts.pressure_late;
+    /* the events view: the session's kept events, as they are */
+    long total = cm_events_total(t->s);
+    t->v.nev = 0;
+    for (long k = total > CM_EVENTS_KEEP ? total - CM_EVENTS_KEEP : 0; k < total; k++) {
+        const cm_event *e = cm_events_at(t->s, k);
+        if (e)
+            t->v.ev[t->v.nev++] = e;
+    }
+    t->v.ev_total = total;
     cm_screen_draw(&t->v, &t->s->settings, t->rows, t->cols);
     if (cm_events_bell_take(t->s))
         beep(); /* bell on: a fault onset since the last frame */
