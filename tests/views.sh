@@ -35,7 +35,7 @@ run_cm -b -c "view overview 2" -c quit
 expect_status 65 "only the cylinder view takes a cylinder"
 run_cm -b -c "view" -c quit
 expect_status 0 "view alone"
-check "view alone lists the views" grep -q "^views: overview, cylinders, cylinder, events" "$T/out"
+check "view alone lists the views" grep -q "^views: overview, cylinders, cylinder, trend, events" "$T/out"
 
 # --- commissioning on the bundled data, as the README's first session ----------------------
 (cd "$T" && "$CRANKMON" -b -c "wheel learn wheel.ini $D/healthy $D/commission-600Nm $D/commission-1500rpm" \
