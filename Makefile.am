@@ -240,7 +240,7 @@ check-sanitize: dist
 	  >/dev/null && \
 	$(MAKE) && \
 	CM_SANITIZE=1 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
-	  LSAN_OPTIONS=suppressions=$$PWD/tests/lsan.supp UBSAN_OPTIONS=print_stacktrace=1 \
+	  LSAN_OPTIONS=suppressions=$$PWD/tests/lsan.supp:print_suppressions=0 UBSAN_OPTIONS=print_stacktrace=1 \
 	  $(MAKE) check
 .PHONY: check-sanitize
 
