@@ -15,16 +15,6 @@ parses() {
     head -1 "$1" | grep -qx 'cycle,time_s,utc,kind,cylinder,text' &&
         tail -n +2 "$1" | grep -vEc '^([0-9]+,[0-9]+\.[0-9]{3})?,?,[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}[+-][0-9]{2}:[0-9]{2},[a-z-]+,[0-9A-Za-z]*,([^,"]*|"([^"]|"")*")$' | grep -qx 0
 }
-# retry CMD...: up to 30 s for CMD to succeed
-retry() {
-    i=0
-    while [ $i -lt 300 ]; do
-        "$@" && return 0
-        sleep 0.1
-        i=$((i + 1))
-    done
-    return 1
-}
 # field FILE KIND N: field N of the first KIND line
 field() { awk -F, -v k="$2" -v n="$3" '$4 == k { print $n; exit }' "$1"; }
 
