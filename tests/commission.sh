@@ -54,7 +54,7 @@ check "learning, then judged ($(colv "$T/l.csv" judgement))" \
 # the report says it too
 run_cm -b -c "average 10" -c report "$D/underfuel-3L"
 check "report: no window called healthy, 3 not judged" \
-    grep -q 'decision: healthy in 0 windows, not judged in 3 (no baseline learned with this model)' "$T/out"
+    grep -q '^  decision: not judged in 3 windows (no baseline)$' "$T/out"
 check "report: uncalibrated said" grep -q 'UNCALIBRATED (no calibrate save)' "$T/out"
 
 # the store holds what the results file holds
@@ -121,6 +121,16 @@ check "--profile: 3L in every window ($(colv "$T/p3L.csv" fault_label))" \
     test "$(colv "$T/p3L.csv" fault)$(colv "$T/p3L.csv" fault_label)$(colv "$T/p3L.csv" judgement)" = "3 3 3 3L 3L 3L fault fault fault "
 check "--profile: calibrated" test "$(colv "$T/p3L.csv" calibrated)" = "1 1 1 "
 check "--profile: said on standard error" grep -q "^crankmon: profile $P\$" "$T/err"
+# the report: the combustion table finds 3L; Table 5.1 (the thesis's template) cannot be
+# judged by a baseline learned on IMEP, and says so, never healthy
+run_cm -b --profile "$P" -c report "$D/underfuel-3L"
+expect_status 0 "report with the profile"
+check "report: the combustion table finds 3L in every window" \
+    grep -q '^  decision on IMEP: healthy in 0 windows, 3L faulty in 3$' "$T/out"
+check "report: Table 5.1 not judged, and why" \
+    grep -q "^  decision: not judged in 3 windows (the baseline was learned on the combustion model's IMEP, not on the template's dP)\$" "$T/out"
+check "report: Table 5.1 says healthy nowhere" \
+    sh -c "sed -n '/^Table 5.1/,/^\$/p' '$T/out' | grep -v '^  [1-6] ' | grep -q healthy; test \$? = 1"
 # the default profile: the engine's, under XDG_CONFIG_HOME; then crankmon RECORDING is enough
 XDG_CONFIG_HOME=$XC run_cm -b -o "$T/d3L.csv" "$D/underfuel-3L"
 expect_status 0 "default profile"

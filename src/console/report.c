@@ -36,6 +36,8 @@ struct report {
     struct acc acc[4];
     int nan;
     cm_baseline comb_base; /* the combustion model's decision's baseline */
+    /* why a model's windows are not judged, for its table (thesis, combustion) */
+    const char *unjudged_why[2];
     cm_pass *pass;
     cm_rec_counts k;
     cm_settings st;       /* the settings it runs with (commands may change the session's) */
@@ -305,10 +307,16 @@ int cm_report(cm_session *s, const char *path, const char *where, long line)
     /* each model's decision on a baseline learned on its own statistic, else on the engine
      * file's figures (the thesis's mu_h, sigma_h) */
     R->comb_base = R->snap.base;
-    if (R->comb_base.windows > 0 && R->comb_base.stat != CM_STAT_IMEP)
+    R->unjudged_why[0] = R->unjudged_why[1] = "no baseline";
+    if (R->comb_base.windows > 0 && R->comb_base.stat != CM_STAT_IMEP) {
         cm_baseline_defaults(&s->engine, &R->comb_base);
-    if (R->snap.base.windows > 0 && R->snap.base.stat != CM_STAT_DP)
+        R->unjudged_why[1] = "the baseline was learned on the template's dP, not on IMEP";
+    }
+    if (R->snap.base.windows > 0 && R->snap.base.stat != CM_STAT_DP) {
         cm_baseline_defaults(&s->engine, &R->snap.base);
+        R->unjudged_why[0] = "the baseline was learned on the combustion model's IMEP, not on "
+                             "the template's dP";
+    }
     for (int i = 0; i < 3; i++) {
         cm_settings one =
             s->settings;         /* the session's calibration and baseline, another estimator */
@@ -369,16 +377,25 @@ static void recon_table(struct report *R, const struct acc *a, int comb)
         out(R, "  %d %-4s     %7.4f   %9.3f   %9.2f   %9.4f%s", i + 1, e->label[i], a->dp[i] / n,
             a->pmax[i] / n / 1e6, a->thpk[i] / n * 180 / M_PI, a->imep[i] / n / 1e6, extra);
     }
+    /* "healthy" only where some window was judged: a table whose baseline cannot judge its
+     * statistic says not judged, and why */
+    long judged = 0;
+    for (int i = 0; i <= e->ncyl; i++)
+        judged += a->faults[i];
     char buf[512];
-    int len = snprintf(buf, sizeof buf, "  decision%s: healthy in %ld windows",
-                       comb ? " on IMEP" : "", a->faults[0]);
+    int len = snprintf(buf, sizeof buf, "  decision%s:", comb ? " on IMEP" : "");
+    if (judged && len < (int)sizeof buf)
+        len += snprintf(buf + len, sizeof buf - (size_t)len, " healthy in %ld windows",
+                        a->faults[0]);
     for (int i = 1; i <= e->ncyl; i++)
         if (a->faults[i] && len < (int)sizeof buf)
             len += snprintf(buf + len, sizeof buf - (size_t)len, ", %s faulty in %ld",
                             e->label[i - 1], a->faults[i]);
+    if (!judged && !a->unjudged && len < (int)sizeof buf)
+        snprintf(buf + len, sizeof buf - (size_t)len, " no window judged");
     if (a->unjudged && len < (int)sizeof buf)
-        snprintf(buf + len, sizeof buf - (size_t)len,
-                 ", not judged in %ld (no baseline learned with this model)", a->unjudged);
+        snprintf(buf + len, sizeof buf - (size_t)len, "%s not judged in %ld windows (%s)",
+                 judged ? "," : "", a->unjudged, R->unjudged_why[comb]);
     out(R, "%s", buf);
     if (!s->calib.m)
         out(R, "  UNCALIBRATED (no calibrate save): pmax and IMEP of the engine file's template");
@@ -630,11 +647,11 @@ static int report_pictures(struct report *R)
     int comb = P->rec == 3;
     const cm_baseline *b = comb ? &R->comb_base : &R->snap.base;
     snprintf(g->subtitle, sizeof g->subtitle,
-             "The fault decision per cylinder (%s, k %.3g), mean of %ld windows%s",
+             "The fault decision per cylinder (%s, k %.3g), mean of %ld windows%s%s%s",
              comb ? "IMEP over the window's median" : "template dP", R->st.k, P->n_bar,
-             cm_baseline_judges(b) ? ""
-                                   : "; no baseline: not judged (only a cylinder beyond the "
-                                     "engine file's limit flagged)");
+             cm_baseline_judges(b) ? "" : "; not judged: ",
+             cm_baseline_judges(b) ? "" : R->unjudged_why[comb],
+             cm_baseline_judges(b) ? "" : " (only a cylinder beyond the engine file's limit flagged)");
     g->npanel = g->cols = 1;
     p = &g->panel[0];
     p->kind = CM_PLOT_BARS;
