@@ -22,6 +22,26 @@ static void pressures(const cm_engine *e, double *p, int np)
         }
 }
 
+/* The noise-free periodic speed w[cycle teeth] [rad/s] of a known engine at omega0
+ * [rad/s]: J_E je [kg m^2], Delta T = th sin(theta + gam) [N m, rad], under the pulses
+ * p[ncyl * points] [Pa] of pressures(), which it fills. */
+static void known_speed(const cm_engine *e, double je, double th, double gam, double omega0,
+                        double *p, double *w, const char *name)
+{
+    int np = cm_engine_cycle_points(e);
+    double *tq = malloc((size_t)np * sizeof *tq);
+    pressures(e, p, np);
+    cm_gas_torque_table(e, p, (size_t)np, tq);
+    cm_fwd *f = cm_fwd_alloc(e);
+    cm_fwd_params truth = {je, e->b, th * cos(gam), th * sin(gam)};
+    cm_fwd_result fr;
+    CHECK(cm_fwd_set_torque_table(f, tq, (size_t)np) == 0 &&
+              cm_fwd_periodic(f, &truth, omega0, w, &fr) == 0,
+          "%s: forward model", name);
+    cm_fwd_free(f);
+    free(tq);
+}
+
 /* noise-free recording of a known engine: J_E = 4.5, Delta T = 300 sin(theta + 40 deg);
  * f1 > 0: read on the flywheel of a crank of that first mode [Hz]; analysed with the
  * engine file's crank_mode_Hz = fa */
@@ -33,17 +53,10 @@ static void recovery2(const cm_engine *e0, double f1, double fa, int est, int fo
     const cm_engine *e = &eng;
     g_e = e;
     int nt = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e);
-    double *p = malloc((size_t)np * e->ncyl * sizeof *p), *tq = malloc((size_t)np * sizeof *tq);
+    double *p = malloc((size_t)np * e->ncyl * sizeof *p);
     double *w = malloc((size_t)nt * sizeof *w);
-    pressures(e, p, np);
-    cm_gas_torque_table(e, p, (size_t)np, tq);
-    cm_fwd *f = cm_fwd_alloc(e);
     const double je = 4.5, th = 300, gam = 40 * M_PI / 180, omega0 = 125.66; /* 1200 rpm */
-    cm_fwd_params truth = {je, e->b, th * cos(gam), th * sin(gam)};
-    cm_fwd_result fr;
-    CHECK(cm_fwd_set_torque_table(f, tq, (size_t)np) == 0 &&
-              cm_fwd_periodic(f, &truth, omega0, w, &fr) == 0,
-          "%s: forward model", name);
+    known_speed(e, je, th, gam, omega0, p, w, name);
     if (f1 > 0) /* read at the flywheel, to the highest order one spring holds for */
         CHECK(cm_flywheel_teeth(e, f1, omega0, w) == 0, "%s: read at the flywheel", name);
     cm_analysis *a = cm_analysis_alloc(e);
@@ -75,9 +88,7 @@ static void recovery2(const cm_engine *e0, double f1, double fa, int est, int fo
           name, r.dw0_rms, r.dw_rms);
 out:
     cm_analysis_free(a);
-    cm_fwd_free(f);
     free(p);
-    free(tq);
     free(w);
 }
 
@@ -298,16 +309,9 @@ static void filled_marks(const cm_engine *e4)
 static void drift(const cm_engine *e)
 {
     int nt = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e);
-    double *p = malloc((size_t)np * e->ncyl * sizeof *p), *tq = malloc((size_t)np * sizeof *tq);
+    double *p = malloc((size_t)np * e->ncyl * sizeof *p);
     double *w = malloc((size_t)nt * sizeof *w), *wr = malloc((size_t)nt * sizeof *wr);
-    pressures(e, p, np);
-    cm_gas_torque_table(e, p, (size_t)np, tq);
-    cm_fwd *f = cm_fwd_alloc(e);
-    cm_fwd_params truth = {4.5, e->b, 0, 0};
-    cm_fwd_result fr;
-    CHECK(cm_fwd_set_torque_table(f, tq, (size_t)np) == 0 &&
-              cm_fwd_periodic(f, &truth, 125.66, w, &fr) == 0,
-          "drift: forward model");
+    known_speed(e, 4.5, 0, 0, 125.66, p, w, "drift");
     const double slope = 0.05; /* [rad/s per cycle] */
     for (int avg = 10; avg >= 1; avg -= 9) {
         cm_analysis *a = cm_analysis_alloc(e);
@@ -342,8 +346,7 @@ static void drift(const cm_engine *e)
         }
         cm_analysis_free(a);
     }
-    cm_fwd_free(f);
-    free(p), free(tq), free(w), free(wr);
+    free(p), free(w), free(wr);
 }
 
 int main(void)
