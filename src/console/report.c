@@ -493,6 +493,18 @@ static double wrap_deg(double a, double lo, double cycle)
     return a - cycle * floor((a - lo) / cycle);
 }
 
+/* Each cylinder's TDC marked on panel p, labelled "LABEL TDC" from mlab, at its crank angle
+ * [deg] in a cycle of cyc degrees after cylinder 1's TDC. */
+static void tdc_marks(cm_plot_panel *p, const cm_engine *e, double cyc,
+                      char mlab[][CM_LABEL_MAX + 8])
+{
+    p->nmark = e->ncyl;
+    for (int i = 0; i < e->ncyl; i++) {
+        p->mark[i] = wrap_deg(e->phase[i] * 180 / M_PI, 0, cyc);
+        p->mark_label[i] = mlab[i];
+    }
+}
+
 /* The pages of report FILE from what the pass gathered, drawn by console/plot.c. */
 static int report_pictures(struct report *R)
 {
@@ -554,11 +566,7 @@ static int report_pictures(struct report *R)
     p->xmin = 0;
     p->xmax = cyc;
     p->hline = NAN;
-    p->nmark = nc;
-    for (int i = 0; i < nc; i++) {
-        p->mark[i] = wrap_deg(e->phase[i] * 180 / M_PI, 0, cyc);
-        p->mark_label[i] = mlab[i];
-    }
+    tdc_marks(p, e, cyc, mlab);
     p->note = "no window analysed";
 
     /* 2: gas torque from speed against from the measured pressures */
@@ -596,11 +604,7 @@ static int report_pictures(struct report *R)
     p->xmin = 0;
     p->xmax = cyc;
     p->hline = NAN;
-    p->nmark = nc;
-    for (int i = 0; i < nc; i++) {
-        p->mark[i] = wrap_deg(e->phase[i] * 180 / M_PI, 0, cyc);
-        p->mark_label[i] = mlab[i];
-    }
+    tdc_marks(p, e, cyc, mlab);
     p->note = "no reconstruction: no gas torque from speed";
 
     /* 3: each cylinder's pressure, reconstructed and measured, about its own TDC */
