@@ -487,7 +487,7 @@ static int run(int argc, char **argv)
     s.follow = follow;
     s.rate = rate;
     s.format = format;
-    s.console = !batch; /* commands mean what they mean in the mode they run in */
+    s.console = !batch;               /* commands mean what they mean in the mode they run in */
     s.views = cm_screen_view_names(); /* view NAME is checked in batch mode too */
     int base_average = 0;
     if (basefile &&

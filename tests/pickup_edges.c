@@ -46,9 +46,10 @@ int main(int argc, char **argv)
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t1);
     double cpu = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     const cm_pickup_counts *k = cm_pickup_counts_get(p);
-    fprintf(stderr, "cycles %ld edges %ld glitches %ld lost_filled %ld sync_lost %ld skipped %ld "
-            "cpu_s %.3f signal_s %.3f\n", n, k->edges, k->glitches, k->filled, k->sync_lost,
-            k->skipped, cpu, tend);
+    fprintf(stderr,
+            "cycles %ld edges %ld glitches %ld lost_filled %ld sync_lost %ld skipped %ld "
+            "cpu_s %.3f signal_s %.3f\n",
+            n, k->edges, k->glitches, k->filled, k->sync_lost, k->skipped, cpu, tend);
     cm_pickup_close(p);
     free(w);
     free(f);

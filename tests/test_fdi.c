@@ -22,10 +22,12 @@ int main(void)
     CHECK_NEAR(cm_fdi_limit(&b, 2.0, 5), 1.01, 1e-15, "limit mu - k s, mu 1.02");
     /* the decision agrees with the limit: q just under it is faulty, just over it is not */
     double dp[6] = {1, 1, 1, 1, 1, 1.01 - 1e-6}, z[6];
-    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 6, "cylinder 6 just under its limit: faulty");
+    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 6,
+          "cylinder 6 just under its limit: faulty");
     CHECK_NEAR(z[5], (1.01 - 1e-6 - 1.02) / 0.005, 1e-9, "z of cylinder 6");
     dp[5] = 1.01 + 1e-6;
-    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 0, "cylinder 6 just over its limit: healthy");
+    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 0,
+          "cylinder 6 just over its limit: healthy");
     dp[5] = 1.02;
     dp[2] = 0.99 - 1e-6;
     CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 3, "cylinder 3 just under 0.99: faulty");
@@ -39,7 +41,8 @@ int main(void)
           "no baseline: within the limits, not judged (never healthy)");
     b.given = 1;
     CHECK(cm_baseline_judges(&b), "a baseline set by hand judges");
-    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 0, "set by hand: within the limits, healthy");
+    CHECK(cm_fdi_decide(&b, 2.0, dp, CM_STAT_DP, z) == 0,
+          "set by hand: within the limits, healthy");
     /* a baseline learned on IMEP: windows of another statistic are not learned from, and
      * a decision on another statistic is refused (-1), never made against the wrong one */
     cm_baseline_defaults(&e, &b);
@@ -50,7 +53,8 @@ int main(void)
     CHECK(cm_baseline_feed(&b, w1, 1200, CM_STAT_IMEP) == 1, "second IMEP window ends it");
     CHECK(b.stat == CM_STAT_IMEP && b.windows == 2, "learned on IMEP from 2 windows");
     CHECK_NEAR(b.mu[5], 1.1, 1e-12, "mu of cylinder 6 over its median");
-    CHECK(cm_fdi_decide(&b, 2.0, w1, CM_STAT_DP, z) == -1, "a dP decision on an IMEP baseline: none");
+    CHECK(cm_fdi_decide(&b, 2.0, w1, CM_STAT_DP, z) == -1,
+          "a dP decision on an IMEP baseline: none");
     CHECK(isnan(z[0]), "no z without a decision");
     CHECK(cm_fdi_decide(&b, 2.0, w2, CM_STAT_IMEP, z) == 6, "an IMEP decision: cylinder 6");
     return check_summary("test_fdi");

@@ -301,10 +301,10 @@ static void filled_marks(const cm_engine *e4)
     free(f);
 }
 
-/* A drifting mean speed (crankmon-model(7), DERIVATIVE OF THE MEASURED SPEED): the periodic speed of a known engine
- * plus a ramp of 0.05 rad/s per cycle. A window's speed comes out as the periodic one, its
- * mean raised by the ramp's at mid-window, to rounding: the drift would otherwise reach the
- * reconstruction as a sawtooth at the wrap. A window of one cycle takes the drift from the
+/* A drifting mean speed (crankmon-model(7), DERIVATIVE OF THE MEASURED SPEED): the periodic speed
+ * of a known engine plus a ramp of 0.05 rad/s per cycle. A window's speed comes out as the periodic
+ * one, its mean raised by the ramp's at mid-window, to rounding: the drift would otherwise reach
+ * the reconstruction as a sawtooth at the wrap. A window of one cycle takes the drift from the
  * cycle before; after a reset it has none to take and keeps the ramp. */
 static void drift(const cm_engine *e)
 {

@@ -141,8 +141,7 @@ int main(void)
     if (other && cm_store_history(other, "3L", CM_FMT_CSV, grab, NULL) == 0 && nlines == 4)
         w3 = field(lines[3], 3);
     CHECK(w3 == 0, "the second sees run 3 without its pending windows: %g", w3);
-    CHECK(cm_store_commit(st) == 0 && cm_store_pending(st) == 0, "commit: %s",
-          cm_store_error(st));
+    CHECK(cm_store_commit(st) == 0 && cm_store_pending(st) == 0, "commit: %s", cm_store_error(st));
     nlines = 0;
     w3 = -1;
     if (other && cm_store_history(other, "3L", CM_FMT_CSV, grab, NULL) == 0 && nlines == 4)

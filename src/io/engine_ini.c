@@ -81,8 +81,8 @@ struct ctx {
     long sect_line[8]; /* line of each known section header */
     int nphase, nlabel;
     long phase_line, label_line;
-    int pattern_z;     /* Z of "pattern = Z-M", 0 if none */
-    long wheel_line;   /* line of pattern or missing_teeth */
+    int pattern_z;   /* Z of "pattern = Z-M", 0 if none */
+    long wheel_line; /* line of pattern or missing_teeth */
     char wheel_key[16];
     int errors;
 };
@@ -191,7 +191,8 @@ static void parse_wheel(struct ctx *c, const char *name, const char *value)
         }
         if (!*value || *end || errno || z < 2 || z > 10000 || m < 0 || m >= z / 2 ||
             m > CM_MAX_MISSING) {
-            err(c, c->ini.line, name, "must be Z-M, Z teeth less M missing (60-2, 36-1), M below Z/2");
+            err(c, c->ini.line, name,
+                "must be Z-M, Z teeth less M missing (60-2, 36-1), M below Z/2");
             return;
         }
         c->pattern_z = (int)z;
@@ -335,8 +336,7 @@ double cm_engine_template_rcond(const cm_engine *e)
     for (int i = 0; i < n; i++) {
         for (int j = 0; j < np; j++) {
             double th = j * e->pstep;
-            grid[j] = apr * cm_tpl_pressure(e, &t, i, t.peak, th) *
-                      cm_c1(th - e->phase[i], lambda);
+            grid[j] = apr * cm_tpl_pressure(e, &t, i, t.peak, th) * cm_c1(th - e->phase[i], lambda);
         }
         cm_deriv_fit_grid(d, grid, np, 0.0, s);
         for (int h = 1; h <= m; h++) {

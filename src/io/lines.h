@@ -16,7 +16,7 @@ typedef struct cm_lines {
     char line[CM_LINE_MAX + 1];
     size_t len;   /* bytes of the line being assembled */
     int overlong; /* the line being assembled passed CM_LINE_MAX */
-    int eof; /* the last read() returned 0: end of a pipe, or of the file for now */
+    int eof;      /* the last read() returned 0: end of a pipe, or of the file for now */
     /* a checksum (FNV-1a) of the first head_len bytes read, to tell a file rewritten from
      * its start from one that only grew */
     size_t head_len;

@@ -66,8 +66,9 @@ cm_pickup *cm_pickup_open(const cm_pickup_opts *o, const cm_engine *e, int follo
  * it is to be read again from its start (cm_pickup_close, cm_pickup_open). */
 int cm_pickup_changed(const cm_pickup *p);
 /* Next whole cycle: omega [cycle teeth] tooth speeds [rad/s], filled [cycle teeth] 1 for
- * an interval filled in (to or from a missing or a lost tooth); *cycle its number (counted in cycles of time from
- * the first), *pos the sample index of its tooth 0. CM_REC_CYCLE, CM_REC_END or < 0. */
+ * an interval filled in (to or from a missing or a lost tooth); *cycle its number (counted in
+ * cycles of time from the first), *pos the sample index of its tooth 0. CM_REC_CYCLE, CM_REC_END or
+ * < 0. */
 int cm_pickup_next(cm_pickup *p, long *cycle, long *pos, double *omega, unsigned char *filled);
 /* The edge times of the last cycle handed out, teeth 0 .. n [s from the first sample]. */
 const double *cm_pickup_edge_times(const cm_pickup *p);

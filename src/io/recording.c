@@ -59,7 +59,7 @@ struct src {
     long bad_rows, bad_groups;
     int eof;
     int is_stdin;
-    int gone; /* follow mode: the file was deleted (said once) */
+    int gone;          /* follow mode: the file was deleted (said once) */
     long meta_line[4]; /* where each metadata key was given (engine, clock_hz, rpm, load_Nm) */
 };
 
@@ -68,7 +68,7 @@ struct cm_rec {
     cm_meta meta;
     int follow;
     struct src sp, pr;
-    cm_pickup *pk; /* the speed from a pickup signal (--pickup) instead of sp */
+    cm_pickup *pk;   /* the speed from a pickup signal (--pickup) instead of sp */
     cm_camframe *cf; /* a four-stroke pickup without a cam: its cycles framed, or NULL */
     int has_pr;
     /* pressure group read ahead, not yet matched */
@@ -76,12 +76,12 @@ struct cm_rec {
     cm_cycle cyc;
     cm_rec_counts counts;
     /* follow mode */
-    char pr_path[CM_PATH_MAX]; /* pressure.csv, which may appear later */
-    int waited;                /* the last call said CM_REC_AGAIN: look at the files first */
-    int held;                  /* the speed cycle in cyc waits for its pressures */
+    char pr_path[CM_PATH_MAX];      /* pressure.csv, which may appear later */
+    int waited;                     /* the last call said CM_REC_AGAIN: look at the files first */
+    int held;                       /* the speed cycle in cyc waits for its pressures */
     double held_since, pr_progress; /* when it began to wait; the last pressure cycle read */
-    int ino_fd;                /* inotify on the recording's directory, or -1: poll */
-    int news;                  /* CM_REC_NEWS_* not yet taken by cm_rec_news */
+    int ino_fd;                     /* inotify on the recording's directory, or -1: poll */
+    int news;                       /* CM_REC_NEWS_* not yet taken by cm_rec_news */
     char news_msg[CM_PATH_MAX + 64];
 };
 
@@ -698,8 +698,8 @@ static int rec_next(void *ctx, const cm_cycle **cyc)
     r->waited = 0;
     cm_cycle *c = &r->cyc;
     if (!r->held) {
-        int rc = r->pk      ? cm_pickup_next(r->pk, &r->sp.ready_cycle, &r->sp.ready_line,
-                                             r->sp.ready, r->cyc.filled)
+        int rc = r->pk ? cm_pickup_next(r->pk, &r->sp.ready_cycle, &r->sp.ready_line, r->sp.ready,
+                                        r->cyc.filled)
                  : r->sp.fd < 0 ? CM_REC_AGAIN
                                 : src_next(&r->sp, r->e, &r->meta, r->follow);
         r->counts.skipped = r->pk ? cm_pickup_counts_get(r->pk)->skipped : r->sp.bad_groups;
@@ -840,10 +840,12 @@ static int pickup_check(cm_rec *r)
     return F_REPLACED;
 }
 
-static const char *const what_happened[] = {
-    "", "truncated: reading it from the start", "replaced: reading the new file",
-    "there now: reading it", "deleted: waiting for it to come back",
-    "rewritten from its start: reading it again"};
+static const char *const what_happened[] = {"",
+                                            "truncated: reading it from the start",
+                                            "replaced: reading the new file",
+                                            "there now: reading it",
+                                            "deleted: waiting for it to come back",
+                                            "rewritten from its start: reading it again"};
 
 int cm_rec_check(cm_rec *r, char *msg, size_t n)
 {

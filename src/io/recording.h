@@ -11,17 +11,17 @@
 #include "../lib/engine.h"
 
 typedef struct cm_cycle {
-    long cycle;      /* cycle number from the file */
-    long line;       /* its first line in speed.csv (a pickup: the sample of its tooth 0) */
-    int nteeth;      /* tooth intervals per cycle */
-    double *omega;   /* [nteeth] mean speed over tooth interval k (from edge k) [rad/s] */
+    long cycle;            /* cycle number from the file */
+    long line;             /* its first line in speed.csv (a pickup: the sample of its tooth 0) */
+    int nteeth;            /* tooth intervals per cycle */
+    double *omega;         /* [nteeth] mean speed over tooth interval k (from edge k) [rad/s] */
     unsigned char *filled; /* [nteeth] 1: interval k filled in (missing tooth), or NULL */
-    double omega0;   /* mean of omega [rad/s] */
-    double period_s; /* duration of the cycle [s] */
-    double rpm;      /* cycle angle / duration, in rpm */
-    int has_p;       /* valid pressure channels for this cycle */
-    int np;          /* pressure points per cylinder */
-    double *p;       /* [ncyl * np] gauge pressure [Pa], p[i * np + j] at theta = j * pstep */
+    double omega0;         /* mean of omega [rad/s] */
+    double period_s;       /* duration of the cycle [s] */
+    double rpm;            /* cycle angle / duration, in rpm */
+    int has_p;             /* valid pressure channels for this cycle */
+    int np;                /* pressure points per cylinder */
+    double *p;             /* [ncyl * np] gauge pressure [Pa], p[i * np + j] at theta = j * pstep */
 } cm_cycle;
 
 typedef struct cm_meta {
@@ -30,12 +30,12 @@ typedef struct cm_meta {
 } cm_meta;
 
 typedef struct cm_rec_counts {
-    long cycles;       /* handed out */
-    long skipped;      /* speed cycles skipped as bad */
-    long pressure_bad; /* cycles handed out without their (bad or missing) pressures */
+    long cycles;        /* handed out */
+    long skipped;       /* speed cycles skipped as bad */
+    long pressure_bad;  /* cycles handed out without their (bad or missing) pressures */
     long pressure_late; /* of those, following: cycles whose pressures did not come within
                            CM_REC_PRESSURE_WAIT_S of their speed */
-    long bad_rows;     /* rows reported */
+    long bad_rows;      /* rows reported */
 } cm_rec_counts;
 
 typedef struct cm_rec cm_rec;

@@ -572,7 +572,8 @@ int cm_baseline_load(const char *path, const cm_engine *e, const char *engine_na
     if (rd_run(&r))
         return -1;
     if (!r.cylinders_line || !r.average_line) {
-        cm_diag(path, r.line, "%s: missing from [baseline]", r.cylinders_line ? "average" : "cylinders");
+        cm_diag(path, r.line, "%s: missing from [baseline]",
+                r.cylinders_line ? "average" : "cylinders");
         return -1;
     }
     if (r.cylinders != e->ncyl) {
@@ -656,7 +657,9 @@ int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name,
         for (size_t k = 0; k < NCOMB + 2; k++)
             if (!(r.ncomb & (1u << k))) {
                 cm_diag(path, r.line, "[combustion] %s: missing",
-                        k < NCOMB ? comb_keys[k].name : k == NCOMB ? "soc_deg" : "heat_J");
+                        k < NCOMB    ? comb_keys[k].name
+                        : k == NCOMB ? "soc_deg"
+                                     : "heat_J");
                 break;
             }
         return -1;
@@ -810,9 +813,10 @@ int cm_profile_save(const char *path, const cm_profile *p)
     cm_atomic a;
     if (cm_atomic_open(&a, path))
         return -1;
-    fprintf(a.fp, "# crankmon test-cell profile (crankmon-files(5)): the engine, its commissioning\n"
-                  "# and the window length; paths relative to this file's directory\n"
-                  "[profile]\n");
+    fprintf(a.fp,
+            "# crankmon test-cell profile (crankmon-files(5)): the engine, its commissioning\n"
+            "# and the window length; paths relative to this file's directory\n"
+            "[profile]\n");
     char name[4096];
     size_t len = strlen(p->engine);
     if (strchr(p->engine, '/') || (len > 4 && strcmp(p->engine + len - 4, ".ini") == 0)) {

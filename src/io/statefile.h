@@ -36,10 +36,10 @@ int cm_wheel_load(const char *path, const cm_engine *e, const char *engine_name,
  * (looked up as --engine looks it up). */
 enum { CM_PROF_WHEEL, CM_PROF_CALIB, CM_PROF_BASE, CM_PROF_NFILES };
 typedef struct cm_profile {
-    char engine[4096];                 /* a name, or a path resolved; "" when not given */
-    char file[CM_PROF_NFILES][4096];   /* wheel, calibration, baseline resolved; "" none */
-    int average;                       /* cycles per window; 0 when not given */
-    long engine_line;                  /* where engine = was given */
+    char engine[4096];               /* a name, or a path resolved; "" when not given */
+    char file[CM_PROF_NFILES][4096]; /* wheel, calibration, baseline resolved; "" none */
+    int average;                     /* cycles per window; 0 when not given */
+    long engine_line;                /* where engine = was given */
 } cm_profile;
 /* Read PATH: 0; -1 after "PATH:LINE: key: what is wrong" for a bad line, a key given twice,
  * an unknown key or section, a missing engine (exit status 78); -2 after "PATH:LINE: key:

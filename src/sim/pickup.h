@@ -23,8 +23,8 @@ typedef struct cm_pu_opts {
 
 typedef struct cm_pu cm_pu;
 
-/* Open PATH (.wav: 32-bit PCM, .flac: 24-bit, .raw: headerless S32_LE); samples start at edge start_g. NULL after
- * reporting. */
+/* Open PATH (.wav: 32-bit PCM, .flac: 24-bit, .raw: headerless S32_LE); samples start at edge
+ * start_g. NULL after reporting. */
 cm_pu *cm_pu_open(const char *path, const cm_engine *e, const cm_pu_opts *o, unsigned long seed,
                   long start_g);
 /* Edge position g (every position of the wheel, missing or not, in order) at time t [s]:

@@ -1,6 +1,7 @@
 /* fuzz_commands.c — the command parser on arbitrary lines. A '/' is dropped and a line with
  * "save", "store" or "events" is skipped: the fuzzer is not to write files where it runs
- * (the shell tests cover those commands). Commands that read a recording find none and fail, as they should. */
+ * (the shell tests cover those commands). Commands that read a recording find none and fail, as
+ * they should. */
 #include <stdlib.h>
 #include <string.h>
 
