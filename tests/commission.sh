@@ -129,6 +129,11 @@ check "report: the combustion table finds 3L in every window" \
     grep -q '^  decision on IMEP: healthy in 0 windows, 3L faulty in 3$' "$T/out"
 check "report: Table 5.1 not judged, and why" \
     grep -q "^  decision: not judged in 3 windows (the baseline was learned on the combustion model's IMEP, not on the template's dP)\$" "$T/out"
+# the template under that baseline in the batch: the fault summary says why not judged
+run_cm -b --profile "$P" -c "model thesis" -o /dev/null "$D/underfuel-3L"
+expect_status 0 "model thesis with the profile"
+check "model thesis, baseline on IMEP: the summary says why ($(tail -1 "$T/err"))" \
+    test "$(tail -1 "$T/err")" = "crankmon: no fault judged in 3 windows (3 not judged: the baseline was learned with the other model)"
 check "report: Table 5.1 says healthy nowhere" \
     sh -c "sed -n '/^Table 5.1/,/^\$/p' '$T/out' | grep -v '^  [1-6] ' | grep -q healthy; test \$? = 1"
 # the default profile: the engine's, under XDG_CONFIG_HOME; then crankmon RECORDING is enough

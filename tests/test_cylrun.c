@@ -11,6 +11,7 @@ static void feed(cm_cylrun *c, const double *imep, int fault, int judgement, con
     cm_result r;
     memset(&r, 0, sizeof r);
     r.recon_ok = judgement != CM_JUDGE_NONE;
+    r.cycle = 10 * (c->windows + 1) - 1; /* windows of 10 cycles: the last one's number */
     r.fault = fault;
     r.judgement = judgement;
     for (int i = 0; i < 6; i++) {
@@ -87,5 +88,14 @@ int main(void)
     feed(&c, w1, -1, CM_JUDGE_LEARNING, z0);
     CHECK(c.state[0] == CM_STATE_LEARNING, "learning the baseline");
     CHECK(strcmp(cm_state_name(c.state[0]), "learning") == 0, "learning by name");
+    /* the run's counts, as the fault summary says them: 8 windows, 5 decided (4 against a
+     * baseline, 1 beyond the engine file's limits), 1 not judged, 1 learning, 1 without an
+     * estimate; cylinder 2 first faulty in the 2nd window (cycle 19), 4 in the 7th (69) */
+    CHECK(c.windows == 8 && c.decided == 5 && c.unjudged == 1 && c.learning == 1 && c.none == 1,
+          "8 windows: 5 decided, 1 not judged, 1 learning, 1 none (%ld: %ld %ld %ld %ld)",
+          c.windows, c.decided, c.unjudged, c.learning, c.none);
+    CHECK(c.first[1] == 19, "cylinder 2 first faulty at cycle 19 (%ld)", c.first[1]);
+    CHECK(c.first[3] == 69, "cylinder 4 first faulty at cycle 69 (%ld)", c.first[3]);
+    CHECK(c.first[0] == -1 && c.faulty[0] == 0, "cylinder 1 never faulty (%ld)", c.first[0]);
     return check_summary("test_cylrun");
 }

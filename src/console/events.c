@@ -32,11 +32,7 @@ struct cm_events {
     int fault; /* 0 healthy, else the firing index (1-based) */
     int recon; /* -1 unknown, 0 no estimate, 1 estimates */
     int ident; /* ident_flag of the last window that knew it */
-    /* the run's faults */
-    long windows, judged;
-    long unjudged, learning, none; /* windows without a decision, by why */
-    long faulty[CM_MAX_CYL], first[CM_MAX_CYL];
-    int any_fault; /* in any run of the session */
+    int any_fault; /* a fault in any run of the session (the run's own counts: s->cyl) */
     /* the events file */
     FILE *fp;
     char path[4096];
@@ -57,8 +53,6 @@ static struct cm_events *ev(cm_session *s)
             s->events->cycle = -1;
             s->events->t_s = NAN;
             s->events->recon = -1;
-            for (int i = 0; i < CM_MAX_CYL; i++)
-                s->events->first[i] = -1;
         }
     }
     return s->events;
@@ -180,11 +174,6 @@ void cm_events_run_open(cm_session *s)
     E->fault = 0;
     E->recon = -1;
     E->ident = 0;
-    E->windows = E->judged = E->unjudged = E->learning = E->none = 0;
-    for (int i = 0; i < CM_MAX_CYL; i++) {
-        E->faulty[i] = 0;
-        E->first[i] = -1;
-    }
     cm_event_add(s, "open", NULL, "%s", strcmp(s->recpath, "-") ? s->recpath : "standard input");
 }
 
@@ -206,7 +195,6 @@ void cm_events_window(cm_session *s, const cm_result *r)
     cm_events_reap(s, 0);
     const cm_engine *e = &s->engine;
     E->cycle = r->cycle;
-    E->windows++;
     if (!r->recon_ok && E->recon != 0)
         cm_event_add(s, "no-estimate", NULL, "no pressure estimate: %s",
                      r->recon_why ? r->recon_why : "the reconstruction failed");
@@ -220,21 +208,11 @@ void cm_events_window(cm_session *s, const cm_result *r)
         cm_event_add(s, "ident-ok", NULL, "ident_flag cleared: J_E %.4f kg m^2", r->je);
     if (r->ident_flag >= 0)
         E->ident = r->ident_flag;
-    if (r->fault < 0) {
-        /* no decision: the states stay as they were */
-        E->unjudged += r->judgement == CM_JUDGE_UNJUDGED;
-        E->learning += r->judgement == CM_JUDGE_LEARNING;
-        E->none += r->judgement != CM_JUDGE_UNJUDGED && r->judgement != CM_JUDGE_LEARNING;
-        return;
-    }
-    E->judged++;
+    if (r->fault < 0)
+        return; /* no decision: the states stay as they were */
     int f = r->fault;
-    if (f > 0 && f <= e->ncyl) {
-        E->faulty[f - 1]++;
-        if (E->first[f - 1] < 0)
-            E->first[f - 1] = r->cycle;
+    if (f > 0 && f <= e->ncyl)
         E->any_fault = 1;
-    }
     if (f == E->fault)
         return;
     if (E->fault > 0)
@@ -542,14 +520,16 @@ int cm_events_any_fault(const cm_session *s)
 
 long cm_events_summary(const cm_session *s, char *buf, size_t n)
 {
-    const struct cm_events *E = s->events;
-    long windows = E ? E->windows : 0, judged = E ? E->judged : 0;
+    const cm_cylrun *c = &s->cyl; /* the run's counts, as the cylinders view has them */
+    long windows = c->windows, judged = c->decided;
     /* the windows without a decision, by why */
     char why[160] = "";
     size_t w = 0;
-    const long count[3] = {E ? E->unjudged : 0, E ? E->learning : 0, E ? E->none : 0};
-    static const char *const what[3] = {"not judged: no baseline", "learning the baseline",
-                                        "without an estimate"};
+    const long count[3] = {c->unjudged, c->learning, c->none};
+    const char *const what[3] = {cm_baseline_judges(&s->baseline)
+                                     ? "not judged: the baseline was learned with the other model"
+                                     : "not judged: no baseline",
+                                 "learning the baseline", "without an estimate"};
     for (int i = 0; i < 3; i++)
         if (count[i] && w < sizeof why)
             w += (size_t)snprintf(why + w, sizeof why - w, "%s%ld %s", w ? "; " : " (", count[i],
@@ -562,11 +542,11 @@ long cm_events_summary(const cm_session *s, char *buf, size_t n)
     }
     size_t k = 0;
     for (int i = 0; i < s->engine.ncyl; i++) {
-        if (!E->faulty[i] || k >= n)
+        if (!c->faulty[i] || k >= n)
             continue;
         k += (size_t)snprintf(buf + k, n - k, "%s%s in %ld of %ld windows, first at cycle %ld",
-                              k ? "; " : "faults: ", s->engine.label[i], E->faulty[i], judged,
-                              E->first[i]);
+                              k ? "; " : "faults: ", s->engine.label[i], c->faulty[i], judged,
+                              c->first[i]);
     }
     if (k == 0)
         snprintf(buf, n, "no fault found in %ld windows%s", judged, why);

@@ -14,6 +14,7 @@ void cm_cylrun_init(cm_cylrun *c, int n, int nwin)
     for (int i = 0; i < CM_MAX_CYL; i++) {
         c->imep[i] = c->rel[i] = c->cov[i] = NAN;
         c->state[i] = CM_STATE_NONE;
+        c->first[i] = -1;
     }
 }
 
@@ -54,8 +55,14 @@ void cm_cylrun_feed(cm_cylrun *c, const cm_result *r, double k)
 {
     const double *imep = r->imep;
     c->windows++;
-    c->decided +=
-        r->recon_ok && (r->judgement == CM_JUDGE_HEALTHY || r->judgement == CM_JUDGE_FAULT);
+    if (r->recon_ok && (r->judgement == CM_JUDGE_HEALTHY || r->judgement == CM_JUDGE_FAULT))
+        c->decided++;
+    else if (r->recon_ok && r->judgement == CM_JUDGE_UNJUDGED)
+        c->unjudged++;
+    else if (r->recon_ok && r->judgement == CM_JUDGE_LEARNING)
+        c->learning++;
+    else
+        c->none++;
     double sum = 0;
     int have = 0;
     for (int i = 0; i < c->n; i++) {
@@ -66,7 +73,8 @@ void cm_cylrun_feed(cm_cylrun *c, const cm_result *r, double k)
             have++;
         }
         c->state[i] = cm_cylrun_state(r, i, k);
-        c->faulty[i] += c->state[i] == CM_STATE_FAULT;
+        if (c->state[i] == CM_STATE_FAULT && c->faulty[i]++ == 0)
+            c->first[i] = r->cycle;
     }
     c->head = (c->head + 1) % c->nwin;
     if (c->kept < c->nwin)

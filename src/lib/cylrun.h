@@ -26,6 +26,9 @@ typedef struct cm_cylrun {
     int nwin;       /* the COV is taken over the last nwin windows (2 .. CM_COV_MAX) */
     long windows;   /* windows fed since the start */
     long decided;   /* of them, windows judged: healthy or a fault */
+    long unjudged;  /* not judged (CM_JUDGE_UNJUDGED: no baseline of this statistic) */
+    long learning;  /* not judged while the baseline was learned */
+    long none;      /* without a decision (no estimate) */
     int head, kept; /* the ring of the last IMEPs: next slot, slots filled */
     double ring[CM_COV_MAX][CM_MAX_CYL];
     /* after each window */
@@ -37,6 +40,7 @@ typedef struct cm_cylrun {
     int ncov[CM_MAX_CYL];    /* the windows it was taken over */
     int state[CM_MAX_CYL];   /* CM_STATE_* of the last window */
     long faulty[CM_MAX_CYL]; /* windows that found the cylinder faulty since the start */
+    long first[CM_MAX_CYL];  /* the cycle of the first of them (-1: none) */
 } cm_cylrun;
 
 /* Start afresh: n cylinders, COV over the last nwin windows (clamped to 2 .. CM_COV_MAX). */
