@@ -2,7 +2,8 @@
 # inotify.sh — how soon --follow sees a cycle appended. With inotify a write wakes the
 # follower at once; without (CRANKMON_FOLLOW_INOTIFY=0, as where the system has none) it
 # finds the cycle at its next look, CRANKMON_FOLLOW_POLL_MS later. The looks are made 2 s
-# apart here, so that the two cannot be mistaken for each other on a loaded machine.
+# apart here, so that the two cannot be mistaken for each other on a loaded machine. A
+# recording whose directory is made after the start is watched from the look that finds it.
 . "$srcdir/tests/lib.sh"
 "$MKREC" "$T/src" "$ENGINE" 12 ticks 1e9 >/dev/null || exit 99
 S=$T/src/speed.csv
@@ -55,6 +56,26 @@ check "inotify: six results" test "$(rows "$T/ino.csv")" -eq 6
 kill -TERM $pid
 wait $pid
 check "inotify: SIGTERM ends it with status 0" test $? -eq 0
+
+# --- a directory that appears after the start: watched once it is there -------------------
+d=$T/late
+env CRANKMON_FOLLOW_POLL_MS=$POLL "$CRANKMON" -b --follow -o "$d.csv" "$d" 2>"$d.err" &
+pid=$!
+sleep 1 # the follower waits for a recording not there yet
+mkdir "$d"
+head -n 5 "$S" >"$d/speed.csv"
+sleep 2.5
+latencies late 5
+m=$(median $lat)
+echo "$(basename "$0"): latencies [ms], directory made later:$lat (median $m ms)"
+check "a directory made after the start: watched, each cycle a result in well under the ${POLL} ms between looks (median $m ms of$lat)" \
+    test "${m:-99999}" -lt $((POLL / 4))
+check "a directory made after the start: six results" test "$(rows "$T/late.csv")" -eq 6
+check "a directory made after the start: the same results as the first follower's" \
+    test "$(cat "$T/late.csv")" = "$(cat "$T/ino.csv")"
+kill -TERM $pid
+wait $pid
+check "a directory made after the start: SIGTERM ends it with status 0" test $? -eq 0
 
 # --- the poll, as where the system has no inotify -----------------------------------------
 follow poll CRANKMON_FOLLOW_INOTIFY=0

@@ -81,6 +81,9 @@ struct cm_rec {
     int held;                       /* the speed cycle in cyc waits for its pressures */
     double held_since, pr_progress; /* when it began to wait; the last pressure cycle read */
     int ino_fd;                     /* inotify on the recording's directory, or -1: poll */
+    int ino_nd;                     /* the directories it watches: the recording's, a pickup's */
+    char ino_dir[2][CM_PATH_MAX];
+    int ino_wd[2]; /* their watches, -1 while a directory is not there (added at a look) */
     int news;                       /* CM_REC_NEWS_* not yet taken by cm_rec_news */
     char news_msg[CM_PATH_MAX + 64];
 };
@@ -529,6 +532,30 @@ static int src_open(struct src *s, const char *path, int kind)
     return 0;
 }
 
+#ifdef HAVE_SYS_INOTIFY_H
+/* Watch each directory not yet watched that is there now. */
+static void ino_watch(cm_rec *r)
+{
+    for (int i = 0; r->ino_fd >= 0 && i < r->ino_nd; i++)
+        if (r->ino_wd[i] < 0)
+            r->ino_wd[i] = inotify_add_watch(r->ino_fd, r->ino_dir[i],
+                                             IN_MODIFY | IN_CREATE | IN_DELETE | IN_MOVED_TO |
+                                                 IN_MOVED_FROM | IN_CLOSE_WRITE | IN_ATTRIB |
+                                                 IN_DELETE_SELF | IN_MOVE_SELF);
+}
+
+/* 1 when every directory is watched: a change wakes the follower */
+static int ino_watching(const cm_rec *r)
+{
+    if (r->ino_fd < 0 || r->ino_nd == 0)
+        return 0;
+    for (int i = 0; i < r->ino_nd; i++)
+        if (r->ino_wd[i] < 0)
+            return 0;
+    return 1;
+}
+#endif
+
 /* cm_rec_open gives up (after reporting why). */
 static cm_rec *open_failed(cm_rec *r, int *status, int st)
 {
@@ -549,6 +576,7 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     r->meta.clock_hz = r->meta.rpm = r->meta.load_Nm = NAN;
     r->sp.fd = r->pr.fd = -1;
     r->ino_fd = -1;
+    r->ino_wd[0] = r->ino_wd[1] = -1;
     int nteeth = cm_engine_cycle_teeth(e), np = cm_engine_cycle_points(e);
     r->cyc.nteeth = nteeth;
     r->cyc.np = np;
@@ -627,24 +655,14 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
     const char *ino = getenv("CRANKMON_FOLLOW_INOTIFY");
     if (follow && (pp[0] || pk_file) && !(ino && strcmp(ino, "0") == 0)) {
         r->ino_fd = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
-        char dirs[2][CM_PATH_MAX];
-        int nd = 0, watched = 0;
         if (pp[0])
-            snprintf(dirs[nd++], CM_PATH_MAX, "%s", path);
+            snprintf(r->ino_dir[r->ino_nd++], CM_PATH_MAX, "%s", path);
         if (pk_file) {
             const char *sl = strrchr(po->path, '/');
-            snprintf(dirs[nd++], CM_PATH_MAX, "%.*s", sl ? (int)(sl - po->path) : 1,
-                     sl ? (sl == po->path ? "/" : po->path) : ".");
+            snprintf(r->ino_dir[r->ino_nd++], CM_PATH_MAX, "%.*s",
+                     sl ? (int)(sl - po->path) : 1, sl ? (sl == po->path ? "/" : po->path) : ".");
         }
-        for (int i = 0; r->ino_fd >= 0 && i < nd; i++)
-            watched += inotify_add_watch(r->ino_fd, dirs[i],
-                                         IN_MODIFY | IN_CREATE | IN_DELETE | IN_MOVED_TO |
-                                             IN_MOVED_FROM | IN_CLOSE_WRITE | IN_ATTRIB |
-                                             IN_DELETE_SELF | IN_MOVE_SELF) >= 0;
-        if (r->ino_fd >= 0 && watched < nd) {
-            close(r->ino_fd); /* a directory not there yet: poll */
-            r->ino_fd = -1;
-        }
+        ino_watch(r); /* a directory not there yet: polled, and watched once it is */
     }
 #endif
     *status = 0;
@@ -851,6 +869,9 @@ int cm_rec_check(cm_rec *r, char *msg, size_t n)
 {
     if (!r->follow || r->sp.is_stdin)
         return 0;
+#ifdef HAVE_SYS_INOTIFY_H
+    ino_watch(r); /* before the look: a file made after it wakes the follower */
+#endif
     int a = r->pk ? pickup_check(r) : src_check(&r->sp, r->sp.path);
     int b = F_SAME;
     if (r->pr_path[0] && r->pr.seen) {
@@ -887,9 +908,18 @@ static void follow_look(cm_rec *r)
 {
 #ifdef HAVE_SYS_INOTIFY_H
     if (r->ino_fd >= 0) {
-        char buf[4096];
-        while (read(r->ino_fd, buf, sizeof buf) > 0)
-            ;
+        /* the events only wake the follower; a watch the kernel dropped (its directory
+         * deleted or moved away) is added again when a directory is there again */
+        char buf[4096] __attribute__((aligned(__alignof__(struct inotify_event))));
+        ssize_t len;
+        while ((len = read(r->ino_fd, buf, sizeof buf)) > 0)
+            for (char *q = buf; q < buf + len;) {
+                const struct inotify_event *ev = (const struct inotify_event *)q;
+                for (int i = 0; (ev->mask & IN_IGNORED) && i < r->ino_nd; i++)
+                    if (r->ino_wd[i] == ev->wd)
+                        r->ino_wd[i] = -1;
+                q += sizeof *ev + ev->len;
+            }
     }
 #endif
     char msg[CM_PATH_MAX + 128];
@@ -911,7 +941,11 @@ int cm_rec_poll_ms(void)
 
 int cm_rec_fd(const cm_rec *r)
 {
-    return r->sp.is_stdin ? r->sp.fd : r->ino_fd;
+#ifdef HAVE_SYS_INOTIFY_H
+    if (!r->sp.is_stdin)
+        return ino_watching(r) ? r->ino_fd : -1;
+#endif
+    return r->sp.is_stdin ? r->sp.fd : -1;
 }
 
 const cm_meta *cm_rec_meta(const cm_rec *r)
