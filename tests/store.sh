@@ -152,15 +152,56 @@ DB=$T/h.sqlite
 q "INSERT INTO crankmon_schema VALUES (99, 'x')"
 run_cm -b --store "$DB" -o /dev/null "$T/rec"
 expect_status 69 "a store of a newer schema"
-expect_err "schema is version 99, newer than this crankmon's (1)" "a newer schema"
+expect_err "schema is version 99, newer than this crankmon's (2)" "a newer schema"
 q "DELETE FROM crankmon_schema WHERE version = 99"
 
 # --- the migration: an older store gains the result columns it lacks -----------------------
-q "ALTER TABLE cylinders DROP COLUMN thpk_deg"
+q "DROP VIEW cylinders; ALTER TABLE window_cylinders DROP COLUMN thpk3_deg"
 run_cm -b --store "$DB" -o /dev/null "$T/rec"
-expect_status 0 "a store without thpk_deg"
-check "thpk_deg added again and filled" test "$(q 'SELECT COUNT(thpk_deg) FROM cylinders WHERE run_id = 3')" -gt 0
-check "schema version 1" test "$(q 'SELECT MAX(version) FROM crankmon_schema')" -eq 1
+expect_status 0 "a store without thpk3_deg (nor the view cylinders)"
+check "thpk3_deg added again and filled, the view made again" \
+    test "$(q 'SELECT COUNT(thpk_deg) FROM cylinders WHERE run_id = (SELECT MAX(run_id) FROM runs) AND cyl = 3')" -gt 0
+check "schema version 2" test "$(q 'SELECT MAX(version) FROM crankmon_schema')" -eq 2
+
+# --- a version 1 store (a row a cylinder, the table cylinders) brought to version 2 --------
+# made as crankmon 1 made it: one run of 2 windows of 6 cylinders, known values
+DB=$T/v1.sqlite
+q "CREATE TABLE crankmon_schema (version INTEGER NOT NULL, applied_utc TEXT NOT NULL);
+INSERT INTO crankmon_schema VALUES (1, '2026-12-01T00:00:00Z');
+CREATE TABLE cells (cell_id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE, host TEXT, created_utc TEXT NOT NULL);
+INSERT INTO cells VALUES (1, 'bench1', 'h', '2026-12-01T00:00:00Z');
+CREATE TABLE products (product_id INTEGER PRIMARY KEY, kind TEXT NOT NULL, sha256 TEXT NOT NULL, name TEXT, bytes BIGINT, content TEXT, stored_utc TEXT NOT NULL, UNIQUE (kind, sha256));
+CREATE TABLE runs (run_id INTEGER PRIMARY KEY, cell_id BIGINT NOT NULL REFERENCES cells, recording TEXT, engine TEXT NOT NULL, engine_sha256 TEXT, ncyl INTEGER NOT NULL, labels TEXT, started_utc TEXT NOT NULL, ended_utc TEXT, average INTEGER, estimator TEXT, rpm REAL, load_nm REAL, windows BIGINT, wheel_sha256 TEXT, calibration_sha256 TEXT, baseline_sha256 TEXT, crankmon_version TEXT);
+CREATE INDEX runs_cell ON runs (cell_id, run_id);
+INSERT INTO runs (run_id, cell_id, recording, engine, ncyl, labels, started_utc, windows) VALUES (1, 1, '/r', 'ddc-6v92ta', 6, '1L 3R 3L 2R 2L 1R', '2026-12-01T00:00:00Z', 2);
+CREATE TABLE windows (run_id BIGINT NOT NULL REFERENCES runs, win BIGINT NOT NULL, utc TEXT, cycle BIGINT, rpm REAL, PRIMARY KEY (run_id, win)) WITHOUT ROWID;
+INSERT INTO windows VALUES (1, 0, '2026-12-01T00:00:00Z', 0, 1200), (1, 1, '2026-12-01T00:00:01Z', 1, 1201);
+CREATE TABLE cylinders (run_id BIGINT NOT NULL, win BIGINT NOT NULL, cyl INTEGER NOT NULL, label TEXT NOT NULL, dp REAL, pmax_mpa REAL, imep_mpa REAL, PRIMARY KEY (run_id, win, cyl), FOREIGN KEY (run_id, win) REFERENCES windows) WITHOUT ROWID;
+CREATE TABLE events (event_id INTEGER PRIMARY KEY, run_id BIGINT NOT NULL REFERENCES runs, cycle BIGINT, utc TEXT NOT NULL, kind TEXT NOT NULL, text TEXT);
+CREATE INDEX events_run ON events (run_id, cycle);"
+for w in 0 1; do
+    for c in 1 2 3 4 5 6; do
+        l=$(echo "1L 3R 3L 2R 2L 1R" | cut -d' ' -f$c)
+        q "INSERT INTO cylinders VALUES (1, $w, $c, '$l', 0.9$c, 10.$c, 0.5$w$c)"
+    done
+done
+run_cm -b --cell bench1 --store "$DB" -o "$T/m.csv" "$T/rec"
+expect_status 0 "a version 1 store opened"
+check "migrated: schema version 2" test "$(q 'SELECT MAX(version) FROM crankmon_schema')" -eq 2
+check "migrated: cylinders is a view now" test "$(q "SELECT type FROM sqlite_master WHERE name = 'cylinders'")" = view
+check "migrated: the old run's 12 cylinder rows kept, value for value" \
+    test "$(q "SELECT group_concat(win || ':' || cyl || ':' || label || ':' || dp || ':' || pmax_mpa || ':' || imep_mpa || ':' || COALESCE(thpk_deg, '-'), ' ')
+                FROM (SELECT * FROM cylinders WHERE run_id = 1 ORDER BY win, cyl)")" = \
+    "$(for w in 0 1; do for c in 1 2 3 4 5 6; do printf '%s:%s:%s:0.9%s:10.%s:0.5%s%s:- ' $w $c "$(echo "1L 3R 3L 2R 2L 1R" | cut -d' ' -f$c)" $c $c $w $c; done; done | sed 's/ $//')"
+check "migrated: the old run's windows kept" test "$(q 'SELECT COUNT(*) FROM windows WHERE run_id = 1')" -eq 2
+check "migrated: one row of window_cylinders a window" test "$(q 'SELECT COUNT(*) FROM window_cylinders WHERE run_id = 1')" -eq 2
+check "migrated: the new run stored beside it, its cylinders as its CSV's rows" \
+    test "$(q 'SELECT COUNT(*) FROM cylinders WHERE run_id = 2')" -eq $((6 * $(rows "$T/m.csv")))
+check "migrated: integrity_check ok" test "$(q 'PRAGMA integrity_check')" = ok
+run_cm -b --cell bench1 --store "$DB" -c "history 3L"
+expect_status 0 "history over a migrated store"
+check "history 3L over the migrated store: run 1's mean IMEP (0.5080 MPa)" test "$(col "$T/out" imep_MPa 1)" = 0.5080
+DB=$T/h.sqlite
 
 # --- the commissioning products, and the runs that use them, by content ----------------------
 DB=$T/p.sqlite

@@ -19,12 +19,16 @@
 #include "io/store.h"
 #include "io/store_db.h"
 
-#define MAXP 64 /* parameters of one statement */
+#define MAXP (2 + 6 * CM_MAX_CYL) /* parameters of one statement */
 
-/* The schema, version 1. {ID} is the key that numbers itself, {REAL} a double, {WOR} what
+/* The schema, version 2. {ID} is the key that numbers itself, {REAL} a double, {WOR} what
  * makes an SQLite table keep its rows in its primary key. The result columns of windows and
- * cylinders are added from results.c's table (add_columns), so new ones follow. */
-static const char *const schema_v1[] = {
+ * window_cylinders are added from results.c's table (add_columns), so new ones follow; the
+ * view cylinders (one row a cylinder of a window, version 1's table) is made after them.
+ * Version 2 keeps a window's cylinders in one row of window_cylinders (dp1, pmax1_mpa, ...,
+ * dp2, ...) rather than one row each: SQLite's cost is that of the values it stores, and
+ * six rows repeated run, window, cylinder and label, half of them. */
+static const char *const schema_v2[] = {
     "CREATE TABLE cells (cell_id {ID}, name TEXT NOT NULL UNIQUE, host TEXT, "
     "created_utc TEXT NOT NULL)",
     "CREATE TABLE products (product_id {ID}, kind TEXT NOT NULL, sha256 TEXT NOT NULL, "
@@ -36,21 +40,23 @@ static const char *const schema_v1[] = {
     "baseline_sha256 TEXT, crankmon_version TEXT)",
     "CREATE INDEX runs_cell ON runs (cell_id, run_id)",
     "CREATE TABLE windows (run_id BIGINT NOT NULL REFERENCES runs, win BIGINT NOT NULL, "
-    "utc TEXT, PRIMARY KEY (run_id, win)) {WOR}",
-    "CREATE TABLE cylinders (run_id BIGINT NOT NULL, win BIGINT NOT NULL, cyl INTEGER NOT NULL, "
-    "label TEXT NOT NULL, PRIMARY KEY (run_id, win, cyl), "
-    "FOREIGN KEY (run_id, win) REFERENCES windows) {WOR}",
+    "utc TEXT{COLS}, PRIMARY KEY (run_id, win)) {WOR}",
     "CREATE TABLE events (event_id {ID}, run_id BIGINT NOT NULL REFERENCES runs, cycle BIGINT, "
     "utc TEXT NOT NULL, kind TEXT NOT NULL, text TEXT)",
     "CREATE INDEX events_run ON events (run_id, cycle)",
     NULL};
-/* migrations[v]: from version v to v + 1 (none yet: version 1 is the first) */
-static const char *const *const migrations[CM_STORE_SCHEMA] = {NULL};
+/* Version 2's tables that version 1 lacks (and schema_v2 makes with the rest). */
+static const char *const tables_v2[] = {
+    "CREATE TABLE run_cylinders (run_id BIGINT NOT NULL REFERENCES runs, cyl INTEGER NOT NULL, "
+    "label TEXT NOT NULL, PRIMARY KEY (run_id, cyl)) {WOR}",
+    "CREATE TABLE window_cylinders (run_id BIGINT NOT NULL, win BIGINT NOT NULL{COLS}, "
+    "PRIMARY KEY (run_id, win), FOREIGN KEY (run_id, win) REFERENCES windows) {WOR}",
+    NULL};
 
-enum { Q_WINDOW, Q_CYL, Q_END, Q_EVENT, Q_PRODUCT, Q_RUN, NQ };
-static const int q_has_run[NQ] = {1, 1, 1, 1, 0, 0}; /* $1 is the run */
+enum { Q_WINDOW, Q_CYL, Q_END, Q_EVENT, Q_PRODUCT, Q_RUN, Q_RUNCYL, NQ };
+static const int q_has_run[NQ] = {1, 1, 1, 1, 0, 0, 1}; /* $1 is the run */
 
-#define CYL_ROWS 8        /* cylinder rows in one INSERT (SQLite, grouped) */
+#define MULTI_ROWS 10     /* windows (and their cylinders) in one INSERT (SQLite, grouped) */
 #define GROUP_WINDOWS 500 /* windows in one group at most */
 
 struct stmt {
@@ -64,7 +70,9 @@ struct cm_store {
     char cell[256], uri[4096];
     long long cell_id;
     char *sql[NQ];
-    char *cyl_rows[CYL_ROWS + 1]; /* Q_CYL for 2 .. CYL_ROWS cylinders in one statement */
+    char *multi[2][MULTI_ROWS + 1]; /* Q_WINDOW, Q_CYL for 2 .. MULTI_ROWS rows, made when used */
+    db_val *scratch;                 /* their values, gathered */
+    size_t cap_scratch;
     int wcol[MAXP], wtype[MAXP], nw; /* the fixed result columns, CM_COLT_* */
     int ccol[MAXP], ctype[MAXP], nc; /* the per-cylinder ones */
     time_t utc_t;                     /* utc: utc_t as text (one gmtime a second) */
@@ -153,7 +161,7 @@ static char *ddl(const cm_store *st, const char *sql)
     const char *id = st->d->pg ? "BIGSERIAL PRIMARY KEY" : "INTEGER PRIMARY KEY";
     const char *real = st->d->pg ? "DOUBLE PRECISION" : "REAL";
     const char *wor = st->d->pg ? "" : "WITHOUT ROWID";
-    size_t n = strlen(sql) * 2 + 64;
+    size_t n = strlen(sql) * 3 + 64; /* {REAL} (6) -> DOUBLE PRECISION (16) */
     char *o = malloc(n), *q = o;
     if (!o)
         return NULL;
@@ -186,6 +194,11 @@ static int run_ddl(cm_store *st, const char *sql)
     return rc ? ferr(st, "%s", st->d->err) : 0;
 }
 
+static int exec0(cm_store *st, const char *sql)
+{
+    return st->d->ops->exec(st->d, sql, 0, NULL, NULL, NULL) ? ferr(st, "%s", st->d->err) : 0;
+}
+
 static int one_value(void *ctx, int n, const char *const *v)
 {
     if (n > 0 && v[0])
@@ -205,54 +218,246 @@ static void db_name(int i, char *buf, size_t n)
 }
 
 struct colset {
-    char names[128][64];
+    char names[256][64];
     int n;
 };
 
 static int add_name(void *ctx, int n, const char *const *v)
 {
     struct colset *c = ctx;
-    if (n > 0 && v[0] && c->n < 128)
+    if (n > 0 && v[0] && c->n < 256)
         snprintf(c->names[c->n++], 64, "%s", v[0]);
     return 0;
 }
 
-/* Add to windows and cylinders the result columns they lack (new columns of a newer
- * crankmon): the migration that the column list makes by itself. */
-static int add_columns(cm_store *st)
+/* Cylinder k's (from 1) column of per-cylinder result column i in window_cylinders: the
+ * results file's own name in lower case ("imep" k "_MPa" -> "imep3_mpa"). */
+static void cyl_name(int i, int k, char *buf, size_t n)
 {
-    static const char *const tables[2] = {"windows", "cylinders"};
-    for (int t = 0; t < 2; t++) {
-        struct colset have = {.n = 0};
-        if (st->d->ops->columns(st->d, tables[t], add_name, &have))
-            return ferr(st, "%s", st->d->err);
+    cm_col_desc d;
+    cm_result_col(i, &d);
+    snprintf(buf, n, "%s%d%s", d.name, k, d.suffix);
+    for (char *p = buf; *p; p++)
+        *p = (char)tolower((unsigned char)*p);
+}
+
+static int has(const struct colset *c, const char *name)
+{
+    for (int k = 0; k < c->n; k++)
+        if (strcmp(c->names[k], name) == 0)
+            return 1;
+    return 0;
+}
+
+static const char *col_type(int type)
+{
+    return type == CM_COLT_REAL ? "{REAL}" : type == CM_COLT_INT ? "BIGINT" : "TEXT";
+}
+
+/* The result columns of windows (ncyl 0), or of window_cylinders for cylinders 1 .. ncyl,
+ * as ", name TYPE" each; NULL when out of memory. */
+static char *col_list(int ncyl)
+{
+    size_t cap = 64 + (size_t)cm_result_ncols() * (size_t)(ncyl + 1) * 48, k = 0;
+    char *o = malloc(cap);
+    if (!o)
+        return NULL;
+    o[0] = '\0';
+    for (int c = ncyl ? 1 : 0; c <= ncyl; c++)
         for (int i = 0; i < cm_result_ncols(); i++) {
             cm_col_desc d;
             cm_result_col(i, &d);
             char name[64];
-            db_name(i, name, sizeof name);
-            if (d.per_cyl != t)
+            if (d.per_cyl != (ncyl > 0))
                 continue;
-            int found = 0;
-            for (int k = 0; k < have.n && !found; k++)
-                found = strcmp(have.names[k], name) == 0;
-            if (found)
-                continue;
-            char sql[256];
-            snprintf(sql, sizeof sql, "ALTER TABLE %s ADD COLUMN %s %s", tables[t], name,
-                     d.type == CM_COLT_REAL  ? "{REAL}"
-                     : d.type == CM_COLT_INT ? "BIGINT"
-                                             : "TEXT");
-            if (run_ddl(st, sql))
-                return -1;
+            if (ncyl)
+                cyl_name(i, c, name, sizeof name);
+            else
+                db_name(i, name, sizeof name);
+            k += (size_t)snprintf(o + k, cap - k, ", %s %s", name, col_type(d.type));
         }
-    }
-    return 0;
+    return o;
 }
 
-static int exec0(cm_store *st, const char *sql)
+/* A DDL statement; {COLS} in it: the result columns of its table (col_list(ncyl)). */
+static int run_ddl_cols(cm_store *st, const char *sql, int ncyl)
 {
-    return st->d->ops->exec(st->d, sql, 0, NULL, NULL, NULL) ? ferr(st, "%s", st->d->err) : 0;
+    const char *at = strstr(sql, "{COLS}");
+    if (!at)
+        return run_ddl(st, sql);
+    char *cols = col_list(ncyl), *full = cols ? malloc(strlen(sql) + strlen(cols) + 1) : NULL;
+    if (!full) {
+        free(cols);
+        return ferr(st, "out of memory");
+    }
+    sprintf(full, "%.*s%s%s", (int)(at - sql), sql, cols, at + 6);
+    int rc = run_ddl(st, full);
+    free(full);
+    free(cols);
+    return rc;
+}
+
+/* The cylinders that window_cylinders has columns for: the largest k of any of its
+ * per-cylinder columns. */
+static int cyl_columns(const struct colset *have)
+{
+    int kmax = 0;
+    for (int i = 0; i < cm_result_ncols(); i++) {
+        cm_col_desc d;
+        cm_result_col(i, &d);
+        for (int k = kmax + 1; d.per_cyl && k <= CM_MAX_CYL; k++) {
+            char name[64];
+            cyl_name(i, k, name, sizeof name);
+            if (has(have, name))
+                kmax = k;
+        }
+    }
+    return kmax;
+}
+
+/* The view cylinders: version 1's table, one row a cylinder of each window that has cylinder
+ * values, from window_cylinders' columns of cylinders 1 .. ncyl. */
+static int make_view(cm_store *st, int ncyl)
+{
+    size_t cap = 4096 + (size_t)cm_result_ncols() * (size_t)ncyl * 64;
+    char *sql = malloc(cap);
+    if (!sql)
+        return ferr(st, "out of memory");
+    size_t k = (size_t)snprintf(sql, cap, "CREATE VIEW cylinders AS SELECT w.run_id, w.win, "
+                                          "c.cyl, c.label");
+    for (int i = 0; i < cm_result_ncols(); i++) {
+        cm_col_desc d;
+        cm_result_col(i, &d);
+        if (!d.per_cyl)
+            continue;
+        char name[64];
+        k += (size_t)snprintf(sql + k, cap - k, ", CASE c.cyl");
+        for (int c = 1; c <= ncyl; c++) {
+            cyl_name(i, c, name, sizeof name);
+            k += (size_t)snprintf(sql + k, cap - k, " WHEN %d THEN w.%s", c, name);
+        }
+        db_name(i, name, sizeof name);
+        k += (size_t)snprintf(sql + k, cap - k, " END AS %s", name);
+    }
+    snprintf(sql + k, cap - k, " FROM window_cylinders w JOIN run_cylinders c ON c.run_id = "
+                               "w.run_id");
+    int rc = exec0(st, "DROP VIEW IF EXISTS cylinders") || run_ddl(st, sql) ? -1 : 0;
+    free(sql);
+    return rc;
+}
+
+/* Add to windows and window_cylinders the result columns they lack (new columns of a newer
+ * crankmon, the cylinders of an engine with more): the migration that the column list makes
+ * by itself; the view cylinders made again when window_cylinders changed or it is missing. */
+static int add_columns(cm_store *st, int view)
+{
+    struct colset have = {.n = 0};
+    if (st->d->ops->columns(st->d, "windows", add_name, &have))
+        return ferr(st, "%s", st->d->err);
+    for (int i = 0; i < cm_result_ncols(); i++) {
+        cm_col_desc d;
+        cm_result_col(i, &d);
+        char name[64], sql[256];
+        db_name(i, name, sizeof name);
+        if (d.per_cyl || has(&have, name))
+            continue;
+        snprintf(sql, sizeof sql, "ALTER TABLE windows ADD COLUMN %s %s", name, col_type(d.type));
+        if (run_ddl(st, sql))
+            return -1;
+    }
+    have.n = 0;
+    if (st->d->ops->columns(st->d, "window_cylinders", add_name, &have))
+        return ferr(st, "%s", st->d->err);
+    int ncyl = cyl_columns(&have);
+    if (ncyl < st->e->ncyl)
+        ncyl = st->e->ncyl;
+    for (int k = 1; k <= ncyl; k++)
+        for (int i = 0; i < cm_result_ncols(); i++) {
+            cm_col_desc d;
+            cm_result_col(i, &d);
+            char name[64], sql[256];
+            cyl_name(i, k, name, sizeof name);
+            if (!d.per_cyl || has(&have, name))
+                continue;
+            if (have.n >= 250)
+                return ferr(st, "window_cylinders: too many columns");
+            snprintf(sql, sizeof sql, "ALTER TABLE window_cylinders ADD COLUMN %s %s", name,
+                     col_type(d.type));
+            if (run_ddl(st, sql))
+                return -1;
+            snprintf(have.names[have.n++], 64, "%s", name);
+            view = 1;
+        }
+    if (!view) {
+        char v[256] = "";
+        if (st->d->ops->exec(st->d,
+                             st->d->pg ? "SELECT COUNT(*) FROM information_schema.views WHERE "
+                                         "table_name = 'cylinders' AND table_schema = "
+                                         "current_schema()"
+                                       : "SELECT COUNT(*) FROM sqlite_master WHERE type = "
+                                         "'view' AND name = 'cylinders'",
+                             0, NULL, one_value, v))
+            return ferr(st, "%s", st->d->err);
+        view = atoi(v) == 0;
+    }
+    return view ? make_view(st, ncyl) : 0;
+}
+
+/* Version 1 to 2: a window's cylinder rows into one row of window_cylinders, each run's
+ * labels into run_cylinders; the table cylinders gives way to the view of that name. */
+static int migrate_1_2(cm_store *st)
+{
+    struct colset v1 = {.n = 0};
+    char kmax[256] = "";
+    if (st->d->ops->columns(st->d, "cylinders", add_name, &v1) ||
+        st->d->ops->exec(st->d, "SELECT MAX(cyl) FROM cylinders", 0, NULL, one_value, kmax))
+        return ferr(st, "%s", st->d->err);
+    int ncyl = atoi(kmax);
+    if (ncyl > CM_MAX_CYL)
+        return ferr(st, "cylinders: cylinder %d, more than %d", ncyl, CM_MAX_CYL);
+    for (int i = 0; tables_v2[i]; i++)
+        if (run_ddl_cols(st, tables_v2[i], ncyl > st->e->ncyl ? ncyl : st->e->ncyl))
+            return -1;
+    size_t cap = 4096 + (size_t)cm_result_ncols() * (size_t)(ncyl + 1) * 160;
+    char *cols = malloc(cap), *sel = malloc(cap);
+    if (!cols || !sel) {
+        free(cols);
+        free(sel);
+        return ferr(st, "out of memory");
+    }
+    size_t kc = (size_t)snprintf(cols, cap, "run_id, win");
+    size_t ks = (size_t)snprintf(sel, cap, "run_id, win");
+    int rc = 0;
+    for (int k = 1; k <= ncyl && rc == 0; k++)
+        for (int i = 0; i < cm_result_ncols() && rc == 0; i++) {
+            cm_col_desc d;
+            cm_result_col(i, &d);
+            char name[64], old[64];
+            db_name(i, old, sizeof old);
+            if (!d.per_cyl || !has(&v1, old))
+                continue;
+            cyl_name(i, k, name, sizeof name);
+            kc += (size_t)snprintf(cols + kc, cap - kc, ", %s", name);
+            ks += (size_t)snprintf(sel + ks, cap - ks, ", MAX(CASE WHEN cyl = %d THEN %s END)", k,
+                                   old);
+        }
+    char *sql = malloc(2 * cap + 256);
+    if (rc == 0 && !sql)
+        rc = ferr(st, "out of memory");
+    if (rc == 0) {
+        snprintf(sql, 2 * cap + 256,
+                 "INSERT INTO window_cylinders (%s) SELECT %s FROM cylinders GROUP BY run_id, win",
+                 cols, sel);
+        rc = exec0(st, "INSERT INTO run_cylinders (run_id, cyl, label) SELECT run_id, cyl, "
+                       "MIN(label) FROM cylinders GROUP BY run_id, cyl") ||
+                     exec0(st, sql) || exec0(st, "DROP TABLE cylinders")
+                 ? -1
+                 : 0;
+    }
+    free(sql);
+    free(cols);
+    free(sel);
+    return rc;
 }
 
 /* Create the schema or bring it to this version, in one transaction. */
@@ -278,19 +483,17 @@ static int schema(cm_store *st)
         goto fail;
     }
     if (have == 0) {
-        for (int i = 0; schema_v1[i]; i++)
-            if (run_ddl(st, schema_v1[i]))
+        for (int i = 0; schema_v2[i]; i++)
+            if (run_ddl_cols(st, schema_v2[i], 0))
                 goto fail;
-        have = 1;
-    } else {
-        for (int k = have; k < CM_STORE_SCHEMA; k++)
-            for (int i = 0; migrations[k] && migrations[k][i]; i++)
-                if (run_ddl(st, migrations[k][i]))
-                    goto fail;
-    }
-    if (add_columns(st))
+        for (int i = 0; tables_v2[i]; i++)
+            if (run_ddl_cols(st, tables_v2[i], st->e->ncyl))
+                goto fail;
+    } else if (have == 1 && migrate_1_2(st))
         goto fail;
-    if (have != CM_STORE_SCHEMA || !v[0]) {
+    if (add_columns(st, have != CM_STORE_SCHEMA))
+        goto fail;
+    if (have != CM_STORE_SCHEMA) {
         char now[32];
         utc_now(now, sizeof now);
         db_val p[2] = {V_INT(CM_STORE_SCHEMA), V_TEXT(now)};
@@ -308,20 +511,17 @@ fail:
     return -1;
 }
 
-/* INSERT INTO table (first, cols...) VALUES (...) for rows rows, $1, $2 ... in order. */
-static char *build_insert(const char *table, const char *first, int nfirst, const int *cols, int n,
-                          int rows)
+/* INSERT INTO table (first, names...) VALUES (...) for rows rows, $1, $2 ... in order. */
+static char *build_insert(const char *table, const char *first, int nfirst, char (*names)[64],
+                          int n, int rows)
 {
-    size_t len = 256 + (size_t)n * 80 + (size_t)rows * (size_t)(nfirst + n) * 8;
+    size_t len = 256 + (size_t)n * 80 + (size_t)rows * (size_t)(nfirst + n) * 10;
     char *s = malloc(len);
     if (!s)
         return NULL;
     int k = snprintf(s, len, "INSERT INTO %s (%s", table, first);
-    for (int i = 0; i < n; i++) {
-        char name[64];
-        db_name(cols[i], name, sizeof name);
-        k += snprintf(s + k, len - (size_t)k, ", %s", name);
-    }
+    for (int i = 0; i < n; i++)
+        k += snprintf(s + k, len - (size_t)k, ", %s", names[i]);
     k += snprintf(s + k, len - (size_t)k, ") VALUES ");
     for (int r = 0; r < rows; r++)
         for (int i = 0; i < nfirst + n; i++)
@@ -331,24 +531,39 @@ static char *build_insert(const char *table, const char *first, int nfirst, cons
     return s;
 }
 
+/* Q_WINDOW (multi 0) or Q_CYL (multi 1) for rows rows in one statement. */
+static char *insert_sql(const cm_store *st, int multi, int rows)
+{
+    char names[MAXP][64];
+    int n = 0;
+    if (multi == 0) {
+        for (int i = 0; i < st->nw; i++)
+            db_name(st->wcol[i], names[n++], 64);
+        return build_insert("windows", "run_id, win, utc", 3, names, n, rows);
+    }
+    for (int c = 1; c <= st->e->ncyl; c++)
+        for (int i = 0; i < st->nc; i++)
+            cyl_name(st->ccol[i], c, names[n++], 64);
+    return build_insert("window_cylinders", "run_id, win", 2, names, n, rows);
+}
+
 static int prepare_sql(cm_store *st)
 {
     st->nw = st->nc = 0;
     for (int i = 0; i < cm_result_ncols(); i++) {
         cm_col_desc d;
         cm_result_col(i, &d);
-        if (d.per_cyl) {
-            if (st->nc < MAXP - 4)
-                st->ctype[st->nc] = d.type, st->ccol[st->nc++] = i;
-        } else if (st->nw < MAXP - 3)
+        if (d.per_cyl)
+            st->ctype[st->nc] = d.type, st->ccol[st->nc++] = i;
+        else
             st->wtype[st->nw] = d.type, st->wcol[st->nw++] = i;
+        if (st->nw > MAXP - 3 || 2 + st->nc * st->e->ncyl > MAXP)
+            return ferr(st, "too many result columns for one statement (%d)", MAXP);
     }
-    st->sql[Q_WINDOW] = build_insert("windows", "run_id, win, utc", 3, st->wcol, st->nw, 1);
-    st->sql[Q_CYL] = build_insert("cylinders", "run_id, win, cyl, label", 4, st->ccol, st->nc, 1);
-    for (int k = 2; k <= CYL_ROWS; k++)
-        if (!(st->cyl_rows[k] =
-                  build_insert("cylinders", "run_id, win, cyl, label", 4, st->ccol, st->nc, k)))
-            return ferr(st, "out of memory");
+    st->sql[Q_WINDOW] = insert_sql(st, 0, 1);
+    st->sql[Q_CYL] = insert_sql(st, 1, 1);
+    st->sql[Q_RUNCYL] = strdup("INSERT INTO run_cylinders (run_id, cyl, label) VALUES ($1, $2, "
+                               "$3) ON CONFLICT DO NOTHING");
     st->sql[Q_END] = strdup("UPDATE runs SET ended_utc = $2, windows = $3, rpm = $4, "
                             "load_nm = $5 WHERE run_id = $1");
     st->sql[Q_EVENT] =
@@ -599,7 +814,7 @@ static int drain(cm_store *st)
     long sent = 0;
     int rc = DB_OK;
     while (s && rc == DB_OK) {
-        struct reading r;
+        static struct reading r; /* some 130 kB: not on the stack */
         r.n = 0;
         if (s->ops->exec(s,
                          "SELECT grp, q, run, params FROM spool WHERE grp = "
@@ -765,8 +980,27 @@ static double mono_ms(void)
     return (double)ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-/* The group written in one transaction, a window's cylinders CYL_ROWS to a statement. A
- * statement refused rolls the whole group back: no window is half-written. */
+/* Statements g[0..k) of the group (of one kind, windows or cylinders, each n values) in
+ * one INSERT of k rows, their values gathered. */
+static int exec_rows(cm_store *st, const struct gstmt *const *g, int k)
+{
+    struct group *G = st->group;
+    int multi = g[0]->q == Q_CYL, n = g[0]->n;
+    if (k == 1)
+        return st->d->ops->exec(st->d, st->sql[g[0]->q], n, G->v + g[0]->off, NULL, NULL);
+    if (!st->multi[multi][k] && !(st->multi[multi][k] = insert_sql(st, multi, k)))
+        return DB_ERR;
+    if (grow((void **)&st->scratch, &st->cap_scratch, (size_t)k * (size_t)n, sizeof(db_val)))
+        return DB_ERR;
+    for (int i = 0; i < k; i++)
+        memcpy(st->scratch + (size_t)i * (size_t)n, G->v + g[i]->off, (size_t)n * sizeof(db_val));
+    return st->d->ops->exec(st->d, st->multi[multi][k], k * n, st->scratch, NULL, NULL);
+}
+
+/* The group written in one transaction: its windows MULTI_ROWS to a statement, then their
+ * cylinders so, then the rest (a run's labels, events) in order; there are no foreign keys
+ * for the order to break. A statement refused rolls the whole group back: no window is
+ * half-written. */
 int cm_store_commit(cm_store *st)
 {
     struct group *G = st->group;
@@ -777,23 +1011,31 @@ int cm_store_commit(cm_store *st)
         if (G->v[k].t == DB_TEXT)
             G->v[k].s = G->text + G->v[k].i;
     int rc = d->ops->exec(d, "BEGIN IMMEDIATE", 0, NULL, NULL, NULL);
-    for (size_t i = 0; i < G->ns && rc == DB_OK;) {
-        const struct gstmt *g = &G->s[i];
-        size_t k = 1;
-        while (g->q == Q_CYL && i + k < G->ns && k < CYL_ROWS && g[k].q == Q_CYL && g[k].n == g->n)
-            k++;
-        /* consecutive statements' values follow each other in G->v */
-        rc = d->ops->exec(d, k > 1 ? st->cyl_rows[k] : st->sql[g->q], (int)k * g->n, G->v + g->off,
-                          NULL, NULL);
-        i += k;
+    for (int q = Q_WINDOW; q <= Q_CYL && rc == DB_OK; q++) { /* windows, then cylinders */
+        const struct gstmt *run[MULTI_ROWS];
+        int k = 0;
+        for (size_t i = 0; i <= G->ns && rc == DB_OK; i++) {
+            const struct gstmt *g = i < G->ns ? &G->s[i] : NULL;
+            if (g && g->q != q)
+                continue;
+            if (k > 0 && (!g || k == MULTI_ROWS || g->n != run[0]->n)) {
+                rc = exec_rows(st, run, k);
+                k = 0;
+            }
+            if (g)
+                run[k++] = g;
+        }
     }
+    for (size_t i = 0; i < G->ns && rc == DB_OK; i++) /* the rest */
+        if (G->s[i].q != Q_WINDOW && G->s[i].q != Q_CYL)
+            rc = d->ops->exec(d, st->sql[G->s[i].q], G->s[i].n, G->v + G->s[i].off, NULL, NULL);
     if (rc == DB_OK)
         rc = d->ops->exec(d, "COMMIT", 0, NULL, NULL, NULL);
     long n = G->windows;
     group_clear(G);
     if (rc == DB_OK)
         return 0;
-    ferr(st, "%s (%ld windows not stored)", d->err, n);
+    ferr(st, "%s (%ld windows not stored)", d->err[0] ? d->err : "out of memory", n);
     d->ops->exec(d, "ROLLBACK", 0, NULL, NULL, NULL);
     return -1;
 }
@@ -1003,38 +1245,41 @@ int cm_store_window(cm_store *st, const cm_result *r)
 {
     if (!st->in_run)
         return ferr(st, "a window outside a run");
-    static struct stmt g[CM_MAX_CYL + 1];
+    static struct stmt g[CM_MAX_CYL + 2];
     time_t t = time(NULL);
     if (t != st->utc_t) {
         st->utc_t = t;
         utc_now(st->utc, sizeof st->utc);
     }
-    const char *now = st->utc;
-    int n = 0;
     g[0].q = Q_WINDOW;
     g[0].n = 0;
     put(&g[0], V_INT(st->run));
     put(&g[0], V_INT(st->win));
-    put(&g[0], V_TEXT(now));
+    put(&g[0], V_TEXT(st->utc));
     for (int i = 0; i < st->nw; i++)
         put(&g[0], value(r, st->e, st->wcol[i], st->wtype[i], 0));
-    n = 1;
-    for (int c = 0; c < st->e->ncyl; c++) {
-        struct stmt *s = &g[n];
-        s->q = Q_CYL;
+    int n = 1;
+    for (int c = 0; st->win == 0 && c < st->e->ncyl; c++) { /* the run's labels, once */
+        struct stmt *s = &g[n++];
+        s->q = Q_RUNCYL;
         s->n = 0;
         put(s, V_INT(st->run));
-        put(s, V_INT(st->win));
         put(s, V_INT(c + 1));
         put(s, V_TEXT(st->e->label[c]));
-        int any = 0;
+    }
+    struct stmt *s = &g[n];
+    s->q = Q_CYL;
+    s->n = 0;
+    put(s, V_INT(st->run));
+    put(s, V_INT(st->win));
+    int any = 0;
+    for (int c = 0; c < st->e->ncyl; c++)
         for (int i = 0; i < st->nc; i++) {
             put(s, value(r, st->e, st->ccol[i], st->ctype[i], c));
             any |= s->v[s->n - 1].t != DB_NULL;
         }
-        if (any) /* a window without reconstruction has no cylinder rows */
-            n++;
-    }
+    if (any) /* a window without reconstruction has no cylinder values */
+        n++;
     if (submit(st, g, n, NULL))
         return -1;
     st->win++;
@@ -1108,8 +1353,10 @@ void cm_store_close(cm_store *st)
         st->d->ops->close(st->d);
     for (int q = 0; q < NQ; q++)
         free(st->sql[q]);
-    for (int k = 0; k <= CYL_ROWS; k++)
-        free(st->cyl_rows[k]);
+    for (int m = 0; m < 2; m++)
+        for (int k = 0; k <= MULTI_ROWS; k++)
+            free(st->multi[m][k]);
+    free(st->scratch);
     group_free(st->group);
     free(st);
 }

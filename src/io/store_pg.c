@@ -36,9 +36,9 @@ static void quiet(void *arg, const char *m)
 static int p_exec(db *d, const char *sql, int n, const db_val *v, db_row_fn fn, void *ctx)
 {
     struct pdb *p = (struct pdb *)d;
-    char buf[64][32];
-    const char *vals[64];
-    if (n > 64) {
+    char buf[256][32];
+    const char *vals[256];
+    if (n > 256) {
         set_err(p, "too many parameters");
         return DB_ERR;
     }

@@ -7,7 +7,7 @@
 
 #include "store_db.h"
 
-#define NSTMT 32
+#define NSTMT 64
 
 struct sdb {
     db d;
