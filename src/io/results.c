@@ -81,7 +81,7 @@ static int check(cm_out *o, int rc)
 static int put_value(cm_out *o, const char *key, double v, int prec, const char *sep)
 {
     int rc = o->format == CM_FMT_JSON ? fprintf(o->fp, "%s\"%s\":", sep, key)
-                                      : fprintf(o->fp, "%s", sep);
+                                      : fputs(sep, o->fp);
     if (rc < 0)
         return rc;
     if (isfinite(v))
@@ -167,8 +167,9 @@ int cm_out_row(cm_out *o, const cm_result *r)
         const char *p = (const char *)r + c->off;
         if (c->type == T_CYL) {
             for (int k = 0; k < o->e->ncyl && rc >= 0; k++) {
-                char name[64];
-                snprintf(name, sizeof name, "%s%d%s", c->name, k + 1, c->suffix);
+                char name[64] = ""; /* the key, in JSON only: a CSV row is 6 of them a column */
+                if (json)
+                    snprintf(name, sizeof name, "%s%d%s", c->name, k + 1, c->suffix);
                 rc = put_value(o, name, ((const double *)p)[k] * c->scale, c->prec, ",");
             }
             continue;
@@ -180,7 +181,7 @@ int cm_out_row(cm_out *o, const cm_result *r)
         if (json)
             rc = fprintf(o->fp, "%s\"%s\":", sep, c->name);
         else
-            rc = fprintf(o->fp, "%s", sep);
+            rc = fputs(sep, o->fp);
         if (rc < 0)
             break;
         if (c->type == T_MODEL || c->type == T_JUDGE) {
