@@ -2,7 +2,8 @@
 # combustion.sh — the combustion model (crankmon-model(7)) from speed alone, across operating
 # points. Commissioned once, as a technician does: the tooth wheel from three healthy runs
 # with pressures (1200 rpm / 990 N m, 1200 / 600, 1500 / 800), the calibration and the
-# combustion model on the first, the baseline on a healthy speed-only run at 1200 / 990.
+# combustion model on the first, the premixed share's law of the load from the other two,
+# the baseline on a healthy speed-only run at 1200 / 990.
 # Then judged on recordings made with seeds the commissioning never saw, at 1000 to 1800
 # rpm and 500 to 990 N m, where crankmon-sim moves the start of combustion, the burn
 # duration, the premixed share and the boost with the operating point. Windows of 10
@@ -26,7 +27,8 @@ wait
 wait
 run_cm -b -c "wheel learn $T/w.ini $T/c1200 $T/c600 $T/c1500" -c quit
 expect_status 0 "wheel learn"
-run_cm -b --wheel "$T/w.ini" -c "average 10" -c "calibrate save $T/cal.ini" -o /dev/null "$T/c1200"
+run_cm -b --wheel "$T/w.ini" -c "average 10" -c "calibrate save $T/cal.ini $T/c600 $T/c1500" \
+    -o /dev/null "$T/c1200"
 expect_status 0 "calibrate save"
 check "the calibration holds the combustion model" grep -q '^\[combustion\]' "$T/cal.ini"
 # the learned model against the plant's own (crankmon-sim(1)): what the pressures say
@@ -40,6 +42,26 @@ check "the fit to the pressures: RSR $(sed -n 's/^fit_rsr = //p' "$T/cal.ini") %
     within "$(sed -n 's/^fit_rsr = //p' "$T/cal.ini")" 0 2
 check "calibrate says what the model does from speed" sh -c "cat \"$T/out\" \"$T/err\" | grep -q \"combustion from speed on this run: IMEP off by\""
 check "calibrate with a wheel: no word about a missing one" sh -c "! grep -q 'no tooth wheel' \"$T/err\""
+# the premixed share's law: crankmon-sim's share is 0.30 + 0.15 (1 - load / 990 N m), so
+# 0.36 at 1200 / 600 and 0.33 at 1500 / 800, where the heat a cylinder is 65 % and 86 % of
+# the commissioning's: a slope of -0.17 to -0.21 per relative heat
+bq=$(sed -n 's/^premixed_per_heat = //p' "$T/cal.ini")
+check "premixed share's law learned: $bq per relative heat (-0.17 to -0.21)" within "$bq" -0.25 -0.13
+check "calibrate says each other run's premixed share" \
+    sh -c "grep -q 'c600: premixed 3[5-7] % at 6[0-9] % of the commissioning' \"$T/err\""
+# the law's bad input: a clear message, nothing written
+run_cm -b --wheel "$T/w.ini" -c "calibrate save $T/law.ini $T/b1200" -o /dev/null "$T/c1200"
+expect_status 65 "calibrate with a speed-only other run"
+expect_err "b1200: 0 cycles with pressures: the premixed share's law needs 3 at least" \
+    "calibrate with a speed-only other run"
+check "calibrate with a speed-only other run: nothing written" test ! -e "$T/law.ini"
+run_cm -b --wheel "$T/w.ini" -c "calibrate save $T/law.ini $T/c1200" -o /dev/null "$T/c1200"
+expect_status 65 "calibrate with itself as the other run"
+expect_err "is the commissioning run itself: not another load" "calibrate with itself as the other run"
+run_cm -b --wheel "$T/w.ini" -c "calibrate save $T/law.ini $T/c600 $T/c600" -o /dev/null "$T/c1200"
+expect_status 65 "calibrate with one other run twice"
+expect_err "are the same recording" "calibrate with one other run twice"
+check "the law's bad input: nothing written" test ! -e "$T/law.ini"
 run_cm -b -c "average 10" -c "calibrate save $T/cal-nowheel.ini" -o /dev/null "$T/c1200"
 check "calibrate without a wheel: it learns, and says to learn one first" \
     sh -c "test -s \"$T/cal-nowheel.ini\" && grep -q 'no tooth wheel was loaded: .*learn one first' \"$T/err\""
@@ -124,18 +146,16 @@ done
 echo "IMEP: median $imep_med, max $imep_max (relative); the under-fuelled cylinder's: median $imepcut_med, max $imepcut_max"
 echo "peak: median $pmax_med, max $pmax_max (relative); its angle: median $thpk_med, max $thpk_max deg"
 echo "CA50: median $ca50_med, max $ca50_max deg"
-# The issue's targets: IMEP 3 %, peak 3 %, angle 1.5 deg, CA50 2 deg. The angles hold them
-# for every window and cylinder; IMEP and peak hold them for the typical one, and their worst,
-# at part load where the premixed share has moved furthest from the commissioning's, within
-# 3.5 % (measured: IMEP 3.1 %, peak 3.0 %; before the speed's drift was taken out of a window,
-# 4.1 % and 4.0 %, the angle 1.65 deg and CA50 2.2 deg, all in the first window of a run whose
-# dynamometer was still settling).
-check "IMEP of every cylinder: median $imep_med <= 0.03, max $imep_max <= 0.035" \
-    awk -v a="$imep_med" -v b="$imep_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.035) }'
-check "IMEP of the under-fuelled cylinder: median $imepcut_med <= 0.03, max $imepcut_max <= 0.035" \
-    awk -v a="$imepcut_med" -v b="$imepcut_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.035) }'
-check "peak pressure: median $pmax_med <= 0.03, max $pmax_max <= 0.035" \
-    awk -v a="$pmax_med" -v b="$pmax_max" 'BEGIN { exit !(a <= 0.03 && b <= 0.035) }'
+# The issue's targets, for every window and cylinder: IMEP 3 %, peak 3 %, angle 1.5 deg,
+# CA50 2 deg (measured: IMEP 1.9 %, the under-fuelled cylinder's 2.1 %, peak 2.6 %, angle
+# 0.83 deg, CA50 1.65 deg; with the premixed share held at the commissioning's, IMEP 3.1 %
+# and peak 3.0 %, at part load, where the share has moved furthest from it).
+check "IMEP of every cylinder: median $imep_med, max $imep_max <= 0.03" \
+    awk -v b="$imep_max" 'BEGIN { exit !(b <= 0.03) }'
+check "IMEP of the under-fuelled cylinder: median $imepcut_med, max $imepcut_max <= 0.03" \
+    awk -v b="$imepcut_max" 'BEGIN { exit !(b <= 0.03) }'
+check "peak pressure: median $pmax_med, max $pmax_max <= 0.03" \
+    awk -v b="$pmax_max" 'BEGIN { exit !(b <= 0.03) }'
 check "peak angle: median $thpk_med, max $thpk_max <= 1.5 deg" \
     awk -v b="$thpk_max" 'BEGIN { exit !(b <= 1.5) }'
 check "CA50: median $ca50_med, max $ca50_max <= 2 deg" \

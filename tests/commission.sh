@@ -101,7 +101,7 @@ check "commission says it is the engine's default profile" \
     grep -q "commissioned: the engine's default profile" "$T/err"
 # the jobs are the commands': the same files as wheel learn, calibrate save, baseline learn
 run_cm -b -c "wheel learn $T/w.ini $D/healthy $D/commission-600Nm $D/commission-1500rpm" -c quit
-run_cm -b --wheel "$T/w.ini" -c "average 10" -c "calibrate save $T/c.ini" -c "baseline learn 3" \
+run_cm -b --wheel "$T/w.ini" -c "average 10" -c "calibrate save $T/c.ini $D/commission-600Nm $D/commission-1500rpm" -c "baseline learn 3" \
     -c "baseline save $T/b.ini" -o /dev/null "$D/healthy"
 check "commission's wheel file is wheel learn's" cmp -s "$XC/crankmon/ddc-6v92ta-wheel.ini" "$T/w.ini"
 # (the wheel file holds the crank mode to 0.1 Hz, so the commands' calibration and baseline,

@@ -2,7 +2,8 @@
  * runs the commissioning recording through the analysis, learns the drive-line calibration
  * and the IMEP gain from it (lib/calib.c: the least squares), fits the pressure template to
  * the measured pressures, saves, and says what it changes on the same recording: two passes,
- * stepped a cycle at a time. */
+ * stepped a cycle at a time. Other runs with pressures, at other loads, give the combustion
+ * model's law of the premixed share (cm_comb_learn_law): read between the first two passes. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -38,13 +39,23 @@ struct calib_job {
     cm_settings st; /* the settings when it started */
     cm_analysis *an;
     cm_pass *pass;
-    int phase; /* 0: learning, 1: what it changes, 2: the combustion model from speed */
+    int phase; /* 0: learning, 1: what it changes, 2: the combustion model from speed, 3: the
+                * other runs */
     cm_calib_learn L, A, B;
     struct learn wl, wa, wb;
     cm_calib cal, cal_b; /* cal_b: the combustion model measuring (all but no prior) */
     cm_settings ns;      /* with the fitted template */
     double fit;
     int nmeas;
+    /* the other runs: their names, mean pressures and what their fits say */
+    int nx, ix;
+    int xopt; /* the law is wanted, not needed: where it cannot be learned, say so and go on */
+    int law;  /* learned */
+    char **xrec;
+    double **xp;
+    double xbeta[CM_CAL_MAX_RUNS], xqrel[CM_CAL_MAX_RUNS];
+    long xn; /* cycles with pressures of run ix so far */
+    cm_rec *xr;
 };
 
 static void calib_free(cm_job *j)
@@ -56,6 +67,16 @@ static void calib_free(cm_job *j)
     cm_calib_learn_free(&C->L);
     cm_calib_learn_free(&C->A);
     cm_calib_learn_free(&C->B);
+    if (C->xr)
+        cm_rec_close(C->xr);
+    for (int k = 0; k < C->nx; k++) {
+        if (C->xrec)
+            free(C->xrec[k]);
+        if (C->xp)
+            free(C->xp[k]);
+    }
+    free(C->xrec);
+    free(C->xp);
     free(C);
 }
 
@@ -63,6 +84,10 @@ static void calib_progress(cm_job *j, char *buf, size_t n)
 {
     struct calib_job *C = (struct calib_job *)j;
     char p[96];
+    if (C->phase == 3) {
+        snprintf(buf, n, "other run %d of %d, %ld cycles", C->ix + 1, C->nx, C->xn);
+        return;
+    }
     cm_job_pass_progress(C->pass, p, sizeof p);
     snprintf(buf, n, "pass %d of 3, %s", C->phase + 1, p);
 }
@@ -157,6 +182,12 @@ static int calib_done(struct calib_job *C)
             cal.comb.n, cal.comb.ivc * 180 / M_PI, cal.comb.evo * 180 / M_PI, cal.comb.pman / 1e6,
             100 * cal.comb.beta, cal.comb.d1 * 180 / M_PI, cal.comb.d2 * 180 / M_PI,
             cal.comb.fit_rsr);
+    for (int k = 0; k < C->nx && C->law; k++)
+        cm_note(s, "  %s: premixed %.0f %% at %.0f %% of the commissioning's heat", C->xrec[k],
+                100 * C->xbeta[k], 100 * (1 + C->xqrel[k]));
+    if (C->law)
+        cm_note(s, "  premixed share: %+.3f per relative change of the heat (the load)",
+                cal.comb.beta_q);
     cm_note(s,
             "  combustion from speed on this run: IMEP off by %.1f %% (mean), torque noise "
             "%.2f N m",
@@ -189,9 +220,85 @@ static int calib_pass(struct calib_job *C, int phase)
     return C->pass ? 0 : -1;
 }
 
+/* One cycle of the other runs (phase 3): 1 more to read, 0 all read and the law learned, -1
+ * said. */
+static int law_step(struct calib_job *C)
+{
+    const cm_engine *e = &C->s->engine;
+    size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
+    const char *path = C->xrec[C->ix];
+    int st;
+    if (!C->xr) {
+        C->xn = 0;
+        if (!(C->xr = cm_rec_open(path, e, 0, &st))) {
+            cm_diag(C->snap.where, C->snap.line, "calibrate: %s: cannot be read", path);
+            return -1;
+        }
+    }
+    const cm_cycle *cy;
+    int rc = cm_rec_next(C->xr, &cy);
+    if (rc == CM_REC_CYCLE) {
+        if (cy->has_p) {
+            for (size_t q = 0; q < pn; q++)
+                C->xp[C->ix][q] += cy->p[q];
+            C->xn++;
+        }
+        return 1;
+    }
+    cm_rec_close(C->xr);
+    C->xr = NULL;
+    if (rc < 0) {
+        cm_diag(C->snap.where, C->snap.line, "calibrate: %s: stopped by bad data", path);
+        return -1;
+    }
+    if (C->xn < CM_COMB_MIN_CYCLES) {
+        cm_diag(C->snap.where, C->snap.line,
+                "calibrate: %s: %ld cycles with pressures: the premixed share's law needs %d "
+                "at least",
+                path, C->xn, CM_COMB_MIN_CYCLES);
+        return -1;
+    }
+    for (size_t q = 0; q < pn; q++)
+        C->xp[C->ix][q] /= C->xn;
+    if (++C->ix < C->nx)
+        return 1;
+    const char *why;
+    int bad;
+    if (cm_comb_learn_law(e, &C->cal.comb, C->nx, (const double *const *)C->xp, C->xbeta,
+                          C->xqrel, &bad, &why)) {
+        if (C->xopt) {
+            cm_note(C->s, "calibrate: the premixed share stays at the commissioning's: %s%s%s",
+                    bad >= 0 ? C->xrec[bad] : "", bad >= 0 ? ": " : "", why);
+            return 0;
+        }
+        if (bad >= 0)
+            cm_diag(C->snap.where, C->snap.line, "calibrate: %s: combustion model: %s",
+                    C->xrec[bad], why);
+        else
+            cm_diag(C->snap.where, C->snap.line, "calibrate: %s", why);
+        return -1;
+    }
+    C->law = 1;
+    return 0;
+}
+
 static int calib_step(cm_job *j)
 {
     struct calib_job *C = (struct calib_job *)j;
+    if (C->phase == 3) {
+        int lr = law_step(C);
+        if (lr)
+            return lr;
+        if (calib_pass(C, 1) == 0)
+            return 1;
+        C->A.nw = 0; /* what it changes: said when it could be read, not needed */
+        C->cal.imep_gain = cm_calib_imep_gain(&C->A);
+        if (calib_pass(C, 2) == 0)
+            return 1;
+        cm_diag(C->snap.where, C->snap.line,
+                "calibrate: combustion model: no estimate from speed on this run");
+        return -1;
+    }
     int rc = cm_pass_step(C->pass, NULL);
     if (rc == CM_REC_CYCLE)
         return 1;
@@ -205,6 +312,10 @@ static int calib_step(cm_job *j)
         }
         if (calib_fit(C))
             return -1;
+        if (C->nx) {
+            C->phase = 3;
+            return 1;
+        }
         if (calib_pass(C, 1) == 0)
             return 1;
         st = -1; /* what it changes: said when it could be read, not needed */
@@ -226,8 +337,20 @@ static int calib_step(cm_job *j)
     return calib_done(C);
 }
 
-cm_job *cm_calibrate_job(cm_session *s, const char *rec, const char *path, const char *where,
-                         long line)
+/* Two recordings are the same when their speed.csv is the same file (device and inode). */
+static int same_recording(const char *a, const char *b)
+{
+    char pa[4200], pb[4200];
+    struct stat sa, sb;
+    snprintf(pa, sizeof pa, "%s/speed.csv", a);
+    snprintf(pb, sizeof pb, "%s/speed.csv", b);
+    if (stat(pa, &sa) || stat(pb, &sb))
+        return strcmp(a, b) == 0;
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+cm_job *cm_calibrate_job(cm_session *s, const char *rec, const char *path, int nx, char **xrec,
+                         int xopt, const char *where, long line)
 {
     const cm_engine *e = &s->engine;
     struct calib_job *C = calloc(1, sizeof *C);
@@ -255,6 +378,44 @@ cm_job *cm_calibrate_job(cm_session *s, const char *rec, const char *path, const
     C->wl = (struct learn){e, C->an, &C->L};
     C->wa = (struct learn){e, C->an, &C->A};
     C->wb = (struct learn){e, C->an, &C->B};
+    /* the other runs: none twice, none the commissioning run itself */
+    if (nx < 0 || nx > CM_CAL_MAX_RUNS) {
+        cm_diag(where, line, "calibrate: %d other runs: %d at most", nx, CM_CAL_MAX_RUNS);
+        goto fail;
+    }
+    for (int k = 0; k < nx; k++) {
+        if (same_recording(xrec[k], rec)) {
+            cm_diag(where, line, "calibrate: %s is the commissioning run itself: not another load",
+                    xrec[k]);
+            goto fail;
+        }
+        for (int i = 0; i < k; i++)
+            if (same_recording(xrec[k], xrec[i])) {
+                cm_diag(where, line, "calibrate: %s and %s are the same recording", xrec[i],
+                        xrec[k]);
+                goto fail;
+            }
+        if (strcmp(xrec[k], "-") == 0) {
+            cm_diag(where, line, "calibrate: the other runs are recordings, not standard input");
+            goto fail;
+        }
+    }
+    size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
+    if (nx) {
+        C->xrec = calloc((size_t)nx, sizeof *C->xrec);
+        C->xp = calloc((size_t)nx, sizeof *C->xp);
+        if (!C->xrec || !C->xp) {
+            cm_diag(where, line, "calibrate: out of memory");
+            goto fail;
+        }
+        C->nx = nx;
+        C->xopt = xopt;
+        for (int k = 0; k < nx; k++)
+            if (!(C->xrec[k] = strdup(xrec[k])) || !(C->xp[k] = calloc(pn, sizeof *C->xp[k]))) {
+                cm_diag(where, line, "calibrate: out of memory");
+                goto fail;
+            }
+    }
     C->pass = cm_pass_open(s, C->rec, 0, &C->an, 1, learn_window, &C->wl, &st);
     if (!C->pass) {
         cm_diag(where, line, "calibrate: the recording could not be read through");
@@ -266,9 +427,10 @@ fail:
     return NULL;
 }
 
-int cm_calibrate(cm_session *s, const char *path, const char *where, long line)
+int cm_calibrate(cm_session *s, const char *path, int nx, char **xrec, const char *where,
+                 long line)
 {
-    cm_job *j = cm_calibrate_job(s, s->recpath, path, where, line);
+    cm_job *j = cm_calibrate_job(s, s->recpath, path, nx, xrec, 0, where, line);
     return j ? cm_session_start_job(s, j, where, line) : -1;
 }
 
@@ -420,18 +582,6 @@ static int wheel_step(cm_job *j)
         return 1;
     W->i = W->npts - 1;
     return wheel_done(W);
-}
-
-/* Two recordings are the same when their speed.csv is the same file (device and inode). */
-static int same_recording(const char *a, const char *b)
-{
-    char pa[4200], pb[4200];
-    struct stat sa, sb;
-    snprintf(pa, sizeof pa, "%s/speed.csv", a);
-    snprintf(pb, sizeof pb, "%s/speed.csv", b);
-    if (stat(pa, &sa) || stat(pb, &sb))
-        return strcmp(a, b) == 0;
-    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
 cm_job *cm_wheel_learn_job(cm_session *s, const char *path, int npts, char **recs,

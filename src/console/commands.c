@@ -410,11 +410,13 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
 static int c_calibrate(struct ctx *c, int argc, char **argv)
 {
     cm_session *s = c->s;
-    const char *usage = "calibrate save FILE | load FILE";
-    if (want(c, argc, 2, 2, usage))
+    const char *usage = "calibrate save FILE [RECORDING...] | load FILE";
+    if (want(c, argc, 2, 2 + CM_CAL_MAX_RUNS, usage))
         return -1;
     if (strcmp(argv[1], "save") == 0)
-        return cm_calibrate(s, argv[2], c->where, c->line);
+        return cm_calibrate(s, argv[2], argc - 3, argv + 3, c->where, c->line);
+    if (argc > 3)
+        return fail(c, "usage: %s", usage);
     if (strcmp(argv[1], "load") == 0) {
         cm_calib cal;
         cm_settings ns = s->settings;
@@ -699,7 +701,7 @@ static const struct cmd cmds[] = {
      model_args},
     {"baseline", "baseline learn N | set MU SIGMA | floor X | save FILE | load FILE",
      "the healthy baseline of the fault decision", c_baseline, baseline_args},
-    {"calibrate", "calibrate save FILE | load FILE",
+    {"calibrate", "calibrate save FILE [REC...] | load FILE",
      "drive-line calibration, learned from a run with pressures", c_calibrate, calibrate_args},
     {"wheel", "wheel learn FILE REC... | load FILE | off",
      "the tooth wheel's pitch errors, learned from runs with pressures at two or more loads",

@@ -21,17 +21,22 @@ const char *const *cm_cmd_args(const char *command);
  * console/plot.h). */
 int cm_report(cm_session *s, const char *path, const char *where, long line);
 /* Learn the drive-line calibration and template from the session's recording (which must
- * have pressures), apply it to the session and write it to path (calibrate.c). */
-int cm_calibrate(cm_session *s, const char *path, const char *where, long line);
+ * have pressures), and from the nx recordings xrec (with pressures, at other loads) the
+ * combustion model's law of the premixed share; apply it to the session and write it to
+ * path (calibrate.c). */
+#define CM_CAL_MAX_RUNS 16 /* other runs a calibration reads, at most */
+int cm_calibrate(cm_session *s, const char *path, int nx, char **xrec, const char *where,
+                 long line);
 /* wheel learn FILE REC...: the tooth wheel's errors from recordings with pressures at two or
  * more operating points; saved to FILE and applied. 0, or -1 after reporting. */
 int cm_wheel_learn_cmd(cm_session *s, const char *path, int npts, char **recs, const char *where,
                        long line);
 
 /* The same two as jobs not yet started (cm_session_start_job, or stepped by another job):
- * calibrate on recording rec; NULL after reporting. */
-cm_job *cm_calibrate_job(cm_session *s, const char *rec, const char *path, const char *where,
-                         long line);
+ * calibrate on recording rec; with xopt a premixed share's law that cannot be learned from
+ * xrec is said and left out, not an error; NULL after reporting. */
+cm_job *cm_calibrate_job(cm_session *s, const char *rec, const char *path, int nx, char **xrec,
+                         int xopt, const char *where, long line);
 cm_job *cm_wheel_learn_job(cm_session *s, const char *path, int npts, char **recs,
                            const char *where, long line);
 /* commission [PROFILE REC1 REC2... | save PROFILE] (commission.c). */

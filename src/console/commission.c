@@ -88,6 +88,8 @@ struct commission_job {
     cm_baseline base;
     cm_analysis *an;
     cm_pass *pass;
+    int nx;      /* the recordings after the first: the premixed share's law */
+    char **xrec;
     long windows;
 };
 
@@ -100,6 +102,9 @@ static void commission_free(cm_job *j)
     cm_analysis_free(J->an);
     cm_job_snap_free(&J->snap);
     free(J->rec0);
+    for (int k = 0; k < J->nx; k++)
+        free(J->xrec[k]);
+    free(J->xrec);
     free(J);
 }
 
@@ -196,7 +201,8 @@ static int commission_step(cm_job *j)
             return -1;
         }
         if (++J->phase == 1) {
-            J->sub = cm_calibrate_job(s, J->rec0, J->file[CM_PROF_CALIB], J->where, J->line);
+            J->sub = cm_calibrate_job(s, J->rec0, J->file[CM_PROF_CALIB], J->nx, J->xrec, 1,
+                                     J->where, J->line);
             return J->sub ? 1 : -1;
         }
         return baseline_start(J) ? -1 : 1;
@@ -252,6 +258,20 @@ static int commission_start(cm_session *s, const char *profile, int nrec, char *
         cm_diag(where, line, "commission: out of memory");
         commission_free(&J->job);
         return -1;
+    }
+    /* the others: the combustion model's law of the premixed share, where their loads differ */
+    if (nrec > 1 && !(J->xrec = calloc((size_t)nrec - 1, sizeof *J->xrec))) {
+        cm_diag(where, line, "commission: out of memory");
+        commission_free(&J->job);
+        return -1;
+    }
+    for (int k = 1; k < nrec; k++) {
+        if (!(J->xrec[J->nx] = strdup(recs[k]))) {
+            cm_diag(where, line, "commission: out of memory");
+            commission_free(&J->job);
+            return -1;
+        }
+        J->nx++;
     }
     s->reported = 1; /* in batch an answer, as a report is: no results follow unless asked */
     return cm_session_start_job(s, &J->job, where, line);

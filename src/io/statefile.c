@@ -270,28 +270,31 @@ static int list(struct rd *r, const char *key, const char *v, double *out, int m
     return n;
 }
 
-/* The combustion model's keys: [name] = value x scale, within [lo, hi] (file units). */
+/* The combustion model's keys: [name] = value x scale, within [lo, hi] (file units). An
+ * optional key may be left out, and is then 0: it came after the first calibrations. */
 static const struct comb_key {
     const char *name;
     size_t off;
     double scale, lo, hi;
+    int optional;
 } comb_keys[] = {
-    {"n", offsetof(cm_comb, n), 1, 1.05, 1.6},
-    {"ivc_deg", offsetof(cm_comb, ivc), M_PI / 180, -360, -30},
-    {"evo_deg", offsetof(cm_comb, evo), M_PI / 180, 30, 360},
-    {"blowdown_deg", offsetof(cm_comb, bd), M_PI / 180, 1, 90},
-    {"premixed", offsetof(cm_comb, beta), 1, 0, 1},
-    {"premixed_m", offsetof(cm_comb, m1), 1, 0.05, 6},
-    {"premixed_deg", offsetof(cm_comb, d1), M_PI / 180, 1, 60},
-    {"diffusion_m", offsetof(cm_comb, m2), 1, 0.05, 6},
-    {"diffusion_deg", offsetof(cm_comb, d2), M_PI / 180, 4, 160},
-    {"manifold_MPa", offsetof(cm_comb, pman), 1e6, -0.1, 10},
-    {"soc_prior_deg", offsetof(cm_comb, soc_sd), M_PI / 180, 0.1, 30},
-    {"manifold_prior_MPa", offsetof(cm_comb, pman_sd), 1e6, 0.001, 10},
-    {"duration_prior", offsetof(cm_comb, dur_sd), 1, 0.01, 1},
-    {"torque_noise_Nm", offsetof(cm_comb, tq_sd), 1, 1e-6, 1e6},
-    {"fit_rsr", offsetof(cm_comb, fit_rsr), 1, 0, 100},
-    {"rpm", offsetof(cm_comb, rpm), 1, 0, 1e5},
+    {"n", offsetof(cm_comb, n), 1, 1.05, 1.6, 0},
+    {"ivc_deg", offsetof(cm_comb, ivc), M_PI / 180, -360, -30, 0},
+    {"evo_deg", offsetof(cm_comb, evo), M_PI / 180, 30, 360, 0},
+    {"blowdown_deg", offsetof(cm_comb, bd), M_PI / 180, 1, 90, 0},
+    {"premixed", offsetof(cm_comb, beta), 1, 0, 1, 0},
+    {"premixed_m", offsetof(cm_comb, m1), 1, 0.05, 6, 0},
+    {"premixed_deg", offsetof(cm_comb, d1), M_PI / 180, 1, 60, 0},
+    {"diffusion_m", offsetof(cm_comb, m2), 1, 0.05, 6, 0},
+    {"diffusion_deg", offsetof(cm_comb, d2), M_PI / 180, 4, 160, 0},
+    {"manifold_MPa", offsetof(cm_comb, pman), 1e6, -0.1, 10, 0},
+    {"soc_prior_deg", offsetof(cm_comb, soc_sd), M_PI / 180, 0.1, 30, 0},
+    {"manifold_prior_MPa", offsetof(cm_comb, pman_sd), 1e6, 0.001, 10, 0},
+    {"duration_prior", offsetof(cm_comb, dur_sd), 1, 0.01, 1, 0},
+    {"premixed_per_heat", offsetof(cm_comb, beta_q), 1, -5, 5, 1},
+    {"torque_noise_Nm", offsetof(cm_comb, tq_sd), 1, 1e-6, 1e6, 0},
+    {"fit_rsr", offsetof(cm_comb, fit_rsr), 1, 0, 100, 0},
+    {"rpm", offsetof(cm_comb, rpm), 1, 0, 1e5, 0},
 };
 #define NCOMB (sizeof comb_keys / sizeof comb_keys[0])
 
@@ -653,6 +656,9 @@ int cm_calib_load(const char *path, const cm_engine *e, const char *engine_name,
         cm_diag(path, r.line, "[gain]: no harmonic");
         return -1;
     }
+    for (size_t k = 0; k < NCOMB && r.ncomb; k++)
+        if (comb_keys[k].optional)
+            r.ncomb |= 1u << k; /* 0 when it is not given: nc is zeroed */
     if (r.ncomb && r.ncomb != (1u << (NCOMB + 2)) - 1) {
         for (size_t k = 0; k < NCOMB + 2; k++)
             if (!(r.ncomb & (1u << k))) {

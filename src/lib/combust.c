@@ -188,40 +188,48 @@ static void to_theta(const geom *g, const double *tr, double phi, double *out)
 typedef struct learn {
     geom g;
     int n;
+    int nfree, map[NSHAPE]; /* the common parameters fitted: their places in shape_of's order */
     double *meas; /* ncyl * np on the psi grid [MPa] */
     double *F, *M, *C;
     cm_comb base;
 } learn;
 
+/* the common parameters in one order: n, ivc, evo, bd, beta, m1, d1, m2, d2, p_man */
+enum { S_N, S_IVC, S_EVO, S_BD, S_BETA, S_M1, S_D1, S_M2, S_D2, S_PMAN };
+
+static void shape_of(const cm_comb *c, double *v)
+{
+    double s[NSHAPE] = {c->n, c->ivc, c->evo, c->bd, c->beta, c->m1, c->d1, c->m2, c->d2,
+                        c->pman / 1e6};
+    memcpy(v, s, sizeof s);
+}
+
 static void unpack(const learn *L, const gsl_vector *x, cm_comb *c)
 {
+    double v[NSHAPE];
     *c = L->base;
-    c->n = gsl_vector_get(x, 0);
-    c->ivc = gsl_vector_get(x, 1);
-    c->evo = gsl_vector_get(x, 2);
-    c->bd = gsl_vector_get(x, 3);
-    c->beta = gsl_vector_get(x, 4);
-    c->m1 = gsl_vector_get(x, 5);
-    c->d1 = gsl_vector_get(x, 6);
-    c->m2 = gsl_vector_get(x, 7);
-    c->d2 = gsl_vector_get(x, 8);
-    c->pman = gsl_vector_get(x, 9) * 1e6;
+    shape_of(c, v);
+    for (int k = 0; k < L->nfree; k++)
+        v[L->map[k]] = gsl_vector_get(x, (size_t)k);
+    c->n = v[S_N], c->ivc = v[S_IVC], c->evo = v[S_EVO], c->bd = v[S_BD];
+    c->beta = v[S_BETA], c->m1 = v[S_M1], c->d1 = v[S_D1], c->m2 = v[S_M2], c->d2 = v[S_D2];
+    c->pman = v[S_PMAN] * 1e6;
     for (int i = 0; i < L->n; i++) {
-        c->soc[i] = gsl_vector_get(x, (size_t)(NSHAPE + i));
-        c->q[i] = gsl_vector_get(x, (size_t)(NSHAPE + L->n + i)) * 1e3;
+        c->soc[i] = gsl_vector_get(x, (size_t)(L->nfree + i));
+        c->q[i] = gsl_vector_get(x, (size_t)(L->nfree + L->n + i)) * 1e3;
     }
     clamp_shape(&L->g, c);
 }
 
 static void pack(const learn *L, const cm_comb *c, gsl_vector *x)
 {
-    double v[NSHAPE] = {c->n, c->ivc, c->evo, c->bd, c->beta, c->m1, c->d1, c->m2, c->d2,
-                        c->pman / 1e6};
-    for (int k = 0; k < NSHAPE; k++)
-        gsl_vector_set(x, (size_t)k, v[k]);
+    double v[NSHAPE];
+    shape_of(c, v);
+    for (int k = 0; k < L->nfree; k++)
+        gsl_vector_set(x, (size_t)k, v[L->map[k]]);
     for (int i = 0; i < L->n; i++) {
-        gsl_vector_set(x, (size_t)(NSHAPE + i), c->soc[i]);
-        gsl_vector_set(x, (size_t)(NSHAPE + L->n + i), c->q[i] / 1e3);
+        gsl_vector_set(x, (size_t)(L->nfree + i), c->soc[i]);
+        gsl_vector_set(x, (size_t)(L->nfree + L->n + i), c->q[i] / 1e3);
     }
 }
 
@@ -259,10 +267,24 @@ static double best_q(learn *L, const cm_comb *c, int i, double soc, double *q)
     return (srr - (scc > 0 ? scr * scr / scc : 0)) / 1e12;
 }
 
-int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *out, const char **why)
+/* cm_comb_learn, or with hold (not NULL) its fit at another load: the gas exchange, the
+ * compression and the premixed burning's shape held at hold's, the premixed share, the
+ * diffusion burning's duration, the manifold pressure and each cylinder's start and heat
+ * fitted. */
+static int learn_at(const cm_engine *e, const double *p, const cm_comb *hold, cm_comb *out,
+                    const char **why)
 {
     learn L;
     memset(&L, 0, sizeof L);
+    static const int held_free[] = {S_BETA, S_D2, S_PMAN};
+    if (hold) {
+        L.nfree = (int)(sizeof held_free / sizeof held_free[0]);
+        memcpy(L.map, held_free, sizeof held_free);
+    } else {
+        L.nfree = NSHAPE;
+        for (int k = 0; k < NSHAPE; k++)
+            L.map[k] = k;
+    }
     int n = e->ncyl, status = -1;
     *why = cm_oom;
     if (geom_init(&L.g, e))
@@ -364,6 +386,11 @@ int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *out, const char 
     c.bd = 15 * DEG;
     /* a generic diesel's heat release, to start from */
     c.beta = 0.2, c.m1 = 2.5, c.d1 = 8 * DEG, c.m2 = 1.0, c.d2 = 50 * DEG;
+    if (hold) { /* the commissioning's, but the manifold's pressure */
+        double pman = c.pman;
+        c = *hold;
+        c.pman = pman;
+    }
     clamp_shape(&L.g, &c);
     L.base = c;
     /* each cylinder's start and heat: a search over the start, the heat linear */
@@ -382,7 +409,7 @@ int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *out, const char 
     }
 
     /* all of it together by non-linear least squares */
-    size_t npar = NSHAPE + 2 * (size_t)n, nres = (size_t)np * n;
+    size_t npar = (size_t)L.nfree + 2 * (size_t)n, nres = (size_t)np * n;
     gsl_multifit_nlinear_fdf fdf;
     memset(&fdf, 0, sizeof fdf);
     fdf.f = learn_f;
@@ -432,6 +459,7 @@ int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *out, const char 
         }
     fit.soc_sd = out->soc_sd > 0 ? out->soc_sd : 3 * DEG;
     fit.dur_sd = out->dur_sd > 0 ? out->dur_sd : 0.3;
+    fit.beta_q = 0; /* one point: no law of the load (cm_comb_learn_law) */
     fit.pman_sd = out->pman_sd > 0 ? out->pman_sd : 0.5 * fabs(fit.pman) + 20e3;
     fit.tq_sd = out->tq_sd;
     fit.rpm = out->rpm;
@@ -446,6 +474,53 @@ done:
     return status;
 }
 
+int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *out, const char **why)
+{
+    return learn_at(e, p, NULL, out, why);
+}
+
+static double mean_q(const cm_comb *c, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; i++)
+        s += c->q[i] / n;
+    return s;
+}
+
+int cm_comb_learn_law(const cm_engine *e, cm_comb *c, int npts, const double *const *p,
+                      double *beta, double *qrel, int *bad, const char **why)
+{
+    int n = e->ncyl;
+    double q0 = mean_q(c, n), sxy = 0, sxx = 0;
+    *bad = -1;
+    for (int k = 0; k < npts; k++) {
+        cm_comb pk = *c; /* its priors and point, for cm_comb_learn to keep */
+        if (learn_at(e, p[k], c, &pk, why)) {
+            *bad = k;
+            return -1;
+        }
+        double x = mean_q(&pk, n) / q0 - 1, y = pk.beta - c->beta;
+        if (beta)
+            beta[k] = pk.beta;
+        if (qrel)
+            qrel[k] = x;
+        sxy += x * y, sxx += x * x;
+    }
+    /* a law of the load needs a load other than the commissioning's */
+    if (!(sxx >= 0.05 * 0.05)) {
+        *why = "the runs' heat is within 5 % of the commissioning point's: no other load to "
+               "learn the premixed share's law from";
+        return -1;
+    }
+    double slope = sxy / sxx;
+    if (!(fabs(slope) <= 5)) { /* a share that moves 5 times faster than the heat */
+        *why = "the runs' premixed shares follow no law of their heat";
+        return -1;
+    }
+    c->beta_q = slope;
+    return 0;
+}
+
 /* ---------------------------------------------------------------------------------------
  * The estimate from speed: tables over the start of combustion and the duration scale of
  * the heat release, made once per model and analysis band, interpolated bicubically. */
@@ -455,6 +530,7 @@ done:
 #define SC_N 23
 #define PK_LO (-30 * DEG) /* where the peak is looked for [rad after TDC] */
 #define PK_HI (60 * DEG)
+#define CA50_N 101 /* premixed shares tabled for CA50 */
 
 struct cm_comb_fit {
     const cm_engine *e;
@@ -463,15 +539,21 @@ struct cm_comb_fit {
     cm_comb key; /* the model the tables were made for */
     int have;
     double soc0;       /* the table's first start [rad] */
-    double *cz; /* (ns nd) * 2 (m + 1): C's torque harmonics (cylinder phase 0), re, im */
-    double *cw;        /* ns nd: C's work [J per J] */
-    double *cpk;       /* (ns nd) * npk: C around the peak */
+    /* C = C_2 + beta (C_1 - C_2) is linear in the premixed share beta, C_1 the premixed
+     * part (beta = 1) and C_2 the diffusion part (beta = 0): the tables hold C_2 and
+     * C_1 - C_2 side by side */
+    double *cz; /* (ns nd) * 2 * 2 (m + 1): C_2's, then (C_1 - C_2)'s torque harmonics
+                 * (cylinder phase 0), re, im */
+    double *cw;        /* (ns nd) * 2: C_2's, (C_1 - C_2)'s work [J per J] */
+    double *cpk;       /* (ns nd) * 2 npk: C_2, C_1 - C_2 around the peak */
+    double dca50[CA50_N]; /* CA50 - soc at scale 1 [rad], at beta = k / (CA50_N - 1) */
+    double dca50_0;       /* the same at the commissioning's share, exactly */
     double *ftr, *mtr; /* F, M on the psi grid */
     double fzr[MAXH], fzi[MAXH], mzr[MAXH], mzi[MAXH];
     double fw, mw;
     double *rr, *ri; /* n * (m + 1): each cylinder's rotation e^{-i h u_phi} */
-    double dca50;    /* CA50 - soc at scale 1 [rad] */
     double dur_sd;   /* the duration prior's spread in this solve */
+    double q0;       /* the commissioning's mean heat a cylinder [J] */
     double *scratch; /* np */
     cm_series *tmp;
     gsl_multifit_nlinear_workspace *w;
@@ -596,9 +678,9 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     f->ns = (int)ceil((hi + SOC_SPAN - f->soc0) / SOC_STEP) + 1;
     f->nd = SC_N;
     size_t ne = (size_t)f->ns * f->nd, mh = (size_t)m + 1;
-    f->cz = calloc(ne * 2 * mh, sizeof *f->cz);
-    f->cw = malloc(ne * sizeof *f->cw);
-    f->cpk = malloc(ne * f->npk * sizeof *f->cpk);
+    f->cz = calloc(ne * 4 * mh, sizeof *f->cz);
+    f->cw = malloc(ne * 2 * sizeof *f->cw);
+    f->cpk = malloc(ne * 2 * f->npk * sizeof *f->cpk);
     f->rr = malloc((size_t)n * mh * sizeof *f->rr);
     f->ri = malloc((size_t)n * mh * sizeof *f->ri);
     f->tmp = cm_series_alloc(d);
@@ -628,23 +710,40 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     torque_harmonics(f, d, f->mtr, f->mzr, f->mzi);
     f->fw = work_of(f, f->ftr);
     f->mw = work_of(f, f->mtr);
-    double *tr = malloc((size_t)np * sizeof *tr);
+    double *tr = malloc((size_t)np * 2 * sizeof *tr);
     if (!tr)
         return -2;
+    cm_comb c1 = *c, c2 = *c;
+    c1.beta = 1.0; /* the premixed part alone */
+    c2.beta = 0.0; /* the diffusion part alone */
     for (int k = 0; k < f->ns; k++)
         for (int l = 0; l < f->nd; l++) {
             size_t e = (size_t)k * f->nd + l;
-            parts(&f->g, c, f->soc0 + k * SOC_STEP, SC_LO + l * SC_STEP, NULL, NULL, tr);
-            double zr[MAXH], zi[MAXH];
-            torque_harmonics(f, d, tr, zr, zi);
-            for (int h = 1; h <= m; h++) {
-                f->cz[(e * mh + h) * 2] = zr[h];
-                f->cz[(e * mh + h) * 2 + 1] = zi[h];
+            double soc = f->soc0 + k * SOC_STEP, sc = SC_LO + l * SC_STEP, *t1 = tr + np;
+            parts(&f->g, &c2, soc, sc, NULL, NULL, tr);
+            parts(&f->g, &c1, soc, sc, NULL, NULL, t1);
+            for (int j = 0; j < np; j++)
+                t1[j] -= tr[j];
+            for (int b = 0; b < 2; b++) {
+                const double *t = b ? t1 : tr;
+                double zr[MAXH], zi[MAXH];
+                torque_harmonics(f, d, t, zr, zi);
+                double *z = f->cz + (e * 2 + b) * 2 * mh;
+                for (int h = 1; h <= m; h++) {
+                    z[2 * h] = zr[h];
+                    z[2 * h + 1] = zi[h];
+                }
+                f->cw[e * 2 + b] = work_of(f, t);
+                memcpy(f->cpk + (e * 2 + b) * f->npk, t + f->jpk, (size_t)f->npk * sizeof *t);
             }
-            f->cw[e] = work_of(f, tr);
-            memcpy(f->cpk + e * f->npk, tr + f->jpk, (size_t)f->npk * sizeof *tr);
         }
     free(tr);
+    f->dca50_0 = cm_comb_ca50(c, 0.0);
+    for (int k = 0; k < CA50_N; k++) {
+        cm_comb cb = *c;
+        cb.beta = (double)k / (CA50_N - 1);
+        f->dca50[k] = cm_comb_ca50(&cb, 0.0);
+    }
     double cyc = f->g.cyc;
     for (int i = 0; i < n; i++)
         for (int h = 1; h <= m; h++) {
@@ -652,8 +751,8 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
             f->rr[(size_t)i * mh + h] = cos(a);
             f->ri[(size_t)i * mh + h] = sin(a);
         }
-    f->dca50 = cm_comb_ca50(c, 0.0);
     f->key = *c;
+    f->q0 = mean_q(c, n);
     f->have = 1;
     f->have_est = 0;
     return 0;
@@ -737,6 +836,16 @@ static double sample(const cm_comb_fit *f, const bw *w, const double *v, size_t 
 }
 
 /* parameters: x = [p_man / 1e5 Pa, duration scale, Q_i / 1e3 J, soc_i / deg] */
+
+/* The premixed share at the cylinders' mean heat qbar [J], on the commissioning's law, and
+ * its derivative per J of qbar (0 where it is held at 0 or 1). */
+static double share(const cm_comb_fit *f, double qbar, double *dq)
+{
+    const cm_comb *c = &f->key;
+    double b = c->beta + c->beta_q * (qbar / f->q0 - 1);
+    *dq = b > 0 && b < 1 ? c->beta_q / f->q0 : 0;
+    return fmin(fmax(b, 0.0), 1.0);
+}
 #define XP 1e5
 #define XQ 1e3
 #define XS DEG
@@ -751,30 +860,38 @@ static double clamp_sc(const cm_comb_fit *f, double sc)
     return fmin(fmax(sc, SC_LO + SC_STEP), SC_LO + (f->nd - 2) * SC_STEP);
 }
 
-/* Cylinder-0 heat harmonics at the weights' point into v[0][2h], v[0][2h+1] (real,
- * imaginary), h = 1..m; with jac also their derivatives in the start (v[1]) and in the
- * scale (v[2]). */
-static void heat_harmonics(const cm_comb_fit *f, const bw *w, int jac, double v[3][2 * MAXH])
+/* Cylinder-0 heat harmonics at the weights' point and premixed share beta into v[0][2h],
+ * v[0][2h+1] (real, imaginary), h = 1..m; with jac also their derivatives in the start
+ * (v[1]) and in the scale (v[2]), and with jb in the share (v[3]). */
+static void heat_harmonics(const cm_comb_fit *f, const bw *w, int jac, int jb, double beta,
+                           double v[4][2 * MAXH])
 {
     int m2 = 2 * f->m;
-    size_t st = 2 * ((size_t)f->m + 1);
-    for (int q = 0; q < (jac ? 3 : 1); q++)
+    size_t mh2 = 2 * ((size_t)f->m + 1), st = 2 * mh2;
+    for (int q = 0; q < 4; q++)
         for (int k = 2; k < m2 + 2; k++)
             v[q][k] = 0;
     for (int a = 0; a < 4; a++)
         for (int b = 0; b < 4; b++) {
             const double *z =
                 f->cz + ((size_t)(w->k - 1 + a) * f->nd + (size_t)(w->l - 1 + b)) * st;
+            const double *dz = z + mh2;
             double c0 = w->wa[a] * w->wb[b];
-            for (int k = 2; k < m2 + 2; k++)
-                v[0][k] += c0 * z[k];
-            if (!jac)
+            if (!jac) {
+                for (int k = 2; k < m2 + 2; k++)
+                    v[0][k] += c0 * (z[k] + beta * dz[k]);
                 continue;
+            }
             double c1 = w->dwa[a] * w->wb[b], c2 = w->wa[a] * w->dwb[b];
             for (int k = 2; k < m2 + 2; k++) {
-                v[1][k] += c1 * z[k];
-                v[2][k] += c2 * z[k];
+                double zc = z[k] + beta * dz[k];
+                v[0][k] += c0 * zc;
+                v[1][k] += c1 * zc;
+                v[2][k] += c2 * zc;
             }
+            if (jb)
+                for (int k = 2; k < m2 + 2; k++)
+                    v[3][k] += c0 * dz[k];
         }
 }
 
@@ -787,9 +904,13 @@ static void comb_eval(cm_comb_fit *f, const gsl_vector *x, gsl_vector *r, gsl_ma
     int n = f->n, m = f->m;
     size_t mh = (size_t)m + 1;
     double pman = gsl_vector_get(x, 0) * XP, sc = clamp_sc(f, gsl_vector_get(x, 1));
+    double qbar = 0, dbq;
+    for (int i = 0; i < n; i++)
+        qbar += gsl_vector_get(x, (size_t)(2 + i)) * XQ / n;
+    double beta = share(f, qbar, &dbq);
     double zr[MAXH] = {0}, zi[MAXH] = {0}, pr[MAXH] = {0}, pi[MAXH] = {0};
-    double dr[MAXH] = {0}, di[MAXH] = {0};
-    double v[3][2 * MAXH];
+    double dr[MAXH] = {0}, di[MAXH] = {0}, br[MAXH] = {0}, bi[MAXH] = {0};
+    double v[4][2 * MAXH];
     const double k2 = 1 / M_SQRT2;
     if (J)
         gsl_matrix_set_zero(J);
@@ -797,7 +918,7 @@ static void comb_eval(cm_comb_fit *f, const gsl_vector *x, gsl_vector *r, gsl_ma
         double q = gsl_vector_get(x, (size_t)(2 + i)) * XQ;
         bw w;
         weights(f, clamp_soc(f, gsl_vector_get(x, (size_t)(2 + n + i)) * XS), sc, &w);
-        heat_harmonics(f, &w, J != NULL, v);
+        heat_harmonics(f, &w, J != NULL, J && dbq != 0, beta, v);
         const double *gr = f->rr + (size_t)i * mh, *gi = f->ri + (size_t)i * mh;
         for (int h = 1; h <= m; h++) {
             size_t ra = (size_t)(2 * (h - 1)), rb = ra + 1;
@@ -812,8 +933,11 @@ static void comb_eval(cm_comb_fit *f, const gsl_vector *x, gsl_vector *r, gsl_ma
             pr[h] += f->mzr[h] * gr[h] - f->mzi[h] * gi[h];
             pi[h] += f->mzr[h] * gi[h] + f->mzi[h] * gr[h];
             double er = v[2][2 * h], ei = v[2][2 * h + 1], sr = v[1][2 * h], si = v[1][2 * h + 1];
+            double tr = v[3][2 * h], ti = v[3][2 * h + 1];
             dr[h] += q * (er * gr[h] - ei * gi[h]);
             di[h] += q * (er * gi[h] + ei * gr[h]);
+            br[h] += q * (tr * gr[h] - ti * gi[h]);
+            bi[h] += q * (tr * gi[h] + ti * gr[h]);
             JS(ra, 2 + i, XQ * k2 * (cr * gr[h] - ci * gi[h]));
             JS(rb, 2 + i, -XQ * k2 * (cr * gi[h] + ci * gr[h]));
             JS(ra, 2 + n + i, XS * k2 * q * (sr * gr[h] - si * gi[h]));
@@ -831,6 +955,11 @@ static void comb_eval(cm_comb_fit *f, const gsl_vector *x, gsl_vector *r, gsl_ma
             JS(rb, 0, -XP * k2 * pi[h]);
             JS(ra, 1, k2 * dr[h]);
             JS(rb, 1, -k2 * di[h]);
+            /* the share follows the mean heat: every Q_i moves it */
+            for (int i = 0; i < n && dbq != 0; i++) {
+                JS(ra, 2 + i, J->data[ra * J->tda + (size_t)(2 + i)] + XQ * k2 * dbq / n * br[h]);
+                JS(rb, 2 + i, J->data[rb * J->tda + (size_t)(2 + i)] - XQ * k2 * dbq / n * bi[h]);
+            }
         }
     }
     /* the priors, weighed against one torque row's noise at commissioning */
@@ -960,31 +1089,38 @@ static int solve(cm_comb_fit *f, const cm_comb *c, const cm_comb_est *l, double 
     e->scale = gsl_vector_get(xs, 1);
     if (rc || !isfinite(e->pman) || clamp_sc(f, e->scale) != e->scale)
         return 0;
+    double qbar = 0, dbq;
     for (int i = 0; i < n; i++) {
         e->q[i] = gsl_vector_get(xs, (size_t)(2 + i)) * XQ;
         e->soc[i] = gsl_vector_get(xs, (size_t)(2 + n + i)) * XS;
         if (!isfinite(e->q[i]) || clamp_soc(f, e->soc[i]) != e->soc[i])
             return 0;
+        qbar += e->q[i] / n;
     }
+    e->beta = share(f, qbar, &dbq);
     return 1;
 }
 
 /* The pressure around the peak (npk points from jpk), the heat part interpolated
  * bilinearly: smooth enough between starts 0.25 deg and scales 0.05 apart. */
-static void peak_trace(const cm_comb_fit *f, double soc, double sc, double pman, double q, double *pk)
+static void peak_trace(const cm_comb_fit *f, double soc, double sc, double beta, double pman,
+                       double q, double *pk)
 {
     double a = (soc - f->soc0) / SOC_STEP, b = (sc - SC_LO) / SC_STEP;
     int k = (int)floor(a), l = (int)floor(b);
     k = k < 0 ? 0 : k > f->ns - 2 ? f->ns - 2 : k;
     l = l < 0 ? 0 : l > f->nd - 2 ? f->nd - 2 : l;
     double t = a - k, u = b - l;
-    size_t npk = (size_t)f->npk;
-    const double *p00 = f->cpk + ((size_t)k * f->nd + l) * npk, *p01 = p00 + npk;
-    const double *p10 = p00 + (size_t)f->nd * npk, *p11 = p10 + npk;
+    size_t npk = (size_t)f->npk, en = 2 * npk; /* an entry: C_2's, then C_1 - C_2's */
+    const double *p00 = f->cpk + ((size_t)k * f->nd + l) * en, *p01 = p00 + en;
+    const double *p10 = p00 + (size_t)f->nd * en, *p11 = p10 + en;
     double w00 = (1 - t) * (1 - u), w01 = (1 - t) * u, w10 = t * (1 - u), w11 = t * u;
-    for (size_t j = 0; j < npk; j++)
-        pk[j] = f->ftr[f->jpk + j] + pman * f->mtr[f->jpk + j] +
-                q * (w00 * p00[j] + w01 * p01[j] + w10 * p10[j] + w11 * p11[j]);
+    for (size_t j = 0; j < npk; j++) {
+        double c2 = w00 * p00[j] + w01 * p01[j] + w10 * p10[j] + w11 * p11[j];
+        size_t d = j + npk;
+        double dc = w00 * p00[d] + w01 * p01[d] + w10 * p10[d] + w11 * p11[d];
+        pk[j] = f->ftr[f->jpk + j] + pman * f->mtr[f->jpk + j] + q * (c2 + beta * dc);
+    }
 }
 
 void cm_comb_fit_reset(cm_comb_fit *f)
@@ -1021,13 +1157,14 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
      * can draw the duration scale out of its range), the same with the durations held at
      * the commissioning's */
     const cm_comb_est *l = f->have_est ? &f->last : NULL;
+    double hd = 0.02 * c->dur_sd; /* the durations held */
     int good = solve(f, c, l, c->dur_sd, &e);
     if (!good && l) /* the same with the durations held: a badly fitting window */
-        good = solve(f, c, l, 0.02 * c->dur_sd, &e);
+        good = solve(f, c, l, hd, &e);
     if (!good && l)
         good = solve(f, c, NULL, c->dur_sd, &e);
     if (!good)
-        good = solve(f, c, NULL, 0.02 * c->dur_sd, &e);
+        good = solve(f, c, NULL, hd, &e);
     if (!good) {
         *why = "the combustion timing fit did not converge";
         if (!f->have_est)
@@ -1047,15 +1184,22 @@ int cm_comb_fit_window(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, cons
     e.rows_rms = sqrt(ss / (2 * m));
     e.fit_rsr = yy > 0 ? 100 * sqrt(ss / yy) : NAN;
     double vd = cm_engine_swept_volume(f->e), half = f->g.cyc / 2;
+    /* CA50 - soc at scale 1, at this share [rad] */
+    double bk = e.beta * (CA50_N - 1);
+    int kb = (int)fmin(floor(bk), CA50_N - 2);
+    double dca50 = e.beta == f->key.beta
+                       ? f->dca50_0
+                       : f->dca50[kb] + (bk - kb) * (f->dca50[kb + 1] - f->dca50[kb]);
     for (int i = 0; i < n; i++) {
         bw wi;
         weights(f, e.soc[i], e.scale, &wi);
-        double cw = sample(f, &wi, f->cw, 1, 0, NULL, NULL);
+        double cw = sample(f, &wi, f->cw, 2, 0, NULL, NULL) +
+                    e.beta * sample(f, &wi, f->cw, 2, 1, NULL, NULL);
         e.imep[i] = (f->fw + e.pman * f->mw + e.q[i] * cw) / vd;
-        e.ca50[i] = e.soc[i] + e.scale * f->dca50;
+        e.ca50[i] = e.soc[i] + e.scale * dca50;
         /* the peak between PK_LO and PK_HI, with a parabola through the best three */
         double *pk = f->scratch;
-        peak_trace(f, e.soc[i], e.scale, e.pman, e.q[i], pk);
+        peak_trace(f, e.soc[i], e.scale, e.beta, e.pman, e.q[i], pk);
         int jm = 0;
         for (int j = 1; j < f->npk; j++)
             if (pk[j] > pk[jm])
@@ -1089,9 +1233,11 @@ const double *cm_comb_fit_pressure(cm_comb_fit *f)
     }
     if (!f->prec_valid) {
         /* exactly, not from the tables: made only when asked for */
+        cm_comb shape = f->key;
+        shape.beta = f->last.beta;
         for (int i = 0; i < f->n; i++) {
             double *C = f->prec + (size_t)i * f->np; /* scratch before it is the pressure */
-            parts(&f->g, &f->key, f->last.soc[i], f->last.scale, NULL, NULL, C);
+            parts(&f->g, &shape, f->last.soc[i], f->last.scale, NULL, NULL, C);
             for (int j = 0; j < f->np; j++)
                 f->scratch[j] = f->ftr[j] + f->last.pman * f->mtr[j] + f->last.q[i] * C[j];
             to_theta(&f->g, f->scratch, f->e->phase[i], C);

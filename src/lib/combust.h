@@ -50,6 +50,9 @@ typedef struct cm_comb {
     double q[CM_MAX_CYL];      /* apparent heat released at commissioning [J] */
     double soc_sd, pman_sd;    /* spreads of the priors [rad], [Pa] */
     double dur_sd;             /* spread of the duration scale's prior (1 at commissioning) */
+    double beta_q;             /* the premixed share's change per relative change of the mean
+                                * heat a cylinder, learned from several commissioning runs
+                                * (cm_comb_learn_law); 0: the share stays beta [-] */
     double tq_sd;              /* noise of one torque row at commissioning [N m] */
     double fit_rsr;            /* the pressure fit's RSR at commissioning [%] */
     double rpm;                /* where it was learned */
@@ -59,6 +62,7 @@ typedef struct cm_comb {
 typedef struct cm_comb_est {
     double pman;                 /* [Pa] */
     double scale;                /* the heat release's durations over the commissioning's */
+    double beta;                 /* the premixed share of the heat at this load [-] */
     double q[CM_MAX_CYL];        /* [J] */
     double soc[CM_MAX_CYL];      /* [rad] */
     double ca50[CM_MAX_CYL];     /* [rad after TDC] */
@@ -74,6 +78,16 @@ typedef struct cm_comb_est {
  * each cylinder on the recording's grid theta = j pstep). 0 and c filled (c->ok = 1), or
  * -1 with *why set, c unchanged. */
 int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *c, const char **why);
+
+/* The premixed share's law of the load from other commissioning runs with pressures (npts
+ * of them, p[k] as for cm_comb_learn), the model c learned at the commissioning point: each
+ * run's own fit, with c's gas exchange, compression and premixed burning's shape held (the
+ * premixed share, the diffusion burning's duration, the manifold, each cylinder's start and
+ * heat free), gives its share beta_k and its cylinders' mean heat, relative to c's, qrel_k; c->beta_q is the least-squares slope of beta_k - c->beta on qrel_k, through the
+ * commissioning point. beta[k], qrel[k] filled (either may be NULL). 0; -1 with *why (a run
+ * the model does not fit, named by *bad, or runs all within 5 % of c's heat), c unchanged. */
+int cm_comb_learn_law(const cm_engine *e, cm_comb *c, int npts, const double *const *p,
+                      double *beta, double *qrel, int *bad, const char **why);
 
 /* Angle after TDC at which half of the heat is released, for start soc [rad]. */
 double cm_comb_ca50(const cm_comb *c, double soc);
