@@ -71,7 +71,7 @@ expect_status 0 "baseline learn"
 check "the baseline is on IMEP" grep -q '^statistic = imep' "$T/base.ini"
 check "the baseline learned 3 windows" grep -q '^windows = 3$' "$T/base.ini"
 run_cm -b --wheel "$T/w.ini" --calibration "$T/cal.ini" -c "show params" -c quit
-check "show params: the combustion model, commissioned" grep -q '^model      combustion, commissioned at 1200 rpm' "$T/out"
+check "show params: the combustion model, commissioned, its share following the load" grep -q '^model      combustion, commissioned at 1200 rpm: .*premixed 30 %, following the load' "$T/out"
 analyse() {
     "$CRANKMON" -b --wheel "$T/w.ini" --calibration "$T/cal.ini" --baseline "$T/base.ini" \
         -c "average 10" "$@"

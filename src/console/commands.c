@@ -218,9 +218,11 @@ static void show_params(cm_session *s)
     else if (s->calib.comb.ok)
         cm_say(s,
                "model      combustion, commissioned at %.0f rpm: n %.3f, manifold %.3f MPa, "
-               "start %.1f deg (mean), prior %.1f deg",
+               "start %.1f deg (mean), prior %.1f deg, premixed %.0f %%%s",
                s->calib.comb.rpm, s->calib.comb.n, s->calib.comb.pman / 1e6,
-               mean_deg(s->calib.comb.soc, s->engine.ncyl), s->calib.comb.soc_sd * 180 / M_PI);
+               mean_deg(s->calib.comb.soc, s->engine.ncyl), s->calib.comb.soc_sd * 180 / M_PI,
+               100 * s->calib.comb.beta,
+               s->calib.comb.beta_q != 0 ? ", following the load" : " at every load");
     else
         cm_say(s, "model      combustion, not commissioned (calibrate save): the thesis "
                   "template serves");
