@@ -844,18 +844,25 @@ int cm_cmd_file(cm_session *s, const char *path)
         return -1;
     }
     cm_input_add(path);
-    char line[CM_LINE_MAX + 2];
+    char line[CM_LINE_MAX + 1];
     long ln = 0;
     int rc = 0;
     s->source_depth++;
-    while (rc == 0 && !s->quit && fgets(line, sizeof line, fp)) {
-        ln++;
-        if (!strchr(line, '\n') && !feof(fp)) {
-            cm_diag(path, ln, "command longer than %d characters", CM_LINE_MAX);
-            rc = -1;
+    while (rc == 0 && !s->quit) {
+        size_t len;
+        int r = cm_lines_fgets(fp, line, sizeof line, &len);
+        if (r == CM_LINE_EOF)
             break;
-        }
-        rc = cm_cmd_exec(s, line, path, ln);
+        ln++;
+        rc = -1;
+        if (r == CM_LINE_ERROR)
+            cm_diag(path, ln, "cannot read commands: %s", strerror(errno));
+        else if (r == CM_LINE_NUL)
+            cm_diag(path, ln, "binary data (NUL byte): not a file of commands");
+        else if (r == CM_LINE_LONG)
+            cm_diag(path, ln, "command longer than %d characters", CM_LINE_MAX);
+        else
+            rc = cm_cmd_exec(s, line + (ln == 1 ? cm_lines_bom(line, len) : 0), path, ln);
     }
     s->source_depth--;
     fclose(fp);

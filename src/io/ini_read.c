@@ -1,57 +1,46 @@
-/* ini_read.c — a line reader for libinih that refuses lines over its buffer. */
+/* ini_read.c — a line reader for libinih that refuses lines over its buffer, and files that
+ * are not text. */
 #include <errno.h>
 #include <string.h>
 
 #include "diag.h"
 #include "ini_read.h"
-
-/* Skip the rest of an over-long line. */
-static void skip_line(FILE *fp)
-{
-    int ch;
-    while ((ch = getc(fp)) != EOF && ch != '\n')
-        ;
-}
+#include "lines.h"
 
 static char *reader(char *str, int num, void *stream)
 {
     cm_ini *r = stream;
-    char *s = fgets(str, num, r->fp);
-    if (!s)
+    size_t len;
+    int rc = cm_lines_fgets(r->fp, str, (size_t)num, &len);
+    if (rc == CM_LINE_EOF)
         return NULL;
     r->line++;
-    size_t n = strlen(s);
-    if (n > 0 && s[n - 1] != '\n' && !feof(r->fp)) {
-        /* the buffer is full: fine if the line ends right here (LF or CRLF), else too long */
-        int ch = getc(r->fp);
-        if (ch == '\r') {
-            int ch2 = getc(r->fp);
-            if (ch2 != '\n' && ch2 != EOF)
-                ungetc(ch2, r->fp), ch = 'x';
-        }
-        if (ch != '\n' && ch != '\r' && ch != EOF) {
-            skip_line(r->fp);
-            cm_diag(r->path, r->line, "line too long (more than %d characters)", num - 1);
-            r->too_long++;
-            str[0] = '\0'; /* libinih sees an empty line */
-        }
+    if (rc == CM_LINE_ERROR) {
+        cm_diag(r->path, r->line, "read error: %s", strerror(errno));
+        r->refused++;
+        return NULL;
     }
-    if (r->on_line)
-        r->on_line(r->ctx, str);
+    if (rc == CM_LINE_NUL) { /* a binary file, or an endless one as /dev/zero: read no more */
+        cm_diag(r->path, r->line, "binary data (NUL byte) in a text file");
+        r->refused++;
+        return NULL;
+    }
+    if (rc == CM_LINE_LONG) {
+        cm_diag(r->path, r->line, "line too long (more than %d characters)", num - 1);
+        r->refused++;
+        str[0] = '\0'; /* libinih sees an empty line */
+    }
+    if (r->on_line) /* libinih skips a byte-order mark itself */
+        r->on_line(r->ctx, str + (r->line == 1 ? cm_lines_bom(str, len) : 0));
     return str;
 }
 
 int cm_ini_parse(cm_ini *r, ini_handler handler, void *user)
 {
     r->line = 0;
-    r->too_long = 0;
-    errno = 0;
+    r->refused = 0;
     int rc = ini_parse_stream(reader, r, handler, user);
-    if (ferror(r->fp)) {
-        cm_diag(r->path, r->line, "read error: %s", errno ? strerror(errno) : "unknown");
-        return -1;
-    }
-    if (r->too_long)
+    if (r->refused)
         return -1;
     if (rc < 0) {
         cm_diag(r->path, 0, "out of memory reading it");

@@ -13,8 +13,8 @@
 typedef struct cm_ini {
     const char *path;
     FILE *fp;
-    long line;    /* number of the line last handed to libinih */
-    int too_long; /* lines refused as too long */
+    long line;   /* number of the line last handed to libinih */
+    int refused; /* lines refused: too long, not text, a read error */
     /* called with every line before libinih sees it (may be NULL) */
     void (*on_line)(void *ctx, const char *line);
     void *ctx;
@@ -22,7 +22,8 @@ typedef struct cm_ini {
 
 /* Parse the open file r->fp with handler(user, ...). 0 when every line was read; a line
  * number > 0 for the first line libinih could not parse (not reported here); -1 when a line
- * was too long (each reported "FILE:LINE: line too long") or on a read error (reported). */
+ * was too long (each reported "FILE:LINE: line too long"), at a NUL byte (the file is not
+ * text, and is read no further) or on a read error (reported). */
 int cm_ini_parse(cm_ini *r, ini_handler handler, void *user);
 
 #endif

@@ -1,5 +1,6 @@
 /* lines.c — bounded line reader. */
 #include <errno.h>
+#include <stdio.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -25,6 +26,50 @@ unsigned long long cm_fnv1a(unsigned long long h, const void *p, size_t n)
 void cm_lines_reset(cm_lines *l, int fd)
 {
     cm_lines_init(l, fd);
+}
+
+size_t cm_lines_bom(const char *s, size_t n)
+{
+    return n >= 3 && memcmp(s, "\xef\xbb\xbf", 3) == 0 ? 3 : 0;
+}
+
+int cm_lines_fgets(FILE *fp, char *buf, size_t cap, size_t *len)
+{
+    size_t n = 0;
+    int over = 0, ch;
+    errno = 0;
+    while ((ch = getc(fp)) != EOF && ch != '\n') {
+        if (ch == '\0') {
+            buf[n] = '\0';
+            *len = n;
+            return CM_LINE_NUL;
+        }
+        if (ch == '\r') { /* CRLF ends the line, a lone CR is a character */
+            int next = getc(fp);
+            if (next == '\n') {
+                ch = next;
+                break;
+            }
+            if (next != EOF)
+                ungetc(next, fp);
+        }
+        if (n + 1 < cap)
+            buf[n++] = (char)ch;
+        else
+            over = 1;
+    }
+    if (ch == EOF && ferror(fp)) {
+        if (!errno)
+            errno = EIO;
+        return CM_LINE_ERROR;
+    }
+    buf[n] = '\0';
+    *len = n;
+    if (over)
+        return CM_LINE_LONG;
+    if (ch == EOF)
+        return n > 0 ? CM_LINE_PARTIAL : CM_LINE_EOF;
+    return CM_LINE_OK;
 }
 
 static int finish(cm_lines *l, size_t *len)

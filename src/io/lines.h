@@ -5,6 +5,7 @@
 #define CM_LINES_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #define CM_LINE_MAX 4096
 
@@ -34,6 +35,7 @@ enum {
     CM_LINE_LONG = 2,    /* a line over CM_LINE_MAX was skipped */
     CM_LINE_PARTIAL = 3, /* at end of file: a last line without end of line (a cut row),
                             its bytes in l->line, length *len */
+    CM_LINE_NUL = 4,     /* cm_lines_fgets: a NUL byte, which no text file holds */
     CM_LINE_ERROR = -1   /* read error (errno) */
 };
 
@@ -43,5 +45,18 @@ void cm_lines_init(cm_lines *l, int fd);
 int cm_lines_next(cm_lines *l, int follow, size_t *len);
 /* Forget buffered data (the file was replaced or truncated); line numbers restart. */
 void cm_lines_reset(cm_lines *l, int fd);
+
+/* The length of a UTF-8 byte-order mark at the start of s (n bytes): 3, or 0 without one.
+ * An editor on Windows may begin a text file with one; it is no part of the first line. */
+size_t cm_lines_bom(const char *s, size_t n);
+
+/* One line of a small text file (a command file, an INI file) read from fp into buf (cap
+ * bytes, at least 2): its bytes without the end of line (LF or CRLF), NUL-terminated, the
+ * length in *len. CM_LINE_OK; CM_LINE_PARTIAL for a last line without an end of line (its
+ * bytes in buf); CM_LINE_EOF at the end with nothing read; CM_LINE_LONG for a line of more
+ * than cap - 1 bytes, read to its end and dropped; CM_LINE_NUL at a NUL byte, the rest of
+ * the line left unread (the file is not text: stop reading it); CM_LINE_ERROR on a read
+ * error, a directory's for one (errno). */
+int cm_lines_fgets(FILE *fp, char *buf, size_t cap, size_t *len);
 
 #endif

@@ -428,6 +428,11 @@ static int src_next(struct src *s, const cm_engine *e, cm_meta *m, int follow)
             continue;
         }
         char *line = s->lr.line;
+        if (ln == 1) { /* a byte-order mark before the first line is no part of it */
+            size_t bom = cm_lines_bom(line, len);
+            line += bom;
+            len -= bom;
+        }
         if (rc == CM_LINE_PARTIAL && !memchr(line, '\0', len)) {
             src_msg(s, ln, "last row cut short (no end of line); dropped");
             mark_bad(s);

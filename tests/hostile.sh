@@ -1,0 +1,62 @@
+#!/bin/sh
+# hostile.sh — what a stranger hands crankmon that no recording or engine file of ours is:
+# a byte-order mark, NUL bytes, a directory or an endless device where a text file belongs.
+# Each is one line naming the file (and the line), and the status crankmon(1) gives it.
+. "$srcdir/tests/lib.sh"
+"$MKREC" "$T/good" "$ENGINE" 4 ticks 1e7 >/dev/null || exit 99
+run_cm -b -o "$T/good.csv" "$T/good"
+expect_status 0 "the good recording"
+expect_rows "$T/good.csv" 4 "the good recording"
+
+# A UTF-8 byte-order mark (a Windows editor's) before the first line of speed.csv and of
+# pressure.csv: read as without it, the same results
+mkdir "$T/bom"
+for f in speed pressure; do
+    printf '\357\273\277' | cat - "$T/good/$f.csv" >"$T/bom/$f.csv"
+done
+run_cm -b -o "$T/bom.csv" "$T/bom"
+expect_status 0 "a recording with byte-order marks"
+check "a byte-order mark: the same results" cmp -s "$T/good.csv" "$T/bom.csv"
+
+# ... and before a command file's first command
+printf '\357\273\277average 2\r\nlambda 0.99\r\n' >"$T/bom.cmd"
+run_cm -b -x "$T/bom.cmd" -o "$T/bom2.csv" "$T/good"
+expect_status 0 "a command file with a byte-order mark and CRLF"
+expect_rows "$T/bom2.csv" 2 "average 2 from a command file with a byte-order mark"
+
+# A directory given as a command file (-x, source) is not an empty one
+run_cm -b -x "$T" -o "$T/dir.csv" "$T/good"
+expect_status 65 "-x DIRECTORY"
+expect_err "crankmon: $T:1: cannot read commands: Is a directory" "-x DIRECTORY"
+run_cm -b -c "source $T" -o "$T/dir.csv" "$T/good"
+expect_status 65 "source DIRECTORY"
+expect_err "cannot read commands: Is a directory" "source DIRECTORY"
+
+# A NUL byte in a command file is binary data, not a long command
+printf 'average 2\nlambda\0000.99\n' >"$T/nul.cmd"
+run_cm -b -x "$T/nul.cmd" -o "$T/nul.csv" "$T/good"
+expect_status 65 "a command file with a NUL byte"
+expect_err "crankmon: $T/nul.cmd:2: binary data (NUL byte): not a file of commands" "NUL in -x"
+
+# A NUL byte in an engine file: that line named, the next line still read (not swallowed
+# as the rest of a "long" line)
+{ sed -n 1,4p "$ENGINE"; printf 'cylinders = 6\000junk\n'; sed -n '6,$p' "$ENGINE"; } >"$T/nul.ini"
+run_cm -b -e "$T/nul.ini" -o "$T/nul.csv" "$T/good"
+expect_status 78 "an engine file with a NUL byte"
+expect_err "crankmon: $T/nul.ini:5: binary data (NUL byte) in a text file" "NUL in the engine file"
+check "a NUL in the engine file: one line" test "$(grep -c . "$T/err")" -eq 1
+
+# ... in a state file (the same reader)
+printf '[baseline]\nengine = ddc-6v92ta\0\n' >"$T/nul-base.ini"
+run_cm -b --baseline "$T/nul-base.ini" -o "$T/nul.csv" "$T/good"
+check "a baseline with a NUL byte is refused (status $st)" test "$st" -ne 0
+expect_err "crankmon: $T/nul-base.ini:2: binary data (NUL byte) in a text file" "NUL in a baseline"
+
+# An endless device as the engine file ends at once (it read /dev/zero for ever)
+if [ -c /dev/zero ]; then
+    timeout 20 "$CRANKMON" -b -e /dev/zero -o "$T/zero.csv" "$T/good" >"$T/out" 2>"$T/err"
+    st=$?
+    expect_status 78 "-e /dev/zero"
+    expect_err "crankmon: /dev/zero:1: binary data (NUL byte) in a text file" "-e /dev/zero"
+fi
+summary
