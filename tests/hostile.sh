@@ -59,4 +59,36 @@ if [ -c /dev/zero ]; then
     expect_status 78 "-e /dev/zero"
     expect_err "crankmon: /dev/zero:1: binary data (NUL byte) in a text file" "-e /dev/zero"
 fi
+# The store's file is read and written: no other output of the run may be that file (the
+# results were written into the database, an exported pressure file renamed over it)
+S=$T/store.sqlite
+store_output() { # WHAT ARGS...: the run with the store in $S and ARGS, refused, the store whole
+    local what=$1
+    shift
+    rm -f "$S"
+    "$CRANKMON" -b --store "$S" "$@" "$T/good" >"$T/out" 2>"$T/err"
+    st=$?
+    check "--store F, $what: refused (status $st)" test "$st" -eq 74 -o "$st" -eq 73
+    expect_err "crankmon: $S: is an input of this run" "--store F, $what"
+    check "--store F, $what: the store is whole" \
+        test "$(sqlite3 "$S" 'PRAGMA integrity_check' 2>&1)" = ok
+}
+store_output "-o F" -o "$S"
+store_output "--events F" --events "$S" -o /dev/null
+store_output "export results F" -c "export results $S" -o /dev/null
+store_output "export pressure F" -c "export pressure $S" -o /dev/null
+store_output "baseline save F" -c "baseline learn 2" -c "baseline save $S" -o /dev/null
+
+# An export that cannot be opened: its one line, not also "no whole cycle to analyse"
+run_cm -b -c "export results $T/none/r.csv" -o /dev/null "$T/good"
+expect_status 74 "export results into a missing directory"
+check "an export that cannot be opened: one line ($(head -c 300 "$T/err"))" \
+    test "$(grep -c . "$T/err")" -eq 1
+
+# The console without a terminal: one line and 64 (it said "no whole cycle" too)
+"$CRANKMON" "$T/good" </dev/null >/dev/null 2>"$T/err"
+st=$?
+expect_status 64 "the console without a terminal"
+check "the console without a terminal: one line ($(head -c 300 "$T/err"))" \
+    test "$(grep -c . "$T/err")" -eq 1
 summary

@@ -543,7 +543,7 @@ int cm_session_open(cm_session *s)
     /* the outputs only once the input is there */
     if ((s->export_results[0] && open_export(s, 0)) ||
         (s->export_pressure[0] && open_export(s, 1))) {
-        cm_session_close(s, 0);
+        cm_session_close(s, -1); /* not read: nothing to say of its cycles */
         return EX_IOERR;
     }
     return 0;

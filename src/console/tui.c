@@ -1056,7 +1056,8 @@ out:
     s->say = s->note = NULL;
     s->on_window = NULL;
     clear_out(t);
-    int st = cm_session_close(s, 0);
+    /* a console that did not start (status 64) read no cycle on purpose: nothing to say */
+    int st = cm_session_close(s, status ? -1 : 0);
     if (status == 0 && st == EX_IOERR)
         status = st; /* an export that could not be written */
     free(t->v.wmeas);

@@ -14,6 +14,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "io/inputs.h"
 #include "io/results.h"
 #include "io/sha256.h"
 #include "io/store.h"
@@ -620,8 +621,8 @@ cm_store *cm_store_open(const char *uri, const cm_engine *e, const char *cellnam
         const char *path = strncmp(uri, "sqlite:", 7) == 0 ? uri + 7 : uri;
         if (!*path)
             snprintf(why, sizeof why, "no file name");
-        else
-            st->d = db_sqlite_open(path, why, sizeof why);
+        else if ((st->d = db_sqlite_open(path, why, sizeof why)))
+            cm_input_add(path); /* read and written: no other output may be this file */
     }
     if (!st->d) {
         snprintf(err, n, "%s", why);
