@@ -166,6 +166,7 @@ tests_test_csv_LDADD = $(LIBCM)
 UNIT_TESTS += tests/test_store
 tests_test_store_SOURCES = tests/test_store.c tests/check.h
 tests_test_store_LDADD = $(LIBCM)
+tests_test_store_CFLAGS = $(AM_CFLAGS) $(SQLITE_CFLAGS)
 tests_bench_ingest_SOURCES = tests/bench_ingest.c
 tests_bench_ingest_LDADD = $(LIBCM)
 UNIT_TESTS += tests/test_pickup

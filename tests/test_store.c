@@ -1,7 +1,8 @@
 /* test_store.c — the store on SQLite from its interface: SHA-256 against FIPS 180-4's
  * examples; windows of known values in, history's means, standard deviation and fault
  * counts out; a window outside a run refused; an unknown cylinder refused; group commit;
- * the trend's means of the last runs. */
+ * the trend's means of the last runs; a group whose windows have many sets of values
+ * (each INSERT of the columns that have one) read back value for value with SQLite. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,12 +10,31 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <sqlite3.h>
+
 #include "check.h"
 #include "io/results.h"
 #include "io/sha256.h"
 #include "io/store.h"
 
 static char lines[64][4096];
+
+/* The one number of a query of the store at path (NAN if none). */
+static double query(const char *path, const char *sql)
+{
+    sqlite3 *h;
+    sqlite3_stmt *q;
+    double v = NAN;
+    if (sqlite3_open_v2(path, &h, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK &&
+        sqlite3_prepare_v2(h, sql, -1, &q, NULL) == SQLITE_OK) {
+        if (sqlite3_step(q) == SQLITE_ROW && sqlite3_column_type(q, 0) != SQLITE_NULL)
+            v = sqlite3_column_double(q, 0);
+        sqlite3_finalize(q);
+    } else
+        fprintf(stderr, "%s: %s\n", sql, sqlite3_errmsg(h));
+    sqlite3_close(h);
+    return v;
+}
 static int nlines;
 
 static void grab(void *ctx, const char *line)
@@ -189,6 +209,37 @@ int main(void)
               t.r[11].run);
         CHECK_NEAR(t.r[11].imep_MPa[2], 11.0, 5e-9, "the last run's IMEP of 3L [MPa]");
     }
+
+    /* a group of 23 windows, 30 sets of values among them (more than the store keeps
+     * INSERTs for): J_E on even windows, the load where w % 3, CA50 where w % 5 == 0, 3L's
+     * IMEP always; every value read back where it belongs, the others NULL */
+    cm_store_group(st, 60000);
+    CHECK(cm_store_begin_run(st, &ru) == 0, "begin run 15");
+    for (int w = 0; w < 23; w++) {
+        r.je = w % 2 ? NAN : 4.0 + w;
+        r.load_Nm = w % 3 ? 990.0 + w : NAN;
+        for (int c = 0; c < e.ncyl; c++)
+            r.ca50[c] = w % 5 == 0 ? 0.01 * (w + c) : NAN;
+        r.imep[2] = 0.01e6 * w;
+        CHECK(cm_store_window(st, &r) == 0, "window %d of run 15: %s", w, cm_store_error(st));
+    }
+    CHECK(cm_store_commit(st) == 0, "run 15 committed: %s", cm_store_error(st));
+    char db[300];
+    snprintf(db, sizeof db, "%s/h.sqlite", dir);
+    CHECK_NEAR(query(db, "SELECT COUNT(*) FROM windows WHERE run_id = 15 AND CASE WHEN win % 2 "
+                         "THEN je_kgm2 IS NULL ELSE abs(je_kgm2 - 4 - win) < 1e-12 END"),
+               23, 0, "run 15: J_E of every window, or NULL");
+    CHECK_NEAR(query(db, "SELECT COUNT(*) FROM windows WHERE run_id = 15 AND CASE WHEN win % 3 "
+                         "THEN abs(load_nm - 990 - win) < 1e-9 ELSE load_nm IS NULL END"),
+               23, 0, "run 15: the load of every window, or NULL");
+    CHECK_NEAR(query(db, "SELECT COUNT(*) FROM cylinders WHERE run_id = 15 AND CASE WHEN win % 5 "
+                         "THEN ca50_deg IS NULL ELSE abs(ca50_deg - 0.01 * (win + cyl - 1) * "
+                         "57.295779513082323) < 1e-9 END"),
+               23 * 6, 0, "run 15: CA50 of every cylinder of every window, or NULL");
+    CHECK_NEAR(query(db, "SELECT COUNT(*) FROM cylinders WHERE run_id = 15 AND label = '3L' AND "
+                         "abs(imep_mpa - 0.01 * win) < 1e-12 AND abs(dp - 1) < 1e-12"),
+               23, 0, "run 15: 3L's IMEP and dP of every window");
+    CHECK(cm_store_end_run(st) == 0, "end run 15");
     cm_store_close(st);
 
     char cmd[512];

@@ -1,4 +1,5 @@
 /* results.c — the result writers. One table of columns serves both formats. */
+#define _GNU_SOURCE /* fopencookie */
 #include <errno.h>
 #include <math.h>
 #include <stddef.h>
@@ -65,9 +66,31 @@ struct cm_out {
     char path[1024];
     int format, is_stdout, failed;
     FILE *file, *mem; /* held rows (cm_out_hold): fp is mem, the file waits in file */
-    char *buf;
-    size_t len;
+    char *buf;        /* what mem was given */
+    size_t len, cap;
 };
+
+/* mem's writes: appended to buf. A stream of fopencookie is buffered as a file is, where
+ * open_memstream's takes small writes a byte at a time (a row is some 30 of them). */
+static ssize_t held_write(void *cookie, const char *b, size_t n)
+{
+    cm_out *o = cookie;
+    if (o->len + n > o->cap) {
+        size_t cap = o->cap ? o->cap : 65536;
+        while (cap < o->len + n)
+            cap *= 2;
+        char *p = realloc(o->buf, cap);
+        if (!p) {
+            errno = ENOMEM;
+            return -1;
+        }
+        o->buf = p;
+        o->cap = cap;
+    }
+    memcpy(o->buf + o->len, b, n);
+    o->len += n;
+    return (ssize_t)n;
+}
 
 static int check(cm_out *o, int rc)
 {
@@ -134,20 +157,20 @@ int cm_out_hold(cm_out *o, int hold)
     if (o->failed)
         return -1;
     if (hold && !o->file) {
-        if (!o->mem && !(o->mem = open_memstream(&o->buf, &o->len)))
+        if (!o->mem &&
+            !(o->mem = fopencookie(o, "w", (cookie_io_functions_t){.write = held_write})))
             return check(o, -1);
         o->file = o->fp;
         o->fp = o->mem;
     } else if (!hold && o->file) {
-        off_t n = ftello(o->mem);
         o->fp = o->file;
         o->file = NULL;
-        int rc = fflush(o->mem) == EOF || n < 0 ? -1 : 0;
-        if (rc == 0 && n > 0 && fwrite(o->buf, 1, (size_t)n, o->fp) != (size_t)n)
+        int rc = fflush(o->mem) == EOF ? -1 : 0;
+        if (rc == 0 && o->len > 0 && fwrite(o->buf, 1, o->len, o->fp) != o->len)
             rc = -1;
         if (rc == 0)
             rc = fflush(o->fp) == EOF ? -1 : 0;
-        rewind(o->mem);
+        o->len = 0;
         return check(o, rc);
     }
     return 0;

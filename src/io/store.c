@@ -8,6 +8,7 @@
 #include <signal.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -57,7 +58,9 @@ static const char *const tables_v2[] = {
 enum { Q_WINDOW, Q_CYL, Q_END, Q_EVENT, Q_PRODUCT, Q_RUN, Q_RUNCYL, NQ };
 static const int q_has_run[NQ] = {1, 1, 1, 1, 0, 0, 1}; /* $1 is the run */
 
-#define MULTI_ROWS 10     /* windows (and their cylinders) in one INSERT (SQLite, grouped) */
+#define MULTI_ROWS 10 /* windows (and their cylinders) in one INSERT (SQLite, grouped) */
+#define NSHAPE 8      /* the sets of columns with values kept, of each table */
+#define MASK_WORDS ((MAXP + 63) / 64)
 #define GROUP_WINDOWS 500 /* windows in one group at most */
 
 struct stmt {
@@ -71,12 +74,18 @@ struct cm_store {
     char cell[256], uri[4096];
     long long cell_id;
     char *sql[NQ];
-    char *multi[2][MULTI_ROWS + 1]; /* Q_WINDOW, Q_CYL for 2 .. MULTI_ROWS rows, made when used */
-    db_val *scratch;                 /* their values, gathered */
+    /* the group's INSERTs of windows (0) and cylinders (1) by the columns that have values:
+     * for one row and for MULTI_ROWS, made when first used; [0] all the columns */
+    struct shape {
+        uint64_t mask[MASK_WORDS];
+        char *sql[2];
+    } shape[2][NSHAPE];
+    int nshape[2];
+    db_val *scratch; /* a statement's values, gathered */
     size_t cap_scratch;
     int wcol[MAXP], wtype[MAXP], nw; /* the fixed result columns, CM_COLT_* */
     int ccol[MAXP], ctype[MAXP], nc; /* the per-cylinder ones */
-    time_t utc_t;                     /* utc: utc_t as text (one gmtime a second) */
+    time_t utc_t;                    /* utc: utc_t as text (one gmtime a second) */
     char utc[32];
     /* the run */
     long long run;
@@ -324,8 +333,9 @@ static int make_view(cm_store *st, int ncyl)
     char *sql = malloc(cap);
     if (!sql)
         return ferr(st, "out of memory");
-    size_t k = (size_t)snprintf(sql, cap, "CREATE VIEW cylinders AS SELECT w.run_id, w.win, "
-                                          "c.cyl, c.label");
+    size_t k = (size_t)snprintf(sql, cap,
+                                "CREATE VIEW cylinders AS SELECT w.run_id, w.win, "
+                                "c.cyl, c.label");
     for (int i = 0; i < cm_result_ncols(); i++) {
         cm_col_desc d;
         cm_result_col(i, &d);
@@ -340,8 +350,9 @@ static int make_view(cm_store *st, int ncyl)
         db_name(i, name, sizeof name);
         k += (size_t)snprintf(sql + k, cap - k, " END AS %s", name);
     }
-    snprintf(sql + k, cap - k, " FROM window_cylinders w JOIN run_cylinders c ON c.run_id = "
-                               "w.run_id");
+    snprintf(sql + k, cap - k,
+             " FROM window_cylinders w JOIN run_cylinders c ON c.run_id = "
+             "w.run_id");
     int rc = exec0(st, "DROP VIEW IF EXISTS cylinders") || run_ddl(st, sql) ? -1 : 0;
     free(sql);
     return rc;
@@ -526,25 +537,34 @@ static char *build_insert(const char *table, const char *first, int nfirst, char
     k += snprintf(s + k, len - (size_t)k, ") VALUES ");
     for (int r = 0; r < rows; r++)
         for (int i = 0; i < nfirst + n; i++)
-            k += snprintf(s + k, len - (size_t)k, "%s$%d%s", i ? ", " : r ? ", (" : "(",
+            k += snprintf(s + k, len - (size_t)k, "%s$%d%s",
+                          i   ? ", "
+                          : r ? ", ("
+                              : "(",
                           r * (nfirst + n) + i + 1, i == nfirst + n - 1 ? ")" : "");
     snprintf(s + k, len - (size_t)k, " ON CONFLICT DO NOTHING");
     return s;
 }
 
-/* Q_WINDOW (multi 0) or Q_CYL (multi 1) for rows rows in one statement. */
-static char *insert_sql(const cm_store *st, int multi, int rows)
+/* Q_WINDOW (multi 0) or Q_CYL (multi 1) for rows rows in one statement, of the columns
+ * of mask (a bit a value of the statement, the keys' too; NULL: all). A column left out is
+ * NULL as one given NULL. */
+static char *insert_sql(const cm_store *st, int multi, int rows, const uint64_t *mask)
 {
     char names[MAXP][64];
-    int n = 0;
+    int n = 0, v = multi ? 2 : 3; /* v: the value's number in the statement */
+#define IN(k) (!mask || (mask[(k) / 64] >> ((k) % 64) & 1))
     if (multi == 0) {
-        for (int i = 0; i < st->nw; i++)
-            db_name(st->wcol[i], names[n++], 64);
+        for (int i = 0; i < st->nw; i++, v++)
+            if (IN(v))
+                db_name(st->wcol[i], names[n++], 64);
         return build_insert("windows", "run_id, win, utc", 3, names, n, rows);
     }
     for (int c = 1; c <= st->e->ncyl; c++)
-        for (int i = 0; i < st->nc; i++)
-            cyl_name(st->ccol[i], c, names[n++], 64);
+        for (int i = 0; i < st->nc; i++, v++)
+            if (IN(v))
+                cyl_name(st->ccol[i], c, names[n++], 64);
+#undef IN
     return build_insert("window_cylinders", "run_id, win", 2, names, n, rows);
 }
 
@@ -561,8 +581,8 @@ static int prepare_sql(cm_store *st)
         if (st->nw > MAXP - 3 || 2 + st->nc * st->e->ncyl > MAXP)
             return ferr(st, "too many result columns for one statement (%d)", MAXP);
     }
-    st->sql[Q_WINDOW] = insert_sql(st, 0, 1);
-    st->sql[Q_CYL] = insert_sql(st, 1, 1);
+    st->sql[Q_WINDOW] = insert_sql(st, 0, 1, NULL);
+    st->sql[Q_CYL] = insert_sql(st, 1, 1, NULL);
     st->sql[Q_RUNCYL] = strdup("INSERT INTO run_cylinders (run_id, cyl, label) VALUES ($1, $2, "
                                "$3) ON CONFLICT DO NOTHING");
     st->sql[Q_END] = strdup("UPDATE runs SET ended_utc = $2, windows = $3, rpm = $4, "
@@ -981,21 +1001,53 @@ static double mono_ms(void)
     return (double)ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-/* Statements g[0..k) of the group (of one kind, windows or cylinders, each n values) in
- * one INSERT of k rows, their values gathered. */
-static int exec_rows(cm_store *st, const struct gstmt *const *g, int k)
+/* The values of statement g that are not NULL, as a mask; the keys always. */
+static void shape_of(const struct group *G, const struct gstmt *g, uint64_t *mask)
+{
+    int keys = g->q == Q_CYL ? 2 : 3;
+    memset(mask, 0, MASK_WORDS * sizeof *mask);
+    for (int i = 0; i < g->n; i++)
+        if (i < keys || G->v[g->off + (size_t)i].t != DB_NULL)
+            mask[i / 64] |= (uint64_t)1 << (i % 64);
+}
+
+/* The shape of those columns among the kept ones: its number, or 0 (all the columns) when
+ * NSHAPE are kept already. */
+static int find_shape(cm_store *st, int multi, const uint64_t *mask)
+{
+    if (st->nshape[multi] == 0) { /* [0]: all */
+        memset(st->shape[multi][0].mask, 0xff, sizeof st->shape[multi][0].mask);
+        st->nshape[multi] = 1;
+    }
+    for (int j = 0; j < st->nshape[multi]; j++)
+        if (memcmp(st->shape[multi][j].mask, mask, MASK_WORDS * sizeof *mask) == 0)
+            return j;
+    if (st->nshape[multi] == NSHAPE)
+        return 0;
+    struct shape *h = &st->shape[multi][st->nshape[multi]];
+    memcpy(h->mask, mask, sizeof h->mask);
+    h->sql[0] = h->sql[1] = NULL;
+    return st->nshape[multi]++;
+}
+
+/* Statements g[0..k) of the group (of one kind, windows or cylinders, each n values), k 1
+ * or MULTI_ROWS, in one INSERT of k rows of shape j's columns, their values gathered. */
+static int exec_rows(cm_store *st, const struct gstmt *const *g, int k, int j)
 {
     struct group *G = st->group;
     int multi = g[0]->q == Q_CYL, n = g[0]->n;
-    if (k == 1)
-        return st->d->ops->exec(st->d, st->sql[g[0]->q], n, G->v + g[0]->off, NULL, NULL);
-    if (!st->multi[multi][k] && !(st->multi[multi][k] = insert_sql(st, multi, k)))
+    struct shape *h = &st->shape[multi][j];
+    char **sql = &h->sql[k > 1];
+    if (!*sql && !(*sql = insert_sql(st, multi, k, j ? h->mask : NULL)))
         return DB_ERR;
     if (grow((void **)&st->scratch, &st->cap_scratch, (size_t)k * (size_t)n, sizeof(db_val)))
         return DB_ERR;
-    for (int i = 0; i < k; i++)
-        memcpy(st->scratch + (size_t)i * (size_t)n, G->v + g[i]->off, (size_t)n * sizeof(db_val));
-    return st->d->ops->exec(st->d, st->multi[multi][k], k * n, st->scratch, NULL, NULL);
+    int m = 0;
+    for (int r = 0; r < k; r++)
+        for (int i = 0; i < n; i++)
+            if (j == 0 || (h->mask[i / 64] >> (i % 64) & 1))
+                st->scratch[m++] = G->v[g[r]->off + (size_t)i];
+    return st->d->ops->exec(st->d, *sql, m, st->scratch, NULL, NULL);
 }
 
 /* The group written in one transaction: its windows MULTI_ROWS to a statement, then their
@@ -1014,17 +1066,28 @@ int cm_store_commit(cm_store *st)
     int rc = d->ops->exec(d, "BEGIN IMMEDIATE", 0, NULL, NULL, NULL);
     for (int q = Q_WINDOW; q <= Q_CYL && rc == DB_OK; q++) { /* windows, then cylinders */
         const struct gstmt *run[MULTI_ROWS];
-        int k = 0;
+        uint64_t mask[MASK_WORDS];
+        int k = 0, j = 0;
         for (size_t i = 0; i <= G->ns && rc == DB_OK; i++) {
             const struct gstmt *g = i < G->ns ? &G->s[i] : NULL;
             if (g && g->q != q)
                 continue;
-            if (k > 0 && (!g || k == MULTI_ROWS || g->n != run[0]->n)) {
-                rc = exec_rows(st, run, k);
+            int jg = 0;
+            if (g) {
+                shape_of(G, g, mask);
+                jg = find_shape(st, q == Q_CYL, mask);
+            }
+            if (k > 0 && (!g || k == MULTI_ROWS || g->n != run[0]->n || jg != j)) {
+                if (k == MULTI_ROWS)
+                    rc = exec_rows(st, run, k, j);
+                for (int r = 0; k < MULTI_ROWS && r < k && rc == DB_OK; r++)
+                    rc = exec_rows(st, run + r, 1, j); /* a few left: one by one */
                 k = 0;
             }
-            if (g)
+            if (g) {
+                j = jg;
                 run[k++] = g;
+            }
         }
     }
     for (size_t i = 0; i < G->ns && rc == DB_OK; i++) /* the rest */
@@ -1355,8 +1418,8 @@ void cm_store_close(cm_store *st)
     for (int q = 0; q < NQ; q++)
         free(st->sql[q]);
     for (int m = 0; m < 2; m++)
-        for (int k = 0; k <= MULTI_ROWS; k++)
-            free(st->multi[m][k]);
+        for (int j = 0; j < st->nshape[m]; j++)
+            free(st->shape[m][j].sql[0]), free(st->shape[m][j].sql[1]);
     free(st->scratch);
     group_free(st->group);
     free(st);
@@ -1506,8 +1569,7 @@ static int fetch(cm_store *st, long last, const char *label, struct hist *h)
 /* IMEP's sample standard deviation of a run's cylinder [MPa], from its means. */
 static double imep_sd(const struct hcyl *c)
 {
-    return c && c->n > 1 ? sqrt(fmax(0, (c->imep2 - c->imep * c->imep) * c->n / (c->n - 1)))
-                         : NAN;
+    return c && c->n > 1 ? sqrt(fmax(0, (c->imep2 - c->imep * c->imep) * c->n / (c->n - 1))) : NAN;
 }
 
 int cm_store_trend(cm_store *st, cm_trend *t)
