@@ -196,4 +196,20 @@ check "and the command runs" retry status_has "rate 3 "
 check "not paused by it" retry status_has " PLAYING cycle "
 $TM send-keys -t cm F10
 check "F10 quits, status 0" wait_for "crankmon-exited-0"
+
+# --- the bars panel says where the band reaches the crank mode ----------------------------
+# the 6V-92TA's 670 Hz mode: the band's top (12 orders at 1200 rpm, 240 Hz) is 36 % of it,
+# nothing said; an engine file with a 300 Hz mode: 80 %, beyond the one-spring model's 0.7
+mkdir -p "$T/dd300/engines"
+cp "$srcdir/share/engines/"*.ini "$T/dd300/engines/"
+sed -i 's/^crank_mode_Hz = .*/crank_mode_Hz = 300/' "$T/dd300/engines/ddc-6v92ta.ini"
+start "$ENV '$CRANKMON' --no-store --no-profile '$D/healthy'; echo crankmon-exited-\$?; sleep 60"
+check "670 Hz crank: the recording is read" wait_for "end of the recording"
+check "670 Hz crank: no word of the mode" sh -c "! $TM capture-pane -p -t cm | grep -q 'of crank mode'"
+$TM send-keys -t cm F10
+check "quits" wait_for "crankmon-exited-0"
+start "env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$T/dd300' XDG_STATE_HOME='$T/state' '$CRANKMON' --no-store --no-profile '$D/healthy'; echo crankmon-exited-\$?; sleep 60"
+check "300 Hz crank: the bars panel says the band is at 80 % of it" wait_for "band at 80 % of crank mode"
+$TM send-keys -t cm F10
+check "quits" wait_for "crankmon-exited-0"
 summary

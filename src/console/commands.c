@@ -191,7 +191,9 @@ static void show_crank(cm_session *s)
         cm_say(s, "           the analysis band's top (%g orders) reaches %.2f of it at 1800 rpm, "
                   "%.2f at 1200%s",
                s->settings.deriv_orders, top / e->crank_mode_hz, top / 1.5 / e->crank_mode_hz,
-               top / e->crank_mode_hz > 0.7 ? ": above 0.7 the one-spring model is doubtful" : "");
+               top / e->crank_mode_hz > CM_BAND_MODE_DOUBT
+                   ? ": above 0.7 the one-spring model is doubtful"
+                   : "");
     }
 }
 

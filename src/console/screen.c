@@ -192,11 +192,10 @@ static int look(int state)
 
 static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h, int w)
 {
-    char t[160];
-    snprintf(t, sizeof t, "%s per cylinder%s (k %.3g)%s%s",
+    char t[192];
+    snprintf(t, sizeof t, "%s per cylinder%s (k %.3g)%s",
              v->model == CM_MODEL_COMBUSTION ? "IMEP / median" : "dP",
-             v->calibrated == 0 ? " UNCALIBRATED" : "", st->k, v->learning ? "  learning" : "",
-             v->timing_held ? "  timing fit failed: held" : "");
+             v->calibrated == 0 ? " UNCALIBRATED" : "", st->k, v->learning ? "  learning" : "");
     title(v, y0, x0, w, t);
     if (!v->have_dp) {
         clip_print(y0 + 1, x0, w, "  no reconstruction yet");
@@ -250,6 +249,19 @@ static void bars(const cm_view *v, const cm_settings *st, int y0, int x0, int h,
             snprintf(t, sizeof t, "no decision yet");
         clip_print(y, x0, w, t);
         off(v, pr);
+    }
+    /* how far the figures can be trusted, on a line of its own (a title is cut at 80
+     * columns): the timing fit that failed, else the band that reaches the crank mode, where
+     * the one-spring model is doubtful (show engine) */
+    t[0] = '\0';
+    if (v->timing_held)
+        snprintf(t, sizeof t, "timing fit failed: held");
+    else if (v->band_mode > CM_BAND_MODE_DOUBT)
+        snprintf(t, sizeof t, "band at %.0f %% of crank mode", 100 * v->band_mode);
+    if (t[0] && y + 1 < y0 + h) {
+        on(v, C_WARN);
+        clip_print(y + 1, x0, w, t);
+        off(v, C_WARN);
     }
 }
 

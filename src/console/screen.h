@@ -49,6 +49,7 @@ typedef struct cm_view {
     int calibrated;  /* the last reconstruction had a drive-line calibration (-1: none) */
     int model;          /* CM_MODEL_* of the bars: dP (thesis) or IMEP over the median */
     int timing_held;    /* combustion model: the timing fit failed, the last estimate held */
+    double band_mode;   /* the analysis band's top over the crank mode (NAN or 0: none) */
     long pressure_late; /* live: cycles whose pressures did not come in time */
     /* message line and command output */
     char msg[512];

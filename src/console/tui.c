@@ -242,6 +242,7 @@ static int take_result(void *ctx, int which, const cm_result *r, const cm_cycle 
     v->have_dp = r->recon_ok;
     v->model = r->model;
     v->timing_held = r->timing_flag == 1;
+    v->band_mode = r->band_mode;
     if (r->recon_ok) {
         const cm_baseline *b = &t->s->baseline;
         /* the bars show the decision's statistic */

@@ -38,6 +38,9 @@ enum {
 /* "healthy", "fault", "unjudged", "learning", or NULL for CM_JUDGE_NONE. */
 const char *cm_judge_name(int judgement);
 
+/* band_mode above which the one-spring crank is doubtful (show engine, the console) */
+#define CM_BAND_MODE_DOUBT 0.7
+
 /* One row of results (crankmon-files(5)). NAN marks a value not computed for this window. */
 typedef struct cm_result {
     long cycle;              /* last cycle of the window */
