@@ -132,4 +132,25 @@ je_file=$(je_of "$T/out" 1)
 check "J_E with the learned mode ($je_learned) within 1.5 % of $je" near "$je_learned" "$je" 0.015
 check "J_E nearer the truth with the learned mode ($je_learned) than with the file's ($je_file)" \
     awk -v a="$je_learned" -v b="$je_file" -v t="$je" 'BEGIN { da = a - t; db = b - t; exit !(da * da < db * db) }'
+# and the fault decision with it, commissioned on these points, at 1800 rpm (the band's top
+# at 360 Hz, 65 % of the learned mode): a 10 % cut in 3L found in every window, a healthy
+# run left alone
+"$CRANKMON_SIM" -n 30 -s 7401 --crank-hz 520 --no-pressure "$T/kb" >/dev/null &&
+    "$CRANKMON_SIM" -n 30 -s 7402 --crank-hz 520 --rpm 1800 --fuel 1,1,0.9,1,1,1 --no-pressure \
+        "$T/kf" >/dev/null &&
+    "$CRANKMON_SIM" -n 30 -s 7403 --crank-hz 520 --rpm 1800 --no-pressure "$T/kh" >/dev/null || exit 99
+run_cm -b --wheel "$T/wk.ini" -c "average 10" -c "calibrate save $T/kc.ini $T/k2 $T/k3" -o /dev/null "$T/k1"
+expect_status 0 "calibrate save with the learned mode"
+run_cm -b --wheel "$T/wk.ini" --calibration "$T/kc.ini" -c "average 10" -c "baseline learn 3" \
+    -c "baseline save $T/kbase.ini" -o /dev/null "$T/kb"
+expect_status 0 "baseline learn with the learned mode"
+for r in kf kh; do
+    "$CRANKMON" -b --wheel "$T/wk.ini" --calibration "$T/kc.ini" --baseline "$T/kbase.ini" \
+        -c "average 10" -o "$T/$r.csv" "$T/$r" 2>/dev/null
+done
+faults() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "fault") c = i } NR > 1 { printf "%s ", $c }' "$1"; }
+check "1800 rpm, crank at 520 Hz: 3L -10 % found in every window ($(faults "$T/kf.csv"))" \
+    test "$(faults "$T/kf.csv")" = "3 3 3 "
+check "1800 rpm, crank at 520 Hz: healthy, no false alarm ($(faults "$T/kh.csv"))" \
+    test "$(faults "$T/kh.csv")" = "0 0 0 "
 summary
