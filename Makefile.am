@@ -124,7 +124,8 @@ dist_man_MANS = man/crankmon.1 man/crankmon-engine.5 man/crankmon-sim.1 man/cran
 
 # --- tests -----------------------------------------------------------------------------------
 UNIT_TESTS = tests/test_geometry tests/test_model tests/test_engine tests/test_stats \
-	tests/test_ident tests/test_csv tests/test_recon tests/test_wheel tests/test_calib tests/test_fdi
+	tests/test_ident tests/test_csv tests/test_recon tests/test_combust tests/test_wheel \
+	tests/test_calib tests/test_fdi
 FUZZ_DRIVERS = tests/fuzz/fuzz_recording tests/fuzz/fuzz_engine tests/fuzz/fuzz_commands \
 	tests/fuzz/fuzz_state tests/fuzz/fuzz_follow tests/fuzz/fuzz_pickup
 check_PROGRAMS = $(UNIT_TESTS) tests/mkrec tests/bench_ingest tests/pickup_edges $(FUZZ_DRIVERS)
@@ -152,6 +153,8 @@ tests_test_ident_SOURCES = tests/test_ident.c tests/check.h
 tests_test_ident_LDADD = $(LIBCM)
 tests_test_recon_SOURCES = tests/test_recon.c tests/check.h
 tests_test_recon_LDADD = $(LIBCM)
+tests_test_combust_SOURCES = tests/test_combust.c tests/check.h
+tests_test_combust_LDADD = $(LIBCM)
 tests_test_wheel_SOURCES = tests/test_wheel.c tests/check.h
 tests_test_wheel_LDADD = $(LIBCM)
 tests_test_calib_SOURCES = tests/test_calib.c tests/check.h

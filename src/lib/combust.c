@@ -182,6 +182,32 @@ static void to_theta(const geom *g, const double *tr, double phi, double *out)
     }
 }
 
+int cm_comb_trace(const cm_engine *e, const cm_comb *c, double *p)
+{
+    geom g;
+    if (geom_init(&g, e))
+        return -1;
+    int np = g.np;
+    double *tr = malloc((size_t)np * 3 * sizeof *tr);
+    if (!tr) {
+        geom_free(&g);
+        return -1;
+    }
+    double *M = tr + np, *C = M + np;
+    parts(&g, c, 0.0, 1.0, tr, M, NULL);
+    for (int j = 0; j < np; j++)
+        tr[j] += c->pman * M[j]; /* F + p_man M, the same for every cylinder */
+    for (int i = 0; i < e->ncyl; i++) {
+        parts(&g, c, c->soc[i], 1.0, NULL, NULL, C);
+        for (int j = 0; j < np; j++)
+            C[j] = tr[j] + c->q[i] * C[j];
+        to_theta(&g, C, e->phase[i], p + (size_t)i * np);
+    }
+    free(tr);
+    geom_free(&g);
+    return 0;
+}
+
 /* ---------------------------------------------------------------------------------------
  * Learning from measured pressures */
 

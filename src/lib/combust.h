@@ -89,6 +89,11 @@ int cm_comb_learn(const cm_engine *e, const double *p, cm_comb *c, const char **
 int cm_comb_learn_law(const cm_engine *e, cm_comb *c, int npts, const double *const *p,
                       double *beta, double *qrel, int *bad, const char **why);
 
+/* The model's pressures for c as it stands (its share, manifold, each cylinder's start and
+ * heat): ncyl * np gauge [Pa], each cylinder on the recording's grid theta = j pstep, as
+ * cm_comb_learn takes them. 0, or -1 out of memory. */
+int cm_comb_trace(const cm_engine *e, const cm_comb *c, double *p);
+
 /* Angle after TDC at which half of the heat is released, for start soc [rad]. */
 double cm_comb_ca50(const cm_comb *c, double soc);
 
