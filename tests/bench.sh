@@ -46,21 +46,32 @@ for n in 20k 100k; do
 done
 # the same with the SQLite store (the batch's group commit: 100 ms or 500 windows a
 # transaction), beside the run without it: wall time, and processor time (user + system),
-# which a loaded machine disturbs less
-secs() { t0=$(date +%s.%N); "$@" >/dev/null 2>&1; t1=$(date +%s.%N); awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.3f", b - a }'; }
+# which a loaded machine disturbs less; 5 pairs in turn, without and with, the median of
+# the pairs' ratios (a shared machine's speed drifts between runs, less within a pair)
 cpu() { ( "$@" >/dev/null 2>&1; times ) | tail -n 1 | awk '{ s = 0; for (i = 1; i <= 2; i++) { split($i, p, "m"); s += p[1] * 60 + p[2] } printf "%.3f", s }'; }
+wall_cpu() { # wall_cpu CMD...: "WALL CPU" [s] of one run
+    t0=$(date +%s.%N)
+    c=$(cpu "$@")
+    t1=$(date +%s.%N)
+    awk -v a="$t0" -v b="$t1" -v c="$c" 'BEGIN { printf "%.3f %s\n", b - a, c }'
+}
+median() { sort -n | awk '{ v[NR] = $1 } END { print NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 cycles=20000
 for avg in 1 10; do
-    rm -f "$B/h.sqlite"*
-    t_no=$(secs "$CRANKMON" -b -c "average $avg" -o /dev/null "$B/s20k")
-    t_st=$(secs "$CRANKMON" -b -c "average $avg" --store "$B/h.sqlite" -o /dev/null "$B/s20k")
+    : >"$B/pairs"
+    for i in 1 2 3 4 5; do
+        rm -f "$B/h.sqlite"*
+        no=$(wall_cpu "$CRANKMON" -b -c "average $avg" -o /dev/null "$B/s20k")
+        st=$(wall_cpu "$CRANKMON" -b -c "average $avg" --store "$B/h.sqlite" -o /dev/null "$B/s20k")
+        echo "$no $st" >>"$B/pairs"
+    done
     w=$(sqlite3 "$B/h.sqlite" 'SELECT COUNT(*) FROM windows' 2>/dev/null || echo "?")
-    rm -f "$B/h.sqlite"*
-    c_no=$(cpu "$CRANKMON" -b -c "average $avg" -o /dev/null "$B/s20k")
-    c_st=$(cpu "$CRANKMON" -b -c "average $avg" --store "$B/h.sqlite" -o /dev/null "$B/s20k")
-    awk -v a="$t_no" -v b="$t_st" -v ca="$c_no" -v cb="$c_st" -v c=$cycles -v avg=$avg -v w="$w" 'BEGIN {
-        printf "speed-only batch, 20k cycles, average %d: %.0f cycles/s without the store, %.0f cycles/s with the SQLite store (%s windows, committed in groups): the store costs %.0f %% of wall time, %.0f %% of processor time (%.2f s -> %.2f s)\n",
-            avg, c / a, c / b, w, 100 * (b - a) / a, 100 * (cb - ca) / ca, ca, cb }'
+    t_no=$(awk '{ print $1 }' "$B/pairs" | median) t_st=$(awk '{ print $3 }' "$B/pairs" | median)
+    c_no=$(awk '{ print $2 }' "$B/pairs" | median) c_st=$(awk '{ print $4 }' "$B/pairs" | median)
+    r_w=$(awk '{ print $3 / $1 }' "$B/pairs" | median) r_c=$(awk '{ print $4 / $2 }' "$B/pairs" | median)
+    awk -v a="$t_no" -v b="$t_st" -v ca="$c_no" -v cb="$c_st" -v rw="$r_w" -v rc="$r_c" -v c=$cycles -v avg=$avg -v w="$w" 'BEGIN {
+        printf "speed-only batch, 20k cycles, average %d: %.0f cycles/s without the store, %.0f cycles/s with the SQLite store (%s windows, committed in groups): the store costs %.0f %% of wall time, %.0f %% of processor time (%.2f s -> %.2f s; medians of 5 pairs)\n",
+            avg, c / a, c / b, w, 100 * (rw - 1), 100 * (rc - 1), ca, cb }'
 done
 if command -v sqlite3 >/dev/null 2>&1; then
     # bytes on disk per window: the file after the average-10 run over its windows
