@@ -149,6 +149,34 @@ else
     echo "store_pg.sh: tmux missing: the console's status line not checked"
 fi
 
+# --- a version 1 store (a row a cylinder) in its own database, brought to version 2 -------
+q "CREATE DATABASE v1" >/dev/null
+q1() { psql -X -A -t -q "host=$P user=crankmon dbname=v1" -c "$1"; }
+q1 "CREATE TABLE crankmon_schema (version INTEGER NOT NULL, applied_utc TEXT NOT NULL);
+INSERT INTO crankmon_schema VALUES (1, '2026-12-01T00:00:00Z');
+CREATE TABLE cells (cell_id BIGSERIAL PRIMARY KEY, name TEXT NOT NULL UNIQUE, host TEXT, created_utc TEXT NOT NULL);
+INSERT INTO cells (name, host, created_utc) VALUES ('old', 'h', '2026-12-01T00:00:00Z');
+CREATE TABLE products (product_id BIGSERIAL PRIMARY KEY, kind TEXT NOT NULL, sha256 TEXT NOT NULL, name TEXT, bytes BIGINT, content TEXT, stored_utc TEXT NOT NULL, UNIQUE (kind, sha256));
+CREATE TABLE runs (run_id BIGSERIAL PRIMARY KEY, cell_id BIGINT NOT NULL REFERENCES cells, recording TEXT, engine TEXT NOT NULL, engine_sha256 TEXT, ncyl INTEGER NOT NULL, labels TEXT, started_utc TEXT NOT NULL, ended_utc TEXT, average INTEGER, estimator TEXT, rpm DOUBLE PRECISION, load_nm DOUBLE PRECISION, windows BIGINT, wheel_sha256 TEXT, calibration_sha256 TEXT, baseline_sha256 TEXT, crankmon_version TEXT);
+CREATE INDEX runs_cell ON runs (cell_id, run_id);
+INSERT INTO runs (cell_id, recording, engine, ncyl, labels, started_utc, windows) VALUES (1, '/r', 'ddc-6v92ta', 6, '1L 3R 3L 2R 2L 1R', '2026-12-01T00:00:00Z', 2);
+CREATE TABLE windows (run_id BIGINT NOT NULL REFERENCES runs, win BIGINT NOT NULL, utc TEXT, cycle BIGINT, rpm DOUBLE PRECISION, PRIMARY KEY (run_id, win));
+INSERT INTO windows VALUES (1, 0, '2026-12-01T00:00:00Z', 0, 1200), (1, 1, '2026-12-01T00:00:01Z', 1, 1201);
+CREATE TABLE cylinders (run_id BIGINT NOT NULL, win BIGINT NOT NULL, cyl INTEGER NOT NULL, label TEXT NOT NULL, dp DOUBLE PRECISION, imep_mpa DOUBLE PRECISION, PRIMARY KEY (run_id, win, cyl), FOREIGN KEY (run_id, win) REFERENCES windows);
+INSERT INTO cylinders SELECT 1, w, c, split_part('1L 3R 3L 2R 2L 1R', ' ', c), 0.9 + c / 100.0, 0.5 + w / 10.0 + c / 100.0
+  FROM generate_series(0, 1) w, generate_series(1, 6) c;
+CREATE TABLE events (event_id BIGSERIAL PRIMARY KEY, run_id BIGINT NOT NULL REFERENCES runs, cycle BIGINT, utc TEXT NOT NULL, kind TEXT NOT NULL, text TEXT);
+CREATE INDEX events_run ON events (run_id, cycle);" >/dev/null
+run_cm -b --cell old --store "postgresql:///v1?host=$P&user=crankmon" -o "$T/v1.csv" "$T/rec"
+expect_status 0 "a version 1 store on the server opened"
+check "migrated: schema version 2" test "$(q1 'SELECT MAX(version) FROM crankmon_schema')" = 2
+check "migrated: cylinders is a view" test "$(q1 "SELECT table_type FROM information_schema.tables WHERE table_name = 'cylinders'")" = VIEW
+check "migrated: the old run's 12 cylinder rows, value for value" \
+    test "$(q1 "SELECT string_agg(win || ':' || label || ':' || round(dp::numeric, 2) || ':' || round(imep_mpa::numeric, 2), ' ' ORDER BY win, cyl) FROM cylinders WHERE run_id = 1")" = \
+    "0:1L:0.91:0.51 0:3R:0.92:0.52 0:3L:0.93:0.53 0:2R:0.94:0.54 0:2L:0.95:0.55 0:1R:0.96:0.56 1:1L:0.91:0.61 1:3R:0.92:0.62 1:3L:0.93:0.63 1:2R:0.94:0.64 1:2L:0.95:0.65 1:1R:0.96:0.66"
+check "migrated: the new run's cylinders beside them, six a window of its CSV" \
+    test "$(q1 'SELECT COUNT(*) FROM cylinders WHERE run_id = 2')" -eq $((6 * $(rows "$T/v1.csv")))
+
 # --- a wrong database name: one line, 69 -------------------------------------------------
 run_cm -b --store "postgresql:///nosuchdb?host=$P&user=crankmon" -o "$T/x.csv" "$T/rec"
 expect_status 69 "a database that is not there"
