@@ -1,7 +1,8 @@
 #!/bin/sh
 # store_pg.sh — the results store on a real PostgreSQL server of the test's own (initdb in a
 # temporary directory, a Unix socket there, no TCP): four batch runs at once, every window
-# present; the server stopped for a few seconds mid-run and started again, no window lost.
+# present; the server stopped for a few seconds mid-run and started again, no window lost; a
+# version 1 store on the server brought to version 2, its rows kept.
 . "$srcdir/tests/lib.sh"
 PGBIN=$(ls -d /usr/lib/postgresql/*/bin 2>/dev/null | sort -V | tail -n 1)
 [ -n "$PGBIN" ] || PGBIN=$(dirname "$(command -v initdb 2>/dev/null || echo /none/initdb)")

@@ -268,7 +268,8 @@ static const char *col_type(int type)
  * as ", name TYPE" each; NULL when out of memory. */
 static char *col_list(int ncyl)
 {
-    size_t cap = 64 + (size_t)cm_result_ncols() * (size_t)(ncyl + 1) * 48, k = 0;
+    size_t cap = 64 + (size_t)cm_result_ncols() * (size_t)(ncyl + 1) * 80,
+           k = 0; /* ", " name (< 64) " " type */
     char *o = malloc(cap);
     if (!o)
         return NULL;
@@ -329,7 +330,8 @@ static int cyl_columns(const struct colset *have)
  * values, from window_cylinders' columns of cylinders 1 .. ncyl. */
 static int make_view(cm_store *st, int ncyl)
 {
-    size_t cap = 4096 + (size_t)cm_result_ncols() * (size_t)ncyl * 64;
+    size_t cap =
+        4096 + (size_t)cm_result_ncols() * (size_t)(ncyl + 1) * 96; /* " WHEN k THEN w." name */
     char *sql = malloc(cap);
     if (!sql)
         return ferr(st, "out of memory");
