@@ -208,6 +208,7 @@ SH_TESTS += tests/views.sh
 SH_TESTS += tests/report_plot.sh
 SH_TESTS += tests/events.sh
 SH_TESTS += tests/hostile.sh
+SH_TESTS += tests/complete.sh
 TESTS = $(UNIT_TESTS) $(SH_TESTS)
 AM_TESTS_ENVIRONMENT = \
 	CRANKMON_DATADIR='$(abs_top_srcdir)/share'; export CRANKMON_DATADIR; \

@@ -156,6 +156,9 @@ check "'help quit' types with its space and q" wait_for "crankmon> help quit"
 $TM send-keys -t cm Enter
 check "and runs" wait_for "leave crankmon"
 check "the console is still there" retry sh -c "! $TM capture-pane -p -t cm | grep -q crankmon-exited"
+# its usage and its text, two lines, in the pager here (this view has no output panel)
+$TM send-keys -t cm q
+check "q leaves the pager" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'leave crankmon'"
 # q at the empty prompt quits
 $TM send-keys -t cm q
 check "q at an empty prompt quits, status 0" wait_for "crankmon-exited-0"

@@ -736,8 +736,8 @@ static const struct cmd cmds[] = {
     {"history", "history [CYLINDER]",
      "the cell's runs from the store, or one cylinder's trend over them", c_history, NULL},
     {"view", "view NAME [CYLINDER]",
-     "the console's view (overview, cylinders, cylinder N, events; Tab and F2 cycle them)", c_view,
-     NULL},
+     "the console's view (overview, cylinders, cylinder N, trend, events; Tab and F2 cycle them)",
+     c_view, NULL},
     {"events", "events [FILE|off]",
      "the last events; or append every event to FILE as CSV from now on, or stop", c_events,
      events_args},
@@ -755,7 +755,10 @@ static int c_help(struct ctx *c, int argc, char **argv)
         return -1;
     for (size_t i = 0; i < NCMD; i++)
         if (argc == 1 || strcmp(argv[1], cmds[i].name) == 0) {
-            cm_say(c->s, "%-64s %s", cmds[i].usage, cmds[i].help);
+            /* the usage, and under it what it does: each whole at 80 columns, the pager
+             * wrapping a longer text at its words under the indent */
+            cm_say(c->s, "%s", cmds[i].usage);
+            cm_say(c->s, "    %s", cmds[i].help);
             if (argc == 2)
                 return 0;
         }

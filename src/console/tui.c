@@ -439,15 +439,41 @@ static char **complete(const char *text, int start, int end)
     while (rl_line_buffer[n] && rl_line_buffer[n] != ' ' && k < 63)
         first[k++] = rl_line_buffer[n++];
     first[k] = '\0';
-    /* file names after open, source, save, load and export's second word */
-    if (strcmp(first, "open") == 0 || strcmp(first, "source") == 0 ||
-        (strcmp(first, "store") == 0 && text[0] && strchr("/.~", text[0])) ||
-        strstr(rl_line_buffer, " save ") || strstr(rl_line_buffer, " load ") ||
-        (strcmp(first, "export") == 0 && strchr(rl_line_buffer + n + 1, ' '))) {
+    /* which word this is (1: the first argument) */
+    int nword = 1;
+    for (int i = n; i < start; i++)
+        if (rl_line_buffer[i] != ' ' && (i == 0 || rl_line_buffer[i - 1] == ' '))
+            nword++;
+    /* the cylinders by label, for view cylinder and history */
+    static const char *labels[CM_MAX_CYL + 1];
+    const cm_engine *e = &g_t->s->engine;
+    for (int i = 0; i < e->ncyl && i < CM_MAX_CYL; i++)
+        labels[i] = e->label[i];
+    labels[e->ncyl < CM_MAX_CYL ? e->ncyl : CM_MAX_CYL] = NULL;
+    if (strcmp(first, "help") == 0 && nword == 1)
+        g_words = cm_cmd_names();
+    else if (strcmp(first, "view") == 0)
+        g_words = nword == 1                                                         ? g_t->s->views
+                  : nword == 2 && strncmp(rl_line_buffer + n, " cylinder ", 10) == 0 ? labels
+                                                                                     : NULL;
+    else if (strcmp(first, "history") == 0)
+        g_words = nword == 1 ? labels : NULL;
+    else
+        g_words = nword == 1 ? cm_cmd_args(first) : NULL;
+    /* a fixed word where one begins so; else file names: after open, source, save, load,
+     * export's second word, and where a command takes a FILE (events, commission, store) */
+    int fixed = 0;
+    for (int i = 0; g_words && g_words[i]; i++)
+        fixed |= strncmp(g_words[i], text, strlen(text)) == 0;
+    if (!fixed && (strcmp(first, "open") == 0 || strcmp(first, "source") == 0 ||
+                   strcmp(first, "events") == 0 || strcmp(first, "commission") == 0 ||
+                   (strcmp(first, "store") == 0 && text[0] && strchr("/.~", text[0])) ||
+                   strstr(rl_line_buffer, " save ") || strstr(rl_line_buffer, " load ") ||
+                   (strcmp(first, "wheel") == 0 && nword >= 2) ||
+                   (strcmp(first, "export") == 0 && nword >= 2))) {
         rl_attempted_completion_over = 0;
         return NULL;
     }
-    g_words = strcmp(first, "view") == 0 ? g_t->s->views : cm_cmd_args(first);
     return g_words ? rl_completion_matches(text, complete_word) : NULL;
 }
 
@@ -457,7 +483,9 @@ static void show_matches(char **matches, int num, int max_length)
 {
     struct tui *t = g_t;
     clear_out(t);
-    int w = max_length + 2, per = t->cols > w ? t->cols / w : 1;
+    /* as many columns as the output panel takes (the whole width in the pager) */
+    int cols = t->v.out_cols > 0 ? t->v.out_cols : t->cols;
+    int w = max_length + 2, per = cols > w ? cols / w : 1;
     char line[1024];
     size_t len = 0;
     line[0] = '\0';
