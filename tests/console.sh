@@ -19,21 +19,18 @@ check "the bars come with the first window" wait_for " 6 1R "
 check "every cylinder has a bar" test "$(screen | grep -cE '^.* [1-6] (1L|3R|3L|2R|2L|1R) ')" -eq 6
 check "J_E and harmonic-torque history" wait_for "J_E kg m2"
 check "the prompt" wait_for "crankmon>"
-# (at 80 columns the rate is cut: checked at 120 below)
-check "the status line: estimator, lambda, gain, w" \
-    retry status_has 'lsef lambda=0.995 gain=0.1 w=5.5'
+# at 80 columns the estimator's parameters make way for the rate (they show at 120 below)
+check "the status line at 80 columns: the estimator and the rate whole, no parameters" \
+    retry status_has -E '\| lsef rate 0\.5 \| healthy$'
 check "the cycle and its speed show" \
     retry status_has -E ' cycle [0-9]+ 1[12][0-9][0-9] rpm '
 
 $TM send-keys -t cm "estimator ge" Enter
-check "estimator ge in the status line" wait_for "| ge lambda="
+check "estimator ge in the status line" wait_for "| ge rate "
 $TM send-keys -t cm "lambda 0.95" Enter
-check "lambda 0.95 in the status line" wait_for "lambda=0.95 "
 $TM send-keys -t cm "template w 6" Enter
-check "w 6 in the status line" wait_for " w=6 rate"
 $TM send-keys -t cm "lambda 7" Enter
 check "a bad command says why" wait_for "lambda: lambda must be above 0 and at most 1"
-check "and changes nothing" retry status_has 'lambda=0.95 '
 $TM send-keys -t cm "frobnicate" Enter
 check "an unknown command says so" wait_for "unknown command 'frobnicate'"
 $TM send-keys -t cm "rate 4" Enter
@@ -43,6 +40,8 @@ check "command output shows, from its first line" wait_for "estimator  ge normal
 check "a long answer opens in the pager, which says which rows show" wait_for "show params  rows 1-"
 check "the status line stays above the pager" retry status_has 'rate 4'
 check "the pager shows the answer to its end" wait_for "wheel      none"
+check "lambda 0.95 in show params, and lambda 7 changed nothing" wait_for "lambda     0.95 (memory"
+check "w 6 in show params" wait_for "template   w 6,"
 # q leaves the pager and does only that: it does not land in the prompt, nor quit
 $TM send-keys -t cm "q"
 check "q leaves the pager" retry sh -c "! $TM capture-pane -p -t cm | grep -q 'show params  rows'"
@@ -50,7 +49,7 @@ check "and the answer with it" retry sh -c "! $TM capture-pane -p -t cm | grep -
 check "and the console goes on" wait_for "crankmon>"
 # tab completion of a command and of its argument
 $TM send-keys -t cm "esti" Tab " sl" Tab Enter
-check "tab completion" wait_for "| sls lambda="
+check "tab completion" wait_for "| sls rate 4"
 
 $TM resize-window -t cm -x 120 -y 40 2>/dev/null || $TM resize-pane -t cm -x 120 -y 40
 check "resize: the prompt is above the key bar (39)" \

@@ -40,6 +40,54 @@ static void clip_print(int y, int x, int w, const char *s)
     mvaddnstr(y, x, s, w);
 }
 
+/* Word wrap: of text s, how many characters fit the next row of w columns, broken after the
+ * last blank that fits (cut at w where a word is longer than the row); *next gets where the
+ * row after it starts, past the blanks. */
+static int wrap_row(const char *s, int w, const char **next)
+{
+    int n = (int)strlen(s);
+    if (w <= 0 || n <= w) {
+        *next = s + n;
+        return n;
+    }
+    int k = w;
+    while (k > 0 && s[k] != ' ')
+        k--;
+    if (k == 0)
+        k = w;
+    int len = k;
+    while (len > 0 && s[len - 1] == ' ')
+        len--;
+    const char *q = s + k;
+    while (*q == ' ')
+        q++;
+    *next = q;
+    return len > 0 ? len : k;
+}
+
+/* A line wrapped at its words into rows of cols, the rows after the first under the line's
+ * own indent (its leading blanks, up to half the row) plus ind more: the rows' count, each
+ * row drawn at screen row y0 + r when y0 >= 0 and r is in [from, to). */
+static int wrap_draw(const char *line, int cols, int ind, int y0, int from, int to, int x0)
+{
+    int lead = 0;
+    while (line[lead] == ' ')
+        lead++;
+    int hang = lead + ind < cols / 2 ? lead + ind : cols / 2;
+    const char *p = line;
+    int r = 0;
+    do {
+        int x = r ? hang : 0;
+        const char *next;
+        int len = wrap_row(p, cols - x, &next);
+        if (y0 >= 0 && r >= from && r < to)
+            mvaddnstr(y0 + r - from, x0 + x, p, len);
+        p = next;
+        r++;
+    } while (*p);
+    return r;
+}
+
 static void title(const cm_view *v, int y, int x, int w, const char *t)
 {
     on(v, C_TITLE);
@@ -620,8 +668,8 @@ static int trend_block(const cm_view *v, int y, int h, int cols, int first, int 
             n += snprintf(line + n, sizeof line - (size_t)n, "%s%c", a,
                           t->r[k].faults[c] > 0 ? '*' : ' ');
             int lev = !isfinite(x) ? -1
-                      : hi > lo   ? (int)lround((x - lo) / (hi - lo) * (sizeof spark - 2))
-                                  : (int)(sizeof spark - 2) / 2;
+                      : hi > lo    ? (int)lround((x - lo) / (hi - lo) * (sizeof spark - 2))
+                                   : (int)(sizeof spark - 2) / 2;
             sp[ns++] = lev < 0 ? ' ' : spark[lev];
         }
         sp[ns] = '\0';
@@ -680,15 +728,35 @@ static void view_trend(cm_view *v, const cm_settings *st, int y0, int h, int col
 }
 
 /* events: the session's log, newest at the bottom; PgUp and PgDn scroll it */
+/* One event's columns before its text: the cycle, the time since the start, the clock's time
+ * of day, the kind and (wide: 100 columns and more) the cylinder, whose label a narrow screen
+ * reads in the text. */
+static int event_head(const cm_event *e, int wide, char *t, size_t n)
+{
+    char cyc[24] = "", ts[24] = "";
+    if (e->cycle >= 0) {
+        snprintf(cyc, sizeof cyc, "%ld", e->cycle);
+        snprintf(ts, sizeof ts, "%.3f", e->t_s);
+    }
+    /* the wall clock's time of day: 2026-12-13T16:32:34+00:00 */
+    const char *clock = strlen(e->utc) >= 19 ? e->utc + 11 : e->utc;
+    if (wide)
+        return snprintf(t, n, "%6s %8s  %.8s  %-11s %-4s ", cyc, ts, clock, e->kind, e->cyl);
+    return snprintf(t, n, "%6s %8s  %.8s  %-11s ", cyc, ts, clock, e->kind);
+}
+
 static void view_events(cm_view *v, const cm_settings *st, int y0, int h, int cols)
 {
     (void)st;
     char t[512];
+    int wide = cols >= 100;
     snprintf(t, sizeof t, "events  %ld since the start%s", v->ev_total,
              v->ev_back ? "  (scrolled back: PgDn for newer)" : "");
     title(v, y0, 0, cols, t);
     attron(A_BOLD);
-    clip_print(y0 + 1, 0, cols, " cycle   time s  clock     kind        cyl  what");
+    clip_print(y0 + 1, 0, cols,
+               wide ? " cycle   time s  clock     kind        cyl  what"
+                    : " cycle   time s  clock     kind        what");
     attroff(A_BOLD);
     int rows = h - 2;
     v->ev_rows = rows;
@@ -701,24 +769,30 @@ static void view_events(cm_view *v, const cm_settings *st, int y0, int h, int co
     int maxback = v->nev > rows ? v->nev - rows : 0;
     if (v->ev_back > maxback)
         v->ev_back = maxback;
-    int last = v->nev - v->ev_back, first = last > rows ? last - rows : 0;
-    for (int k = first, y = y0 + 2; k < last; k++, y++) {
+    /* the newest events that fit, each text wrapped at its words under the text's column */
+    int last = v->nev - v->ev_back, first = last, used = 0;
+    while (first > 0) {
+        const cm_event *e = v->ev[first - 1];
+        int x = event_head(e, wide, t, sizeof t);
+        int need = x < cols ? wrap_draw(e->text, cols - x, 0, -1, 0, 0, 0) : 1;
+        if (used + need > rows && first < last)
+            break;
+        used += need;
+        first--;
+    }
+    for (int k = first, y = y0 + 2; k < last && y < y0 + h; k++) {
         const cm_event *e = v->ev[k];
-        char cyc[24] = "", ts[24] = "";
-        if (e->cycle >= 0) {
-            snprintf(cyc, sizeof cyc, "%ld", e->cycle);
-            snprintf(ts, sizeof ts, "%.3f", e->t_s);
-        }
-        /* the wall clock's time of day: 2026-12-13T16:32:34+00:00 */
-        const char *clock = strlen(e->utc) >= 19 ? e->utc + 11 : e->utc;
-        snprintf(t, sizeof t, "%6s %8s  %.8s  %-11s %-4s %s", cyc, ts, clock, e->kind, e->cyl,
-                 e->text);
+        int x = event_head(e, wide, t, sizeof t);
         int fault = strcmp(e->kind, "fault") == 0, healthy = strcmp(e->kind, "healthy") == 0;
         if (fault || healthy)
             on(v, fault ? C_FAULT : C_OK);
         if (fault)
             attron(A_BOLD);
         clip_print(y, 0, cols, t);
+        if (x < cols)
+            y += wrap_draw(e->text, cols - x, 0, y, 0, y0 + h - y, x);
+        else
+            y++;
         attroff(A_BOLD);
         if (fault || healthy)
             off(v, fault ? C_FAULT : C_OK);
@@ -768,8 +842,7 @@ int cm_screen_view_find(const char *name)
 /* Rows line k takes, wrapped at cols. */
 static int wrapped(const char *line, int cols)
 {
-    int n = (int)strlen(line);
-    return cols > 0 && n > cols ? (n + cols - 1) / cols : 1;
+    return wrap_draw(line, cols, 0, -1, 0, 0, 0);
 }
 
 int cm_screen_pager_row(const cm_view *v, int k, int cols)
@@ -812,17 +885,16 @@ static void pager(cm_view *v, int rows, int cols)
     int r = 0; /* screen row of the line being looked at */
     for (int k = 0; k < v->nout && r < v->pg_top + text; k++) {
         const char *s = v->out[k];
-        int n = (int)strlen(s), parts = wrapped(s, cols);
-        for (int p = 0; p < parts; p++, r++) {
-            if (r < v->pg_top || r >= v->pg_top + text)
-                continue;
-            int y = 2 + r - v->pg_top;
+        int parts = wrapped(s, cols);
+        if (r + parts > v->pg_top) {
             if (k == v->pg_hit)
                 attron(A_BOLD);
-            clip_print(y, 0, cols, s + (size_t)p * (size_t)cols);
+            /* its rows from the first in view, at the screen row the first would have */
+            int from = v->pg_top > r ? v->pg_top - r : 0;
+            wrap_draw(s, cols, 0, 2 + r + from - v->pg_top, from, v->pg_top + text - r, 0);
             attroff(A_BOLD);
-            (void)n;
         }
+        r += parts;
     }
     char t[256];
     int last = v->pg_top + text < total ? v->pg_top + text : total;
@@ -843,7 +915,7 @@ static void keybar(const cm_view *v, int y, int cols)
         {"F1", "Help"}, {"F2", "View"}, {"Spc", "Pause"}, {"+-", "Rate"}, {"F10", "Quit"}};
     static const char *const pager_keys[][2] = {
         {"q", "Back"},   {"Up/Dn", "Line"}, {"PgUp/PgDn/Spc", "Page"},
-        {"/", "Search"}, {"n", "Next"},     {"", "other keys: to the prompt"}};
+        {"/", "Search"}, {"n", "Next"},     {"", "other keys: prompt"}};
     move(y, 0);
     clrtoeol();
     int x = 0;
@@ -880,26 +952,67 @@ int cm_screen_prompt_row(int rows)
     return rows - 2;
 }
 
+/* The status line's text for a screen cols wide. Its fields in the order they show; when the
+ * line is too wide, first the commissioning is made shorter (W:wheel C:cal B:base, which
+ * says as much), then the least important go: the estimator's parameters (show params has
+ * them), the recording's name, the estimator, the store's state, the late count. The state, cycle,
+ * speed, commissioning and rate always show. Fields of one group are set apart by a space, groups
+ * by " | ". */
+static void status_text(const cm_view *v, const cm_settings *st, int cols, char *s, size_t n)
+{
+    enum { NF = 8 };
+    char f[NF][192];
+    static const int group[NF] = {0, 1, 2, 2, 2, 3, 4, 5};
+    static const int drop[NF] = {0, 0, 4, 2, 0, 5, 6, 3}; /* 0: never; else the order */
+    const char *src = strrchr(v->source, '/');
+    snprintf(f[0], sizeof f[0], "%s cycle %ld %.0f rpm",
+             v->ended    ? "ENDED"
+             : v->paused ? "PAUSED"
+             : v->live   ? "LIVE"
+                         : "PLAYING",
+             v->have ? v->cycle : 0, v->have ? v->rpm : 0.0);
+    snprintf(f[1], sizeof f[1], "%s", v->commission);
+    snprintf(f[2], sizeof f[2], "%s", cm_est_name(st->ident.estimator));
+    snprintf(f[3], sizeof f[3], "lambda=%g gain=%g w=%g", st->ident.lambda, st->ident.gain,
+             st->tpl.w);
+    snprintf(f[4], sizeof f[4], "rate %g", v->rate);
+    snprintf(f[5], sizeof f[5], "%s", v->store_state ? v->store_state : "");
+    f[6][0] = '\0';
+    if (v->pressure_late)
+        snprintf(f[6], sizeof f[6], "%ld speed-only (pressures late)", v->pressure_late);
+    snprintf(f[7], sizeof f[7], "%s", src && src[1] ? src + 1 : v->source);
+    int keep[NF];
+    for (int i = 0; i < NF; i++)
+        keep[i] = f[i][0] != '\0';
+    for (int rank = 0;; rank++) {
+        if (rank == 1 && v->commission_short[0]) /* first: it says as much */
+            snprintf(f[1], sizeof f[1], "%s", v->commission_short);
+        for (int i = 0; rank > 0 && i < NF; i++)
+            if (drop[i] == rank)
+                keep[i] = 0;
+        size_t k = 0;
+        int last = -1;
+        for (int i = 0; i < NF && k < n; i++) {
+            if (!keep[i])
+                continue;
+            k += (size_t)snprintf(s + k, n - k, "%s%s",
+                                  last < 0           ? " "
+                                  : group[i] == last ? " "
+                                                     : " | ",
+                                  f[i]);
+            last = group[i];
+        }
+        if ((int)strlen(s) <= cols || rank >= 6)
+            return;
+    }
+}
+
 void cm_screen_draw(cm_view *v, const cm_settings *st, int rows, int cols)
 {
     erase();
     /* status line */
     char s[512];
-    const char *src = strrchr(v->source, '/');
-    src = src && src[1] ? src + 1 : v->source;
-    /* the source last: on a narrow terminal it is what gets cut */
-    char late[64] = "";
-    if (v->pressure_late)
-        snprintf(late, sizeof late, "%ld speed-only (pressures late) | ", v->pressure_late);
-    snprintf(s, sizeof s,
-             " %s cycle %ld %.0f rpm | %s | %s lambda=%g gain=%g w=%g rate %g | %s%s%s%s",
-             v->ended    ? "ENDED"
-             : v->paused ? "PAUSED"
-             : v->live   ? "LIVE"
-                         : "PLAYING",
-             v->have ? v->cycle : 0, v->have ? v->rpm : 0.0, v->commission,
-             cm_est_name(st->ident.estimator), st->ident.lambda, st->ident.gain, st->tpl.w, v->rate,
-             v->store_state ? v->store_state : "", v->store_state ? " | " : "", late, src);
+    status_text(v, st, cols, s, sizeof s);
     attron(A_REVERSE);
     mvhline(0, 0, ' ', cols);
     clip_print(0, 0, cols, s);

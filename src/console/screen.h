@@ -27,9 +27,10 @@ typedef struct cm_view {
     double rate;
     long cycle;
     double rpm;
-    int have;                /* a window has been analysed */
-    const char *store_state; /* the store's trouble (server away), or NULL */
-    char commission[160];    /* the wheel, calibration and baseline, or UNCOMMISSIONED */
+    int have;                   /* a window has been analysed */
+    const char *store_state;    /* the store's trouble (server away), or NULL */
+    char commission[160];       /* the wheel, calibration and baseline, or UNCOMMISSIONED */
+    char commission_short[160]; /* the same, shorter, for a narrow status line */
     /* traces over the last window */
     int nt, np;
     double *wmeas, *wmodel; /* delta omega [rad/s] at the teeth */
@@ -44,9 +45,9 @@ typedef struct cm_view {
     const char (*labels)[CM_LABEL_MAX];
     double dp[CM_MAX_CYL], z[CM_MAX_CYL], limit[CM_MAX_CYL], mu[CM_MAX_CYL];
     int fault, have_dp, learning;
-    int judgement;   /* CM_JUDGE_* of the last window */
-    int base_judges; /* the baseline is the engine's own (learned, loaded or set) */
-    int calibrated;  /* the last reconstruction had a drive-line calibration (-1: none) */
+    int judgement;      /* CM_JUDGE_* of the last window */
+    int base_judges;    /* the baseline is the engine's own (learned, loaded or set) */
+    int calibrated;     /* the last reconstruction had a drive-line calibration (-1: none) */
     int model;          /* CM_MODEL_* of the bars: dP (thesis) or IMEP over the median */
     int timing_held;    /* combustion model: the timing fit failed, the last estimate held */
     double band_mode;   /* the analysis band's top over the crank mode (NAN or 0: none) */

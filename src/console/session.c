@@ -100,7 +100,19 @@ static void short_name(const char *path, char *buf, size_t n)
         buf[k - 4] = '\0';
 }
 
+static void commissioning(const cm_session *s, char *buf, size_t n, int shorter);
+
 void cm_session_commissioning(const cm_session *s, char *buf, size_t n)
+{
+    commissioning(s, buf, n, 0);
+}
+
+void cm_session_commissioning_short(const cm_session *s, char *buf, size_t n)
+{
+    commissioning(s, buf, n, 1);
+}
+
+static void commissioning(const cm_session *s, char *buf, size_t n, int shorter)
 {
     const cm_baseline *b = &s->baseline;
     int have[CM_NFILES] = {s->wheel != NULL, s->calib.m > 0,
@@ -120,7 +132,31 @@ void cm_session_commissioning(const cm_session *s, char *buf, size_t n)
         else
             snprintf(part[k], sizeof part[k], k == CM_FILE_BASE && !b->windows ? "set" : "learned");
     }
-    snprintf(buf, n, "W:%s C:%s B:%s", part[0], part[1], part[2]);
+    /* shorter: the files' names without the start they all share, up to a '-', '_' or '.'
+     * (ddc-6v92ta-wheel, ddc-6v92ta-cal: wheel, cal) */
+    const char *ref = NULL;
+    size_t skip = 0;
+    int named[CM_NFILES] = {0}, nnamed = 0;
+    for (int k = 0; shorter && k < CM_NFILES; k++) {
+        if (!have[k] || !s->files[k][0] || (k == CM_FILE_BASE && b->learn_left > 0))
+            continue;
+        named[k] = 1;
+        nnamed++;
+        if (!ref) {
+            ref = part[k];
+            skip = strlen(ref);
+        }
+        size_t j = 0;
+        while (j < skip && part[k][j] == ref[j])
+            j++;
+        skip = j;
+    }
+    while (skip > 0 && !strchr("-_.", ref[skip - 1]))
+        skip--;
+    const char *p[CM_NFILES];
+    for (int k = 0; k < CM_NFILES; k++)
+        p[k] = part[k] + (nnamed >= 2 && named[k] && part[k][skip] ? skip : 0);
+    snprintf(buf, n, "W:%s C:%s B:%s", p[0], p[1], p[2]);
 }
 
 static volatile sig_atomic_t g_stop;

@@ -55,9 +55,9 @@ typedef struct cm_session {
     char export_results[4096], export_pressure[4096];
     char files[CM_NFILES][4096]; /* the wheel, calibration and baseline files in use, or "" */
     char profile[4096];          /* the profile read at the start, or "" */
-    int quit;       /* a quit command was given */
-    int reported;   /* a report was printed */
-    int calibrated; /* a calibration was learned */
+    int quit;                    /* a quit command was given */
+    int reported;                /* a report was printed */
+    int calibrated;              /* a calibration was learned */
     int source_depth;
     cm_say_fn say; /* one line of command output (no newline) */
     void *say_ctx;
@@ -69,7 +69,7 @@ typedef struct cm_session {
     long seek;                         /* start at this cycle (LONG_MIN: from the start) */
     int seek_req, open_req, pause_req; /* pause_req: 1 pause, 2 resume */
     long step_req;
-    int console; /* commands run at the console */
+    int console;               /* commands run at the console */
     struct cm_storectl *store; /* the results store (console/storectl.h), or NULL */
     struct cm_events *events;  /* the log of changes and the alarms (console/events.h) */
     /* the main run (cm_session_open .. close) */
@@ -81,7 +81,7 @@ typedef struct cm_session {
     cm_out *rows; /* the batch's -o, written like xres (its owner closes it) */
     cm_atomic xpres;
     int xpres_open;
-    cm_job *job; /* the console's running job */
+    cm_job *job;   /* the console's running job */
     cm_cylrun cyl; /* each cylinder over the main run: COV of IMEP, state, faulty windows */
     /* the console's views: their names (set by the program; NULL: none to check against),
      * the one asked for by `view` (the console starts in it, and switches when view_req is
@@ -112,6 +112,9 @@ void cm_session_file(cm_session *s, int kind, const char *path);
  * of the engine's own; else each by its file's short name (W:wheel C:cal B:base, "-" when
  * missing, B:learning, B:learned when not saved, B:set by hand). */
 void cm_session_commissioning(const cm_session *s, char *buf, size_t n);
+/* The same, shorter for a narrow status line: the files' names without the start they all
+ * share (W:wheel C:cal B:base for ddc-6v92ta-wheel, ddc-6v92ta-cal, ddc-6v92ta-base). */
+void cm_session_commissioning_short(const cm_session *s, char *buf, size_t n);
 /* printf-like output through s->say. */
 void cm_say(cm_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* News that is not a command's answer (baseline learned, ...): standard error in batch. */

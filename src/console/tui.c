@@ -546,6 +546,7 @@ static void draw(struct tui *t)
     t->v.paused = t->paused;
     t->v.store_state = cm_storectl_state(t->s);
     cm_session_commissioning(t->s, t->v.commission, sizeof t->v.commission);
+    cm_session_commissioning_short(t->s, t->v.commission_short, sizeof t->v.commission_short);
     t->v.base_judges = cm_baseline_judges(&t->s->baseline);
     /* the trend view: the store's numbers, read again on coming to it and now and then */
     int trend = strcmp(cm_views[t->v.view].name, "trend") == 0;

@@ -1,0 +1,65 @@
+#!/bin/sh
+# narrow.sh — at 80x24 nothing important is cut: the status line keeps the commissioning and
+# the rate whole (the estimator's parameters go first, the commissioning's names shorten),
+# help's texts in the pager wrap at their words under an indent, and the events view wraps
+# an event's text under its column. Wider, the long forms come back.
+. "$srcdir/tests/lib.sh"
+command -v tmux >/dev/null 2>&1 || { echo "tmux missing: skipped"; exit 77; }
+D=$srcdir/data
+[ -f "$D/underfuel-3L/speed.csv" ] || { echo "no bundled data: skipped"; exit 77; }
+mkdir -p "$T/state"
+. "$srcdir/tests/tmux.sh"
+ENV="env LC_ALL=C TERM=xterm CRANKMON_DATADIR='$srcdir/share' XDG_STATE_HOME='$T/state'"
+P=$T/cfg/ddc-6v92ta.profile
+run_cm -b -c "average 10" -c "commission $P $D/healthy $D/commission-600Nm $D/commission-1500rpm"
+expect_status 0 "commission"
+# joined COL: the rows of standard input whose first COL columns are blank, after a first row,
+# cut at COL and joined by single blanks: a text wrapped under column COL, read whole again
+joined() { awk -v c="$1" 'NR == 1 { t = substr($0, c + 1); next }
+    substr($0, 1, c) ~ /^ *$/ && length($0) > c { s = substr($0, c + 1); sub(/^ +/, "", s); t = t " " s; next }
+    { exit } END { sub(/ +$/, "", t); print t }'; }
+
+# --- the status line: commissioned, at 80 columns ---------------------------------------
+$TM new-session -d -s cm -x 80 -y 24 \
+    "$ENV '$CRANKMON' --no-store --profile '$P' --events '$T/ev.csv' --rate 0 '$D/underfuel-3L'; sleep 60"
+check "the recording ends" wait_for " ENDED cycle 29 "
+check "80 columns: the commissioning, shorter, and the rate whole ($(status_line))" \
+    status_has -E '^ ENDED cycle 29 [0-9]+ rpm \| W:wheel C:cal B:base \| [a-z]+ rate 0( \||$)'
+check "80 columns: the status line fits ($(status_line | sed 's/ *$//' | wc -c) characters)" \
+    test "$(status_line | sed 's/ *$//' | wc -c)" -le 81
+check "80 columns: the estimator's parameters left out" sh -c "! $TM capture-pane -p -t cm | head -1 | grep -q lambda="
+
+# --- help in the pager: each text wrapped at its words, under the usage ------------------
+run_cm -b -c "help report" -c quit
+want=$(sed -n 2p "$T/out" | sed 's/^ *//')
+check "help report: the usage, then its text, indented (${#want} characters)" \
+    test "$(sed -n 1p "$T/out")" = "report [FILE.pdf|FILE.png|FILE.svg]" -a ${#want} -gt 80
+$TM send-keys -t cm "help" Enter
+check "help opens the pager" wait_for "help  rows 1-"
+$TM send-keys -t cm "/" "report [" Enter
+check "/ finds report's usage" wait_for "/report [: line "
+got=$(screen | sed -n '/^report \[FILE/,$p' | tail -n +2 | joined 4)
+check "report's text in the pager: whole, wrapped at its words ($got)" test "$got" = "$want"
+check "the pager's key bar whole" wait_for " other keys: prompt"
+check "no row of the pager is wider than the screen" \
+    test "$(screen | awk '{ sub(/ +$/, "") } length($0) > 80' | wc -l)" -eq 0
+$TM send-keys -t cm q
+
+# --- the events view at 80 columns: the fault's text whole -------------------------------
+check "the fault in the events file" retry grep -q ',fault,3L,' "$T/ev.csv"
+want=$(grep ',fault,3L,' "$T/ev.csv" | head -1 | sed 's/^\([^,]*,\)\{5\}//; s/^"//; s/"$//')
+$TM send-keys -t cm "view events" Enter
+check "the events view" wait_for "events  "
+check "80 columns: no cylinder column (the label is in the text)" wait_for " cycle   time s  clock     kind        what"
+got=$(screen | sed -n '/^ *9 .* fault /,$p' | joined 39)
+check "80 columns: the fault's text whole, wrapped under its column ($got)" test "$got" = "$want"
+check "the text is longer than the row leaves it (${#want} characters)" test ${#want} -gt 41
+
+# --- wider: the long forms --------------------------------------------------------------
+$TM resize-window -t cm -x 140 -y 30 2>/dev/null || $TM resize-pane -t cm -x 140 -y 30
+check "140 columns: the commissioning's names whole, the estimator's parameters ($(status_line))" \
+    retry status_has -E ' rpm \| W:ddc-6v92ta-wheel C:ddc-6v92ta-cal B:ddc-6v92ta-base \| [a-z]+ lambda=[0-9.]+ gain=[0-9.]+ w=[0-9.]+ rate 0 \| underfuel-3L *$'
+check "140 columns: the events view has the cylinder column" wait_for " cycle   time s  clock     kind        cyl  what"
+check "140 columns: the fault on one row" retry sh -c "$TM capture-pane -p -t cm | grep -qF ' 3L   $want'"
+$TM send-keys -t cm "quit" Enter
+summary
