@@ -188,8 +188,9 @@ static void show_crank(cm_session *s)
     if (e->crank_mode_hz > 0) {
         /* the band's top order at 1800 rpm, the highest speed the calibrations serve */
         double top = s->settings.deriv_orders * 1800 / 60.0;
-        cm_say(s, "           the analysis band's top (%g orders) reaches %.2f of it at 1800 rpm, "
-                  "%.2f at 1200%s",
+        cm_say(s,
+               "           the analysis band's top (%g orders) reaches %.2f of it at 1800 rpm, "
+               "%.2f at 1200%s",
                s->settings.deriv_orders, top / e->crank_mode_hz, top / 1.5 / e->crank_mode_hz,
                top / e->crank_mode_hz > CM_BAND_MODE_DOUBT
                    ? ": above 0.7 the one-spring model is doubtful"
@@ -257,8 +258,9 @@ static void show_faults(cm_session *s)
     else if (b->given)
         cm_say(s, "baseline   set by hand (baseline set)");
     else
-        cm_say(s, "baseline   none learned: the engine file's mu %g, sigma %g flag a cylinder "
-                  "beyond them, and no window is called healthy (not judged)",
+        cm_say(s,
+               "baseline   none learned: the engine file's mu %g, sigma %g flag a cylinder "
+               "beyond them, and no window is called healthy (not judged)",
                s->engine.base.mu, s->engine.base.sigma);
     cm_say(s, "threshold  faulty below mu - %g s, s = sqrt(sd^2 + %g^2)", s->settings.k, b->floor);
     for (int i = 0; i < b->n; i++)
@@ -356,7 +358,7 @@ static int c_baseline(struct ctx *c, int argc, char **argv)
         cm_baseline_defaults(&s->engine, &b);
         for (int i = 0; i < b.n; i++)
             b.sd[i] = sd / mu;
-        b.given = 1; /* the technician's limits: judged against them */
+        b.given = 1;     /* the technician's limits: judged against them */
         s->baseline = b; /* a learning under way ends */
         s->baseline_save[0] = '\0';
         cm_session_file(s, CM_FILE_BASE, NULL);

@@ -29,9 +29,9 @@ struct cm_events {
     long cycle;
     double t_s;
     /* the states, as the last window left them */
-    int fault; /* 0 healthy, else the firing index (1-based) */
-    int recon; /* -1 unknown, 0 no estimate, 1 estimates */
-    int ident; /* ident_flag of the last window that knew it */
+    int fault;     /* 0 healthy, else the firing index (1-based) */
+    int recon;     /* -1 unknown, 0 no estimate, 1 estimates */
+    int ident;     /* ident_flag of the last window that knew it */
     int any_fault; /* a fault in any run of the session (the run's own counts: s->cyl) */
     /* the events file */
     FILE *fp;

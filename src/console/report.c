@@ -385,8 +385,8 @@ static void recon_table(struct report *R, const struct acc *a, int comb)
     char buf[512];
     int len = snprintf(buf, sizeof buf, "  decision%s:", comb ? " on IMEP" : "");
     if (judged && len < (int)sizeof buf)
-        len += snprintf(buf + len, sizeof buf - (size_t)len, " healthy in %ld windows",
-                        a->faults[0]);
+        len +=
+            snprintf(buf + len, sizeof buf - (size_t)len, " healthy in %ld windows", a->faults[0]);
     for (int i = 1; i <= e->ncyl; i++)
         if (a->faults[i] && len < (int)sizeof buf)
             len += snprintf(buf + len, sizeof buf - (size_t)len, ", %s faulty in %ld",
@@ -432,8 +432,8 @@ static int report_tables(struct report *R)
     out(R, "%ld cycles read, windows of %d cycle%s; derivative cut-off %g orders; %s form",
         k.cycles, st->average, st->average == 1 ? "" : "s", st->deriv_orders,
         cm_form_name(st->ident.form));
-    out(R, "mean speed %.1f rpm; lambda %g; gain %g",
-        acc[0].speed / fmax(1, (double)acc[0].nspeed), st->ident.lambda, st->ident.gain);
+    out(R, "mean speed %.1f rpm; lambda %g; gain %g", acc[0].speed / fmax(1, (double)acc[0].nspeed),
+        st->ident.lambda, st->ident.gain);
     if (s->engine.crank_mode_hz > 0)
         out(R, "crank: first mode against the flywheel %.0f Hz (%s)", s->engine.crank_mode_hz,
             s->crank_src);
@@ -655,7 +655,8 @@ static int report_pictures(struct report *R)
              comb ? "IMEP over the window's median" : "template dP", R->st.k, P->n_bar,
              cm_baseline_judges(b) ? "" : "; not judged: ",
              cm_baseline_judges(b) ? "" : R->unjudged_why[comb],
-             cm_baseline_judges(b) ? "" : " (only a cylinder beyond the engine file's limit flagged)");
+             cm_baseline_judges(b) ? ""
+                                   : " (only a cylinder beyond the engine file's limit flagged)");
     g->npanel = g->cols = 1;
     p = &g->panel[0];
     p->kind = CM_PLOT_BARS;
