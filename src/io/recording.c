@@ -84,7 +84,7 @@ struct cm_rec {
     int ino_nd;                     /* the directories it watches: the recording's, a pickup's */
     char ino_dir[2][CM_PATH_MAX];
     int ino_wd[2]; /* their watches, -1 while a directory is not there (added at a look) */
-    int news;                       /* CM_REC_NEWS_* not yet taken by cm_rec_news */
+    int news;      /* CM_REC_NEWS_* not yet taken by cm_rec_news */
     char news_msg[CM_PATH_MAX + 64];
 };
 
@@ -543,10 +543,10 @@ static void ino_watch(cm_rec *r)
 {
     for (int i = 0; r->ino_fd >= 0 && i < r->ino_nd; i++)
         if (r->ino_wd[i] < 0)
-            r->ino_wd[i] = inotify_add_watch(r->ino_fd, r->ino_dir[i],
-                                             IN_MODIFY | IN_CREATE | IN_DELETE | IN_MOVED_TO |
-                                                 IN_MOVED_FROM | IN_CLOSE_WRITE | IN_ATTRIB |
-                                                 IN_DELETE_SELF | IN_MOVE_SELF);
+            r->ino_wd[i] =
+                inotify_add_watch(r->ino_fd, r->ino_dir[i],
+                                  IN_MODIFY | IN_CREATE | IN_DELETE | IN_MOVED_TO | IN_MOVED_FROM |
+                                      IN_CLOSE_WRITE | IN_ATTRIB | IN_DELETE_SELF | IN_MOVE_SELF);
 }
 
 /* 1 when every directory is watched: a change wakes the follower */
@@ -664,8 +664,8 @@ cm_rec *cm_rec_open(const char *path, const cm_engine *e, int follow, int *statu
             snprintf(r->ino_dir[r->ino_nd++], CM_PATH_MAX, "%s", path);
         if (pk_file) {
             const char *sl = strrchr(po->path, '/');
-            snprintf(r->ino_dir[r->ino_nd++], CM_PATH_MAX, "%.*s",
-                     sl ? (int)(sl - po->path) : 1, sl ? (sl == po->path ? "/" : po->path) : ".");
+            snprintf(r->ino_dir[r->ino_nd++], CM_PATH_MAX, "%.*s", sl ? (int)(sl - po->path) : 1,
+                     sl ? (sl == po->path ? "/" : po->path) : ".");
         }
         ino_watch(r); /* a directory not there yet: polled, and watched once it is */
     }
