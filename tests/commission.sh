@@ -225,8 +225,9 @@ if command -v tmux >/dev/null 2>&1; then
     scr2() { $TM capture-pane -p -t cm2; }
     check "console, default profile: FAULT 3L" \
         retry sh -c "$TM capture-pane -p -t cm2 | grep -qF 'FAULT: cylinder 3 3L under-fuel'"
+    # (at 80 columns without the start of the names they share, ddc-6v92ta-: narrow.sh)
     check "console: the status line names the wheel, calibration and baseline" \
-        retry sh -c "$TM capture-pane -p -t cm2 | head -1 | grep -qF ' rpm | W:ddc-6v92ta-wheel C:ddc-6v92ta-cal B:ddc-6v92ta-base'"
+        retry sh -c "$TM capture-pane -p -t cm2 | head -1 | grep -qF ' rpm | W:wheel C:cal B:base | '"
     check "console: not UNCALIBRATED" sh -c "! $TM capture-pane -p -t cm2 | grep -q UNCALIBRATED"
     check "console: the 3L bar is the faulty one" \
         sh -c "$TM capture-pane -p -t cm2 | grep -q '!3 3L .*#'"
