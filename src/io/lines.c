@@ -90,6 +90,7 @@ static int finish(cm_lines *l, size_t *len)
 
 int cm_lines_next(cm_lines *l, int follow, size_t *len)
 {
+    int reads = 0;
     for (;;) {
         while (l->beg < l->end) {
             char *s = l->buf + l->beg;
@@ -108,6 +109,11 @@ int cm_lines_next(cm_lines *l, int follow, size_t *len)
                 return finish(l, len);
         }
         l->beg = l->end = 0;
+        /* following, a line that does not end (a device, a binary file) is read a buffer a
+         * call, the caller waiting and looking at its signals in between: never for ever */
+        if (follow && l->overlong && reads > 0)
+            return CM_LINE_EOF;
+        reads++;
         ssize_t r = read(l->fd, l->buf, sizeof l->buf);
         if (r < 0) {
             if (errno == EINTR)

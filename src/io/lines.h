@@ -41,7 +41,9 @@ enum {
 
 void cm_lines_init(cm_lines *l, int fd);
 /* Next line. With follow != 0, a partial last line is kept for when more data comes and
- * CM_LINE_EOF is returned; otherwise it is returned once as CM_LINE_PARTIAL. */
+ * CM_LINE_EOF is returned; otherwise it is returned once as CM_LINE_PARTIAL. Following, a
+ * line over CM_LINE_MAX is also CM_LINE_EOF after each buffer read of it, so that a call
+ * ends even on a file that never ends its line (the skipping goes on at the next call). */
 int cm_lines_next(cm_lines *l, int follow, size_t *len);
 /* Forget buffered data (the file was replaced or truncated); line numbers restart. */
 void cm_lines_reset(cm_lines *l, int fd);
