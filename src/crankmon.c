@@ -328,7 +328,11 @@ static int run(int argc, char **argv)
             double v = strtod(optarg, &end);
             double hi = c == 'R' ? 1e7 : 64, lo = c == 'R' || c == 'N' ? 1 : 0;
             if (!*optarg || *end || !(v >= lo && v <= hi) || (c != 'R' && v != floor(v))) {
-                fprintf(stderr, "crankmon: %s: '%s' is not a %s from %g to %g\n", argv[optind - 1],
+                fprintf(stderr, "crankmon: --pickup-%s: '%s' is not a %s from %g to %g\n",
+                        c == 'R'   ? "rate"
+                        : c == 'N' ? "channels"
+                        : c == 'G' ? "ref"
+                                   : "cam",
                         optarg, c == 'R' ? "number" : "whole number", lo, hi);
                 return EX_USAGE;
             }
