@@ -4,8 +4,11 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdio_ext.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "diag.h"
 #include "inputs.h"
@@ -68,6 +71,8 @@ struct cm_out {
     FILE *file, *mem; /* held rows (cm_out_hold): fp is mem, the file waits in file */
     char *buf;        /* what mem was given */
     size_t len, cap;
+    int reg;     /* the file is a regular file ... */
+    off_t whole; /* ... whose rows are whole up to here (the last flush that succeeded) */
 };
 
 /* mem's writes: appended to buf. A stream of fopencookie is buffered as a file is, where
@@ -92,13 +97,53 @@ static ssize_t held_write(void *cookie, const char *b, size_t n)
     return (ssize_t)n;
 }
 
+/* A write that failed (a full disk, a file size limit) may have left part of a row at the
+ * end of a regular file, which a reader would take for a row of wrong numbers: cut the file
+ * back to the end of its last whole row, and drop what stdio still holds for it. */
+static void keep_whole_rows(cm_out *o)
+{
+    FILE *f = o->file ? o->file : o->fp;
+    int fd = fileno(f);
+    struct stat st;
+    __fpurge(f);
+    if (!o->reg || fstat(fd, &st) || st.st_size <= o->whole)
+        return;
+    off_t keep = o->whole;
+    char buf[8192];
+    for (off_t at = o->whole; at < st.st_size;) {
+        size_t want = st.st_size - at < (off_t)sizeof buf ? (size_t)(st.st_size - at) : sizeof buf;
+        ssize_t k = pread(fd, buf, want, at);
+        if (k <= 0)
+            break;
+        for (ssize_t i = 0; i < k; i++)
+            if (buf[i] == '\n')
+                keep = at + i + 1;
+        at += k;
+    }
+    if (ftruncate(fd, keep) == 0)
+        lseek(fd, keep, SEEK_SET);
+}
+
 static int check(cm_out *o, int rc)
 {
     if (rc < 0 && !o->failed) {
-        cm_diag(o->path, 0, "write error: %s", strerror(errno));
+        int err = errno;
+        keep_whole_rows(o);
+        cm_diag(o->path, 0, "write error: %s", strerror(err));
         o->failed = 1;
     }
     return o->failed ? -1 : 0;
+}
+
+/* rc of a flush of the file: where it succeeded, its rows are whole up to here */
+static int flushed(cm_out *o, int rc)
+{
+    if (rc == 0 && o->reg) {
+        off_t at = ftello(o->fp);
+        if (at >= 0)
+            o->whole = at;
+    }
+    return rc;
 }
 
 static int put_value(cm_out *o, const char *key, double v, int prec, const char *sep)
@@ -132,6 +177,11 @@ cm_out *cm_out_open(const char *path, int format, const cm_engine *e)
         free(o);
         return NULL;
     }
+    struct stat st;
+    if (fstat(fileno(o->fp), &st) == 0 && S_ISREG(st.st_mode)) {
+        o->reg = 1;
+        o->whole = ftello(o->fp) < 0 ? 0 : ftello(o->fp);
+    }
     if (format == CM_FMT_CSV) {
         int rc = 0;
         for (size_t i = 0; i < NCOLS && rc >= 0; i++) {
@@ -146,7 +196,7 @@ cm_out *cm_out_open(const char *path, int format, const cm_engine *e)
         if (rc >= 0)
             rc = fputc('\n', o->fp) == EOF ? -1 : 0;
         if (rc >= 0)
-            rc = fflush(o->fp) == EOF ? -1 : 0;
+            rc = flushed(o, fflush(o->fp) == EOF ? -1 : 0);
         check(o, rc);
     }
     return o;
@@ -169,7 +219,7 @@ int cm_out_hold(cm_out *o, int hold)
         if (rc == 0 && o->len > 0 && fwrite(o->buf, 1, o->len, o->fp) != o->len)
             rc = -1;
         if (rc == 0)
-            rc = fflush(o->fp) == EOF ? -1 : 0;
+            rc = flushed(o, fflush(o->fp) == EOF ? -1 : 0);
         o->len = 0;
         return check(o, rc);
     }
@@ -243,7 +293,7 @@ int cm_out_row(cm_out *o, const cm_result *r)
     if (rc >= 0)
         rc = fputs(json ? "}\n" : "\n", o->fp);
     if (rc >= 0 && !o->file) /* held rows wait in memory */
-        rc = fflush(o->fp) == EOF ? -1 : 0;
+        rc = flushed(o, fflush(o->fp) == EOF ? -1 : 0);
     return check(o, rc);
 }
 
