@@ -91,4 +91,61 @@ st=$?
 expect_status 64 "the console without a terminal"
 check "the console without a terminal: one line ($(head -c 300 "$T/err"))" \
     test "$(grep -c . "$T/err")" -eq 1
+# A numeric option's error names the option, not its value ("crankmon: 0: ...")
+run_cm -b --pickup "$T/none.wav" --pickup-rate 0
+expect_status 64 "--pickup-rate 0"
+expect_err "crankmon: --pickup-rate: '0' is not a number from 1" "--pickup-rate 0"
+run_cm -b --pickup "$T/none.wav" --pickup-channels 99
+expect_err "crankmon: --pickup-channels: '99' is not a whole number from 1 to 64" "channels"
+
+# Results that no longer fit (a file size limit here, a full disk alike): 74, and the file
+# ends with its last whole row, never with part of one (a row of wrong numbers to a reader)
+"$MKREC" "$T/long" "$ENGINE" 120 ticks 1e7 >/dev/null || exit 99
+for fmt in csv json; do
+    (
+        trap '' XFSZ
+        ulimit -f 40 # 20 KiB (dash: blocks of 512 bytes) or 40 KiB: fewer than the rows
+        exec "$CRANKMON" -b --format $fmt -o "$T/cut.$fmt" "$T/long" >"$T/out" 2>"$T/err"
+    )
+    st=$?
+    expect_status 74 "$fmt results over the file size limit"
+    expect_err "crankmon: $T/cut.$fmt: write error: File too large" "$fmt over the limit"
+    n=$(wc -l <"$T/cut.$fmt")
+    check "$fmt over the limit: some rows written ($n lines)" test "$n" -gt 10 -a "$n" -lt 120
+    check "$fmt over the limit: the last byte ends a row" test "$(tail -c 1 "$T/cut.$fmt" | od -An -c | tr -d ' ')" = '\n'
+done
+check "csv over the limit: every row has the header's fields" \
+    awk -F, 'NR == 1 { n = NF } NF != n { exit 1 }' "$T/cut.csv"
+check "json over the limit: every line an object" \
+    awk '!/^\{.*\}$/ { exit 1 }' "$T/cut.json"
+
+# Following a recording whose speed.csv becomes an endless line (a link to /dev/zero): the
+# reader reads it a piece at a time, and SIGINT still ends the run at once, its rows kept
+if [ -c /dev/zero ]; then
+    mkdir "$T/zero"
+    cp "$T/good/speed.csv" "$T/zero/"
+    "$CRANKMON" -b --follow -o "$T/zero.csv" "$T/zero" >"$T/out" 2>"$T/err" &
+    pid=$!
+    retry test -s "$T/zero.csv" && retry test "$(rows "$T/zero.csv")" -ge 3
+    rm "$T/zero/speed.csv"
+    ln -s /dev/zero "$T/zero/speed.csv"
+    retry grep -q "replaced" "$T/err"
+    sleep 1
+    kill -INT $pid
+    i=0
+    while kill -0 $pid 2>/dev/null && [ $i -lt 100 ]; do
+        sleep 0.1
+        i=$((i + 1))
+    done
+    if kill -0 $pid 2>/dev/null; then
+        bad "following /dev/zero: SIGINT did not end the run in 10 s"
+        kill -KILL $pid
+    else
+        ok
+    fi
+    wait $pid
+    st=$?
+    expect_status 0 "following /dev/zero, then SIGINT"
+    check "following /dev/zero: the rows before it kept" test "$(rows "$T/zero.csv")" -ge 3
+fi
 summary
