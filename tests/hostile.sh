@@ -119,6 +119,26 @@ check "csv over the limit: every row has the header's fields" \
 check "json over the limit: every line an object" \
     awk '!/^\{.*\}$/ { exit 1 }' "$T/cut.json"
 
+# ... and the events file alike: 300 settings are some 20 KiB of events
+i=0
+while [ $i -lt 300 ]; do
+    echo "lambda 0.99"
+    i=$((i + 1))
+done >"$T/many.cmd"
+(
+    trap '' XFSZ
+    ulimit -f 8
+    exec "$CRANKMON" -b --events "$T/cut-events.csv" -x "$T/many.cmd" -o /dev/null "$T/good" \
+        >"$T/out" 2>"$T/err"
+)
+st=$?
+expect_status 74 "events over the file size limit"
+expect_err "crankmon: $T/cut-events.csv: events: write error: File too large" "events over it"
+check "events over the limit: the last byte ends an event" \
+    test "$(tail -c 1 "$T/cut-events.csv" | od -An -c | tr -d ' ')" = '\n'
+check "events over the limit: every line has the header's fields" \
+    awk -F, 'NR == 1 { n = NF } NF != n { exit 1 }' "$T/cut-events.csv"
+
 # Following a recording whose speed.csv becomes an endless line (a link to /dev/zero): the
 # reader reads it a piece at a time, and SIGINT still ends the run at once, its rows kept
 if [ -c /dev/zero ]; then

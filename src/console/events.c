@@ -19,6 +19,7 @@
 #include "console/storectl.h"
 #include "io/diag.h"
 #include "io/inputs.h"
+#include "io/lines.h"
 
 #define MAX_CHILDREN 16
 
@@ -37,6 +38,7 @@ struct cm_events {
     FILE *fp;
     char path[4096];
     int failed;
+    off_t whole; /* its lines are whole up to here (the last flush that succeeded) */
     /* alarms */
     int bell, bell_due;
     char *hook;
@@ -101,11 +103,14 @@ static void write_event(struct cm_events *E, const cm_event *e)
     fputc('\n', E->fp);
     /* at once: a console killed a moment later has lost none */
     if (fflush(E->fp) == EOF || ferror(E->fp)) {
-        cm_diag(E->path, 0, "events: write error: %s; no more events written there",
-                strerror(errno));
+        int err = errno;
+        cm_lines_cut_partial(E->fp, E->whole); /* never part of an event at its end */
+        cm_diag(E->path, 0, "events: write error: %s; no more events written there", strerror(err));
         fclose(E->fp);
         E->fp = NULL;
         E->failed = 1;
+    } else if (ftello(E->fp) >= 0) {
+        E->whole = ftello(E->fp);
     }
 }
 
@@ -315,6 +320,8 @@ int cm_events_file(cm_session *s, const char *path, const char *where, long line
     }
     cm_events_file_close(s);
     E->fp = fp;
+    off_t end = lseek(fileno(fp), 0, SEEK_END); /* appended: its end, the header written */
+    E->whole = end < 0 ? 0 : end;
     snprintf(E->path, sizeof E->path, "%s", path);
     return 0;
 }

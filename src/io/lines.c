@@ -1,7 +1,9 @@
 /* lines.c — bounded line reader. */
 #include <errno.h>
 #include <stdio.h>
+#include <stdio_ext.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "lines.h"
@@ -145,4 +147,27 @@ int cm_lines_next(cm_lines *l, int follow, size_t *len)
             l->head_len += n;
         }
     }
+}
+
+void cm_lines_cut_partial(FILE *f, off_t whole)
+{
+    int fd = fileno(f);
+    struct stat st;
+    __fpurge(f);
+    if (fd < 0 || fstat(fd, &st) || !S_ISREG(st.st_mode) || st.st_size <= whole)
+        return;
+    off_t keep = whole;
+    char buf[8192];
+    for (off_t at = whole; at < st.st_size;) {
+        size_t want = st.st_size - at < (off_t)sizeof buf ? (size_t)(st.st_size - at) : sizeof buf;
+        ssize_t k = pread(fd, buf, want, at);
+        if (k <= 0)
+            break;
+        for (ssize_t i = 0; i < k; i++)
+            if (buf[i] == '\n')
+                keep = at + i + 1;
+        at += k;
+    }
+    if (ftruncate(fd, keep) == 0)
+        lseek(fd, keep, SEEK_SET);
 }

@@ -6,6 +6,7 @@
 
 #include <stddef.h>
 #include <stdio.h>
+#include <sys/types.h>
 
 #define CM_LINE_MAX 4096
 
@@ -60,5 +61,11 @@ size_t cm_lines_bom(const char *s, size_t n);
  * the line left unread (the file is not text: stop reading it); CM_LINE_ERROR on a read
  * error, a directory's for one (errno). */
 int cm_lines_fgets(FILE *fp, char *buf, size_t cap, size_t *len);
+
+/* After a write to f failed (a full disk, a file size limit), part of a line may end the
+ * file: drop what stdio still holds for f and, when it is a regular file, cut it back to the
+ * end of its last whole line after offset whole (the end of what was last flushed whole), so
+ * that a reader never takes a cut row for a row. */
+void cm_lines_cut_partial(FILE *f, off_t whole);
 
 #endif

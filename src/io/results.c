@@ -4,7 +4,6 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
-#include <stdio_ext.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -12,6 +11,7 @@
 
 #include "diag.h"
 #include "inputs.h"
+#include "lines.h"
 #include "results.h"
 
 enum { T_DBL, T_LONG, T_EST, T_FLAG, T_CYL, T_LABEL, T_MODEL, T_JUDGE };
@@ -97,38 +97,11 @@ static ssize_t held_write(void *cookie, const char *b, size_t n)
     return (ssize_t)n;
 }
 
-/* A write that failed (a full disk, a file size limit) may have left part of a row at the
- * end of a regular file, which a reader would take for a row of wrong numbers: cut the file
- * back to the end of its last whole row, and drop what stdio still holds for it. */
-static void keep_whole_rows(cm_out *o)
-{
-    FILE *f = o->file ? o->file : o->fp;
-    int fd = fileno(f);
-    struct stat st;
-    __fpurge(f);
-    if (!o->reg || fstat(fd, &st) || st.st_size <= o->whole)
-        return;
-    off_t keep = o->whole;
-    char buf[8192];
-    for (off_t at = o->whole; at < st.st_size;) {
-        size_t want = st.st_size - at < (off_t)sizeof buf ? (size_t)(st.st_size - at) : sizeof buf;
-        ssize_t k = pread(fd, buf, want, at);
-        if (k <= 0)
-            break;
-        for (ssize_t i = 0; i < k; i++)
-            if (buf[i] == '\n')
-                keep = at + i + 1;
-        at += k;
-    }
-    if (ftruncate(fd, keep) == 0)
-        lseek(fd, keep, SEEK_SET);
-}
-
 static int check(cm_out *o, int rc)
 {
     if (rc < 0 && !o->failed) {
-        int err = errno;
-        keep_whole_rows(o);
+        int err = errno; /* the rows whole, never part of one at the end of a file */
+        cm_lines_cut_partial(o->file ? o->file : o->fp, o->whole);
         cm_diag(o->path, 0, "write error: %s", strerror(err));
         o->failed = 1;
     }
