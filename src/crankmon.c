@@ -578,6 +578,10 @@ static int run(int argc, char **argv)
  * be written (a full disk, a closed pipe) fail the run with 74, whatever else went right. */
 int main(int argc, char **argv)
 {
+    /* a reader gone (results | head, an events FIFO) is a write error, status 74, said, with
+     * the console's terminal restored and the store's windows committed: not a death by
+     * SIGPIPE (--on-fault's children have it back) */
+    signal(SIGPIPE, SIG_IGN);
     int status = run(argc, argv);
     if (status && cm_diag_oom_count() > 0)
         status = EX_SOFTWARE; /* it failed because memory ran out, whatever the step said */

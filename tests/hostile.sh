@@ -139,6 +139,29 @@ check "events over the limit: the last byte ends an event" \
 check "events over the limit: every line has the header's fields" \
     awk -F, 'NR == 1 { n = NF } NF != n { exit 1 }' "$T/cut-events.csv"
 
+# A reader that goes away is a write error (74, one line), not a death by SIGPIPE (141,
+# which crankmon(1) does not list): results into 'head -1' ...
+"$MKREC" "$T/longer" "$ENGINE" 400 ticks 1e7 >/dev/null || exit 99
+{
+    "$CRANKMON" -b "$T/longer" 2>"$T/err"
+    echo $? >"$T/st"
+} | head -1 >/dev/null
+st=$(cat "$T/st")
+expect_status 74 "results into head -1"
+expect_err "crankmon: (standard output): write error: Broken pipe" "results into head -1"
+check "results into head -1: the write error said once" \
+    test "$(grep -c 'write error' "$T/err")" -eq 1
+# ... and an events FIFO whose reader left: the run goes on to its end, every row written
+rm -f "$T/fifo"
+if mkfifo "$T/fifo" 2>/dev/null; then
+    head -c 1 "$T/fifo" >/dev/null &
+    run_cm -b --events "$T/fifo" -x "$T/many.cmd" -o "$T/fifo.csv" "$T/good"
+    expect_status 74 "an events FIFO whose reader left"
+    expect_err "crankmon: $T/fifo: events: write error: Broken pipe" "events FIFO"
+    expect_rows "$T/fifo.csv" 4 "an events FIFO whose reader left: the results"
+    wait
+fi
+
 # Following a recording whose speed.csv becomes an endless line (a link to /dev/zero): the
 # reader reads it a piece at a time, and SIGINT still ends the run at once, its rows kept
 if [ -c /dev/zero ]; then

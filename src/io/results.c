@@ -103,6 +103,8 @@ static int check(cm_out *o, int rc)
         int err = errno; /* the rows whole, never part of one at the end of a file */
         cm_lines_cut_partial(o->file ? o->file : o->fp, o->whole);
         cm_diag(o->path, 0, "write error: %s", strerror(err));
+        if (o->is_stdout) /* said: main's last look at standard output has nothing to add */
+            clearerr(stdout);
         o->failed = 1;
     }
     return o->failed ? -1 : 0;
