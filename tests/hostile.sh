@@ -79,6 +79,31 @@ store_output "export results F" -c "export results $S" -o /dev/null
 store_output "export pressure F" -c "export pressure $S" -o /dev/null
 store_output "baseline save F" -c "baseline learn 2" -c "baseline save $S" -o /dev/null
 
+# Two outputs of one run into one file: the second refused before anything is written (the
+# results truncated the events file; an exported pressure file was renamed over the results)
+two_outputs() { # WHAT ARGS...
+    local what=$1
+    shift
+    rm -f "$T/both"
+    run_cm -b "$@" "$T/good"
+    check "$what: refused (status $st)" test "$st" -eq 74 -o "$st" -eq 73
+    expect_err "crankmon: $T/both: is already an output of this run" "$what"
+}
+two_outputs "--events F -o F" --events "$T/both" -o "$T/both"
+two_outputs "export results F -o F" -c "export results $T/both" -o "$T/both"
+two_outputs "export pressure F -o F" -c "export pressure $T/both" -o "$T/both"
+two_outputs "export pressure F, export results F" -c "export pressure $T/both" \
+    -c "export results $T/both" -o /dev/null
+# ... and one file named again by the command that moves it is not two outputs
+rm -f "$T/e1" "$T/e2"
+run_cm -b --events "$T/e1" -c "events $T/e2" -c "events $T/e1" -c "export results $T/x1" \
+    -c "export results $T/x1" -o "$T/e2" "$T/good"
+expect_status 0 "events and export moved, the results where the events were"
+expect_rows "$T/e2" 4 "the results where the events were"
+check "the events file named again: its events" grep -q '^[0-9]*,.*,end,' "$T/e1"
+run_cm -b --events /dev/null -c "export results /dev/null" -o /dev/null "$T/good"
+expect_status 0 "outputs to /dev/null"
+
 # An export that cannot be opened: its one line, not also "no whole cycle to analyse"
 run_cm -b -c "export results $T/none/r.csv" -o /dev/null "$T/good"
 expect_status 74 "export results into a missing directory"

@@ -106,6 +106,7 @@ static void write_event(struct cm_events *E, const cm_event *e)
         int err = errno;
         cm_lines_cut_partial(E->fp, E->whole); /* never part of an event at its end */
         cm_diag(E->path, 0, "events: write error: %s; no more events written there", strerror(err));
+        cm_output_drop(E->path);
         fclose(E->fp);
         E->fp = NULL;
         E->failed = 1;
@@ -304,21 +305,25 @@ int cm_events_file(cm_session *s, const char *path, const char *where, long line
         cm_diag(where, line, "events: file name too long");
         return -1;
     }
-    if (cm_output_check(path))
-        return -1;
-    FILE *fp = fopen(path, "a");
-    if (!fp) {
-        cm_diag(path, 0, "cannot write events: %s", strerror(errno));
-        return -1;
-    }
+    if (E->fp)
+        cm_output_drop(E->path); /* the file open now may be named again */
+    int refused = cm_output_check(path);
+    FILE *fp = refused ? NULL : fopen(path, "a");
     struct stat st;
-    if (fstat(fileno(fp), &st) == 0 && S_ISREG(st.st_mode) && st.st_size == 0 &&
+    if (fp && fstat(fileno(fp), &st) == 0 && S_ISREG(st.st_mode) && st.st_size == 0 &&
         (fputs("cycle,time_s,utc,kind,cylinder,text\n", fp) == EOF || fflush(fp) == EOF)) {
-        cm_diag(path, 0, "cannot write events: %s", strerror(errno));
         fclose(fp);
+        fp = NULL;
+    }
+    if (!fp) {
+        if (!refused)
+            cm_diag(path, 0, "cannot write events: %s", strerror(errno));
+        if (E->fp)
+            cm_output_hold(E->path); /* still written */
         return -1;
     }
     cm_events_file_close(s);
+    cm_output_hold(path);
     E->fp = fp;
     off_t end = lseek(fileno(fp), 0, SEEK_END); /* appended: its end, the header written */
     E->whole = end < 0 ? 0 : end;
@@ -335,6 +340,8 @@ int cm_events_file_close(cm_session *s)
         cm_diag(E->path, 0, "events: write error: %s", strerror(errno));
         E->failed = 1;
     }
+    if (E->fp)
+        cm_output_drop(E->path);
     E->fp = NULL;
     int rc = E->failed ? -1 : 0;
     E->failed = 0;

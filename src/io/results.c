@@ -151,6 +151,8 @@ cm_out *cm_out_open(const char *path, int format, const cm_engine *e)
         cm_diag(path, 0, "cannot write results: %s", strerror(errno));
         free(o);
         return NULL;
+    } else {
+        cm_output_hold(path); /* no other output of the run is this file while it is open */
     }
     struct stat st;
     if (fstat(fileno(o->fp), &st) == 0 && S_ISREG(st.st_mode)) {
@@ -285,6 +287,8 @@ int cm_out_close(cm_out *o)
         rc = check(o, -1);
     if (!o->is_stdout && fclose(o->fp) == EOF && rc == 0)
         rc = check(o, -1);
+    if (!o->is_stdout)
+        cm_output_drop(o->path);
     free(o);
     return rc;
 }

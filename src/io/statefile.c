@@ -44,6 +44,7 @@ int cm_atomic_open(cm_atomic *a, const char *path)
         }
         return 0;
     }
+    cm_output_hold(path); /* until the rename: no other output may be renamed over it */
     char target[sizeof a->path];
     target_of(path, target, sizeof target);
     snprintf(a->tmp, sizeof a->tmp, "%s.XXXXXX", target);
@@ -52,6 +53,7 @@ int cm_atomic_open(cm_atomic *a, const char *path)
     if (fd < 0) {
         cm_diag(path, 0, "cannot write: %s", strerror(errno));
         a->tmp[0] = '\0';
+        cm_output_drop(path);
         return -1;
     }
     /* the mode a new file would get (mkstemp makes it 0600) */
@@ -62,6 +64,7 @@ int cm_atomic_open(cm_atomic *a, const char *path)
         close(fd);
         unlink(a->tmp);
         a->tmp[0] = '\0';
+        cm_output_drop(path);
         return -1;
     }
     return 0;
@@ -69,6 +72,8 @@ int cm_atomic_open(cm_atomic *a, const char *path)
 
 int cm_atomic_commit(cm_atomic *a)
 {
+    if (a->tmp[0])
+        cm_output_drop(a->path);
     /* errno is taken where the failure is seen, never from an older call */
     int err = 0;
     if (fflush(a->fp) == EOF)
@@ -112,6 +117,8 @@ int cm_atomic_commit(cm_atomic *a)
 
 void cm_atomic_abort(cm_atomic *a)
 {
+    if (a->tmp[0])
+        cm_output_drop(a->path);
     if (a->fp)
         fclose(a->fp);
     a->fp = NULL;
