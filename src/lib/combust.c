@@ -31,6 +31,8 @@ typedef struct geom {
     double *vmid;    /* V at the midpoint before psi_j, to the power n - 1 */
     double *vneg;    /* V(psi_j)^-n */
     double emid, eneg; /* the same for the last step, to evo */
+    double kbd;        /* the blowdown angle ex was made for */
+    double *ex;        /* ex[k] = exp(-(k h + psi_jo - evo) / bd), k = 1 .. np - (jo - jc) - 1 */
 } geom;
 
 static double volume(const cm_engine *e, double psi)
@@ -46,10 +48,10 @@ static int geom_init(geom *g, const cm_engine *e)
     g->step = g->cyc / g->np;
     g->kn = NAN;
     size_t np = (size_t)g->np;
-    g->v = malloc(np * 4 * sizeof *g->v);
+    g->v = malloc(np * 5 * sizeof *g->v);
     if (!g->v)
         return -1;
-    g->dv = g->v + np, g->vmid = g->dv + np, g->vneg = g->vmid + np;
+    g->dv = g->v + np, g->vmid = g->dv + np, g->vneg = g->vmid + np, g->ex = g->vneg + np;
     for (int j = 0; j < g->np; j++) {
         double psi = -g->cyc / 2 + j * g->step;
         g->v[j] = volume(e, psi);
@@ -85,8 +87,12 @@ static double burnt(const cm_comb *c, double u)
         return 0.0;
     if (u > 3 * c->d1 && u > 3 * c->d2)
         return 1.0; /* exp(-6.9 3^(m+1)) is nothing */
-    return c->beta * (1 - exp(-WIEBE_A * pow(u / c->d1, c->m1 + 1))) +
-           (1 - c->beta) * (1 - exp(-WIEBE_A * pow(u / c->d2, c->m2 + 1)));
+    double x = 0;
+    if (c->beta > 0) /* a phase of no weight costs nothing: the tables make each alone */
+        x += c->beta * (1 - exp(-WIEBE_A * pow(u / c->d1, c->m1 + 1)));
+    if (c->beta < 1)
+        x += (1 - c->beta) * (1 - exp(-WIEBE_A * pow(u / c->d2, c->m2 + 1)));
+    return x;
 }
 
 double cm_comb_ca50(const cm_comb *c, double soc)
@@ -103,15 +109,17 @@ double cm_comb_ca50(const cm_comb *c, double soc)
 }
 
 /* The three parts of the pressure on the psi grid: F (fixed), M (per Pa of p_man), C (per
- * J of heat, started at soc, the heat release's durations times sc). Any may be NULL. */
-static void parts(geom *g, const cm_comb *c, double soc, double sc, double *F, double *M,
-                  double *C)
+ * J of heat, started at soc, the heat release's durations times sc). Any may be NULL. xb,
+ * when not NULL, holds the burnt fraction x_b((psi_j - soc) / sc) at every j from closing
+ * to opening, made by the caller (the tables: once for every start). */
+static void parts_xb(geom *g, const cm_comb *c, double soc, double sc, double *F, double *M,
+                     double *C, const double *xb)
 {
     int np = g->np;
     double half = g->cyc / 2, h = g->step;
     int jc = (int)ceil((c->ivc + half) / h - 1e-9), jo = (int)floor((c->evo + half) / h + 1e-9);
     double vivc = volume(g->e, c->ivc), n = c->n;
-    if (g->kn != n || g->kivc != c->ivc || g->kevo != c->evo) {
+    if (g->kn != n || g->kivc != c->ivc || g->kevo != c->evo || g->kbd != c->bd) {
         /* the powers of the volume, the same for every start and heat */
         double psiprev = c->ivc;
         for (int j = jc; j <= jo; j++) {
@@ -122,14 +130,16 @@ static void parts(geom *g, const cm_comb *c, double soc, double sc, double *F, d
         }
         g->emid = pow(volume(g->e, 0.5 * (c->evo + psiprev)), n - 1);
         g->eneg = pow(volume(g->e, c->evo), -n);
-        g->kn = n, g->kivc = c->ivc, g->kevo = c->evo;
+        for (int k = 1; k < np - (jo - jc); k++)
+            g->ex[k] = exp(-((jo + k) * h - half - c->evo) / c->bd);
+        g->kn = n, g->kivc = c->ivc, g->kevo = c->evo, g->kbd = c->bd;
     }
     double integ = 0, xprev = 0;
     double mv = 0, fv = 0, cv = 0;
     for (int j = jc; j <= jo; j++) {
         double psi = -half + j * h;
         if (C) {
-            double x = burnt(c, (psi - soc) / sc);
+            double x = xb ? xb[j] : burnt(c, (psi - soc) / sc);
             integ += g->vmid[j] * (x - xprev);
             xprev = x;
             C[j] = (n - 1) * integ * g->vneg[j];
@@ -154,8 +164,7 @@ static void parts(geom *g, const cm_comb *c, double soc, double sc, double *F, d
     /* the open part, around the cycle back to ivc */
     for (int k = 1; k < np - (jo - jc); k++) {
         int j = (jo + k) % np;
-        double x = (jo + k) * h - half - c->evo; /* since opening */
-        double ex = exp(-x / c->bd);
+        double ex = g->ex[k]; /* since opening */
         if (M)
             M[j] = 1 + (mv - 1) * ex;
         if (F)
@@ -163,6 +172,12 @@ static void parts(geom *g, const cm_comb *c, double soc, double sc, double *F, d
         if (C)
             C[j] = cv * ex;
     }
+}
+
+static void parts(geom *g, const cm_comb *c, double soc, double sc, double *F, double *M,
+                  double *C)
+{
+    parts_xb(g, c, soc, sc, F, M, C, NULL);
 }
 
 /* A trace on the psi grid onto the recording's grid for a cylinder of phase phi:
@@ -565,6 +580,7 @@ struct cm_comb_fit {
     cm_comb key; /* the model the tables were made for */
     int have;
     double soc0;       /* the table's first start [rad] */
+    double ss;         /* its starts' step [rad]: SOC_STEP or less, a whole fraction of h */
     /* C = C_2 + beta (C_1 - C_2) is linear in the premixed share beta, C_1 the premixed
      * part (beta = 1) and C_2 the diffusion part (beta = 0): the tables hold C_2 and
      * C_1 - C_2 side by side */
@@ -581,6 +597,7 @@ struct cm_comb_fit {
     double dur_sd;   /* the duration prior's spread in this solve */
     double q0;       /* the commissioning's mean heat a cylinder [J] */
     double *scratch; /* np */
+    double *trig;    /* np * 2 m: cos, sin of h u_j, u_j = 2 pi j / np, h = 1..m */
     cm_series *tmp;
     gsl_multifit_nlinear_workspace *w;
     gsl_vector *x;
@@ -630,6 +647,8 @@ static void drop_tables(cm_comb_fit *f)
     f->cz = f->cw = f->cpk = f->rr = f->ri = NULL;
     cm_series_free(f->tmp);
     f->tmp = NULL;
+    free(f->trig);
+    f->trig = NULL;
     if (f->w)
         gsl_multifit_nlinear_free(f->w);
     if (f->x)
@@ -668,16 +687,23 @@ void cm_comb_fit_free(cm_comb_fit *f)
 /* the torque harmonics of one cylinder of phase 0 whose psi-grid pressure is tr: the
  * series fitted on the psi grid, which starts at -Theta/2, then referred to theta = 0
  * (harmonic h turns by h pi) */
-static void torque_harmonics(cm_comb_fit *f, const cm_deriv *d, const double *tr, double *zr,
-                             double *zi)
+static void torque_harmonics(cm_comb_fit *f, const double *tr, double *zr, double *zi)
 {
-    for (int j = 0; j < f->np; j++)
-        f->scratch[j] = tr[j] * f->g.dv[j]; /* A_p r c1(psi) p */
-    cm_deriv_fit_grid(d, f->scratch, f->np, -f->g.cyc / 2, f->tmp);
-    for (int h = 1; h <= f->m; h++) {
+    /* the series of cm_deriv_fit_grid (a_h, b_h = 2/np sum y_j cos, sin h u_j), from the
+     * fit's table of cos and sin: the tables take thousands, and a table's sums run side by
+     * side where the rotation's recurrence waits on itself */
+    int m = f->m;
+    double ab[2 * MAXH] = {0};
+    for (int j = 0; j < f->np; j++) {
+        double y = tr[j] * f->g.dv[j]; /* A_p r c1(psi) p */
+        const double *t = f->trig + (size_t)j * 2 * m;
+        for (int k = 0; k < 2 * m; k++)
+            ab[k] += y * t[k];
+    }
+    for (int h = 1; h <= m; h++) {
         double sg = h % 2 ? -1.0 : 1.0;
-        zr[h] = sg * f->tmp->a[h];
-        zi[h] = -sg * f->tmp->b[h];
+        zr[h] = sg * ab[2 * (h - 1)] * 2.0 / f->np;
+        zi[h] = -sg * ab[2 * (h - 1) + 1] * 2.0 / f->np;
     }
 }
 
@@ -700,8 +726,14 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < n; i++)
         lo = fmin(lo, c->soc[i]), hi = fmax(hi, c->soc[i]);
+    /* the starts SOC_STEP apart or closer, a whole fraction 1 / kf of the grid's step: then
+     * psi_j - soc_k = (kf j - k) ss - (Theta / 2 + soc0), one lattice of offsets for all */
+    double hs = f->g.step, half = f->g.cyc / 2;
+    int kf = (int)ceil(hs / SOC_STEP - 1e-9);
+    kf = kf < 1 ? 1 : kf;
+    f->ss = hs / kf;
     f->soc0 = lo - SOC_SPAN;
-    f->ns = (int)ceil((hi + SOC_SPAN - f->soc0) / SOC_STEP) + 1;
+    f->ns = (int)ceil((hi + SOC_SPAN - f->soc0) / f->ss) + 1;
     f->nd = SC_N;
     size_t ne = (size_t)f->ns * f->nd, mh = (size_t)m + 1;
     f->cz = calloc(ne * 4 * mh, sizeof *f->cz);
@@ -732,28 +764,52 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
     if (f->tmp->m != m)
         return -1;
     parts(&f->g, c, 0.0, 1.0, f->ftr, f->mtr, NULL);
-    torque_harmonics(f, d, f->ftr, f->fzr, f->fzi);
-    torque_harmonics(f, d, f->mtr, f->mzr, f->mzi);
+    f->trig = malloc((size_t)np * 2 * m * sizeof *f->trig);
+    if (!f->trig)
+        return -2;
+    for (int j = 0; j < np; j++)
+        for (int h = 1; h <= m; h++) {
+            double u = 2 * M_PI * (double)h * j / np;
+            f->trig[(size_t)j * 2 * m + 2 * (h - 1)] = cos(u);
+            f->trig[(size_t)j * 2 * m + 2 * (h - 1) + 1] = sin(u);
+        }
+    torque_harmonics(f, f->ftr, f->fzr, f->fzi);
+    torque_harmonics(f, f->mtr, f->mzr, f->mzi);
     f->fw = work_of(f, f->ftr);
     f->mw = work_of(f, f->mtr);
-    double *tr = malloc((size_t)np * 2 * sizeof *tr);
+    /* the burnt fractions on the lattice of offsets o = kf j - k, once for each scale: the
+     * transcendental part of every entry */
+    int jc = (int)ceil((c->ivc + half) / hs - 1e-9), jo = (int)floor((c->evo + half) / hs + 1e-9);
+    int omin = kf * jc - (f->ns - 1), nlat = kf * jo - omin + 1;
+    double *tr = malloc(((size_t)np * 4 + 2 * (size_t)nlat) * sizeof *tr);
     if (!tr)
         return -2;
+    double *t1 = tr + np, *xb2 = t1 + np, *xb1 = xb2 + np, *xl2 = xb1 + np, *xl1 = xl2 + nlat;
     cm_comb c1 = *c, c2 = *c;
     c1.beta = 1.0; /* the premixed part alone */
     c2.beta = 0.0; /* the diffusion part alone */
-    for (int k = 0; k < f->ns; k++)
-        for (int l = 0; l < f->nd; l++) {
+    for (int l = 0; l < f->nd; l++) {
+        double sc = SC_LO + l * SC_STEP;
+        for (int o = 0; o < nlat; o++) {
+            double u = ((o + omin) * f->ss - (half + f->soc0)) / sc;
+            xl1[o] = burnt(&c1, u);
+            xl2[o] = burnt(&c2, u);
+        }
+        for (int k = 0; k < f->ns; k++) {
             size_t e = (size_t)k * f->nd + l;
-            double soc = f->soc0 + k * SOC_STEP, sc = SC_LO + l * SC_STEP, *t1 = tr + np;
-            parts(&f->g, &c2, soc, sc, NULL, NULL, tr);
-            parts(&f->g, &c1, soc, sc, NULL, NULL, t1);
+            double soc = f->soc0 + k * f->ss;
+            for (int j = jc; j <= jo; j++) {
+                xb1[j] = xl1[kf * j - k - omin];
+                xb2[j] = xl2[kf * j - k - omin];
+            }
+            parts_xb(&f->g, &c2, soc, sc, NULL, NULL, tr, xb2);
+            parts_xb(&f->g, &c1, soc, sc, NULL, NULL, t1, xb1);
             for (int j = 0; j < np; j++)
                 t1[j] -= tr[j];
             for (int b = 0; b < 2; b++) {
                 const double *t = b ? t1 : tr;
                 double zr[MAXH], zi[MAXH];
-                torque_harmonics(f, d, t, zr, zi);
+                torque_harmonics(f, t, zr, zi);
                 double *z = f->cz + (e * 2 + b) * 2 * mh;
                 for (int h = 1; h <= m; h++) {
                     z[2 * h] = zr[h];
@@ -763,6 +819,7 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
                 memcpy(f->cpk + (e * 2 + b) * f->npk, t + f->jpk, (size_t)f->npk * sizeof *t);
             }
         }
+    }
     free(tr);
     f->dca50_0 = cm_comb_ca50(c, 0.0);
     for (int k = 0; k < CA50_N; k++) {
@@ -788,7 +845,7 @@ static int build_tables(cm_comb_fit *f, const cm_deriv *d, const cm_comb *c, int
  * 4 x 4 neighbourhood exists, and the fractions (t, u). */
 static void cell(const cm_comb_fit *f, double soc, double sc, int *k, int *l, double *t, double *u)
 {
-    double a = (soc - f->soc0) / SOC_STEP, b = (sc - SC_LO) / SC_STEP;
+    double a = (soc - f->soc0) / f->ss, b = (sc - SC_LO) / SC_STEP;
     *k = (int)floor(a);
     *l = (int)floor(b);
     if (*k < 1)
@@ -831,7 +888,7 @@ static void weights(const cm_comb_fit *f, double soc, double sc, bw *w)
     cr_weights(t, w->wa, w->dwa);
     cr_weights(u, w->wb, w->dwb);
     for (int a = 0; a < 4; a++) {
-        w->dwa[a] /= SOC_STEP;
+        w->dwa[a] /= f->ss;
         w->dwb[a] /= SC_STEP;
     }
 }
@@ -878,7 +935,7 @@ static double share(const cm_comb_fit *f, double qbar, double *dq)
 
 static double clamp_soc(const cm_comb_fit *f, double soc)
 {
-    return fmin(fmax(soc, f->soc0 + SOC_STEP), f->soc0 + (f->ns - 2) * SOC_STEP);
+    return fmin(fmax(soc, f->soc0 + f->ss), f->soc0 + (f->ns - 2) * f->ss);
 }
 
 static double clamp_sc(const cm_comb_fit *f, double sc)
@@ -1028,14 +1085,36 @@ static int comb_df(const gsl_vector *x, void *params, gsl_matrix *J)
  * last window's estimate it takes two or three steps; GSL's trust-region driver, which
  * starts its damping anew on every call, took ten: the driver stays for the starts from
  * the commissioning, where the way is long. */
+/* The lower triangle of N = J^T J and g = -J^T r, row by row, skipping J's zeros (each
+ * prior's row has one): what dsyrk and dgemv give, without the reference BLAS's cost on a
+ * 32 x 14 matrix, a tenth of the speed-only batch. */
+static void normal_eq(const gsl_matrix *J, const gsl_vector *r, gsl_matrix *N, gsl_vector *g)
+{
+    size_t nr = J->size1, np = J->size2;
+    gsl_matrix_set_zero(N);
+    gsl_vector_set_zero(g);
+    for (size_t i = 0; i < nr; i++) {
+        const double *row = J->data + i * J->tda;
+        double rv = r->data[i * r->stride];
+        for (size_t a = 0; a < np; a++) {
+            double ja = row[a];
+            if (ja == 0)
+                continue;
+            g->data[a * g->stride] -= ja * rv;
+            double *na = N->data + a * N->tda;
+            for (size_t b = 0; b <= a; b++)
+                na[b] += ja * row[b];
+        }
+    }
+}
+
 static int gauss_newton(cm_comb_fit *f)
 {
     double mu = 1e-8, cost;
     comb_eval(f, f->x, f->gr, f->gj);
     gsl_blas_ddot(f->gr, f->gr, &cost);
     for (int it = 0; it < 30; it++) {
-        gsl_blas_dsyrk(CblasLower, CblasTrans, 1.0, f->gj, 0.0, f->gn);
-        gsl_blas_dgemv(CblasTrans, -1.0, f->gj, f->gr, 0.0, f->gg);
+        normal_eq(f->gj, f->gr, f->gn, f->gg);
         for (;;) {
             /* (J^T J + mu diag(J^T J)) d = -J^T r */
             gsl_matrix *A = f->ga;
@@ -1132,7 +1211,7 @@ static int solve(cm_comb_fit *f, const cm_comb *c, const cm_comb_est *l, double 
 static void peak_trace(const cm_comb_fit *f, double soc, double sc, double beta, double pman,
                        double q, double *pk)
 {
-    double a = (soc - f->soc0) / SOC_STEP, b = (sc - SC_LO) / SC_STEP;
+    double a = (soc - f->soc0) / f->ss, b = (sc - SC_LO) / SC_STEP;
     int k = (int)floor(a), l = (int)floor(b);
     k = k < 0 ? 0 : k > f->ns - 2 ? f->ns - 2 : k;
     l = l < 0 ? 0 : l > f->nd - 2 ? f->nd - 2 : l;
