@@ -268,13 +268,22 @@ static long count_cycles(const char *path, int nt)
     size_t n;
     long lines = 0, comments = 0;
     int at_start = 1;
-    while ((n = fread(buf, 1, sizeof buf, fp)) > 0)
-        for (size_t i = 0; i < n; i++) {
-            if (at_start && buf[i] == '#')
+    while ((n = fread(buf, 1, sizeof buf, fp)) > 0) {
+        /* newline to newline by memchr: a byte-at-a-time loop was 2 % of a batch run */
+        const char *q = buf, *end = buf + n;
+        if (at_start && buf[0] == '#')
+            comments++;
+        at_start = 0;
+        while ((q = memchr(q, '\n', (size_t)(end - q))) != NULL) {
+            lines++;
+            if (++q == end) {
+                at_start = 1; /* the next buffer starts a line */
+                break;
+            }
+            if (*q == '#')
                 comments++;
-            at_start = buf[i] == '\n';
-            lines += at_start;
         }
+    }
     fclose(fp);
     long rows = lines - comments - 1;
     return rows > 0 && nt > 0 ? rows / nt : 0;

@@ -124,7 +124,7 @@ static int flushed(cm_out *o, int rc)
 static int put_value(cm_out *o, const char *key, double v, int prec, const char *sep)
 {
     int rc = o->format == CM_FMT_JSON ? fprintf(o->fp, "%s\"%s\":", sep, key)
-                                      : fputs(sep, o->fp);
+                                      : *sep ? putc(*sep, o->fp) : 0; /* "," or "" */
     if (rc < 0)
         return rc;
     if (isfinite(v))
@@ -231,7 +231,7 @@ int cm_out_row(cm_out *o, const cm_result *r)
         if (json)
             rc = fprintf(o->fp, "%s\"%s\":", sep, c->name);
         else
-            rc = fputs(sep, o->fp);
+            rc = *sep ? putc(*sep, o->fp) : 0;
         if (rc < 0)
             break;
         if (c->type == T_MODEL || c->type == T_JUDGE) {
