@@ -128,9 +128,17 @@ if [ -n "${CRANKMON_SIM:-}" ]; then
     awk -F, -v n=20000 '!/^[0-9]/ { print; next } { rows[++m] = $2 "," $3 }
         END { for (c = 0; c < n; c++) for (k = 0; k < 118; k++) print c "," rows[(c % 30) * 118 + k + 1] }' \
         "$B/csp/speed.csv" >"$B/c20k/speed.csv"
+    # 5 runs of each in turn, the median: one run on a shared machine varies by half
+    : >"$B/models"
+    for i in 1 2 3 4 5; do
+        for model in combustion thesis; do
+            c=$(cpu "$CRANKMON" -b --calibration "$B/cal.ini" -c "model $model" -o /dev/null "$B/c20k")
+            echo "$model $c" >>"$B/models"
+        done
+    done
     for model in combustion thesis; do
-        c=$(cpu "$CRANKMON" -b --calibration "$B/cal.ini" -c "model $model" -o /dev/null "$B/c20k")
-        awk -v c="$c" -v m="$model" 'BEGIN { printf "speed-only batch, %s model, 20k cycles (average 1): %.2f s of processor, %.0f cycles/s\n", m, c, 20000 / c }'
+        c=$(awk -v m=$model '$1 == m { print $2 }' "$B/models" | median)
+        awk -v c="$c" -v m="$model" 'BEGIN { printf "speed-only batch, %s model, 20k cycles (average 1): %.2f s of processor, %.0f cycles/s (median of 5 runs)\n", m, c, 20000 / c }'
     done
     kb=$(peak_kb "$CRANKMON" -b --calibration "$B/cal.ini" -o /dev/null "$B/c20k")
     echo "peak memory, speed-only batch of 20k cycles, combustion model: $((kb / 1024)) MB ($kb kB)"
