@@ -220,37 +220,55 @@ static int calib_pass(struct calib_job *C, int phase)
     return C->pass ? 0 : -1;
 }
 
+/* One cycle of recording path, for a job that averages its pressures (wheel learn, the
+ * other runs of calibrate save): *rec is opened on the first call (*n set to 0) and closed at
+ * the end. CM_REC_CYCLE with *cy, whose pressures, when it has them, are added into psum
+ * (*n counted); 0 at the end, psum divided by *n when there is one; -1 said, prefixed by
+ * what (the recording cannot be read, or stopped by bad data). */
+static int pressures_step(cm_rec **rec, const char *path, const cm_engine *e, double *psum,
+                          long *n, const cm_cycle **cy, const char *what, const char *where,
+                          long line)
+{
+    size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
+    int st;
+    if (!*rec) {
+        *n = 0;
+        if (!(*rec = cm_rec_open(path, e, 0, &st))) {
+            cm_diag(where, line, "%s: %s: cannot be read", what, path);
+            return -1;
+        }
+    }
+    int rc = cm_rec_next(*rec, cy);
+    if (rc == CM_REC_CYCLE) {
+        if ((*cy)->has_p) {
+            for (size_t q = 0; q < pn; q++)
+                psum[q] += (*cy)->p[q];
+            (*n)++;
+        }
+        return CM_REC_CYCLE;
+    }
+    cm_rec_close(*rec);
+    *rec = NULL;
+    if (rc < 0) {
+        cm_diag(where, line, "%s: %s: stopped by bad data", what, path);
+        return -1;
+    }
+    for (size_t q = 0; q < pn && *n > 0; q++)
+        psum[q] /= *n;
+    return 0;
+}
+
 /* One cycle of the other runs (phase 3): 1 more to read, 0 all read and the law learned, -1
  * said. */
 static int law_step(struct calib_job *C)
 {
     const cm_engine *e = &C->s->engine;
-    size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
     const char *path = C->xrec[C->ix];
-    int st;
-    if (!C->xr) {
-        C->xn = 0;
-        if (!(C->xr = cm_rec_open(path, e, 0, &st))) {
-            cm_diag(C->snap.where, C->snap.line, "calibrate: %s: cannot be read", path);
-            return -1;
-        }
-    }
     const cm_cycle *cy;
-    int rc = cm_rec_next(C->xr, &cy);
-    if (rc == CM_REC_CYCLE) {
-        if (cy->has_p) {
-            for (size_t q = 0; q < pn; q++)
-                C->xp[C->ix][q] += cy->p[q];
-            C->xn++;
-        }
-        return 1;
-    }
-    cm_rec_close(C->xr);
-    C->xr = NULL;
-    if (rc < 0) {
-        cm_diag(C->snap.where, C->snap.line, "calibrate: %s: stopped by bad data", path);
-        return -1;
-    }
+    int rc = pressures_step(&C->xr, path, e, C->xp[C->ix], &C->xn, &cy, "calibrate",
+                            C->snap.where, C->snap.line);
+    if (rc)
+        return rc == CM_REC_CYCLE ? 1 : -1;
     if (C->xn < CM_COMB_MIN_CYCLES) {
         cm_diag(C->snap.where, C->snap.line,
                 "calibrate: %s: %ld cycles with pressures: the premixed share's law needs %d "
@@ -258,8 +276,6 @@ static int law_step(struct calib_job *C)
                 path, C->xn, CM_COMB_MIN_CYCLES);
         return -1;
     }
-    for (size_t q = 0; q < pn; q++)
-        C->xp[C->ix][q] /= C->xn;
     if (++C->ix < C->nx)
         return 1;
     const char *why;
@@ -530,40 +546,25 @@ static int wheel_step(cm_job *j)
 {
     struct wheel_job *W = (struct wheel_job *)j;
     const cm_engine *e = &W->s->engine;
-    int st, nt = cm_engine_cycle_teeth(e);
-    size_t pn = (size_t)cm_engine_cycle_points(e) * (size_t)e->ncyl;
+    int nt = cm_engine_cycle_teeth(e);
     const char *path = W->recs[W->i];
-    if (!W->rec) {
-        W->rec = cm_rec_open(path, e, 0, &st);
-        W->n = 0;
+    if (!W->rec)
         memset(W->nk, 0, (size_t)nt * sizeof *W->nk);
-        if (!W->rec) {
-            cm_diag(W->where, W->line, "wheel learn: %s: cannot be read", path);
-            return -1;
-        }
-    }
     const cm_cycle *cy;
-    int rc = cm_rec_next(W->rec, &cy);
+    int rc = pressures_step(&W->rec, path, e, W->p[W->i], &W->n, &cy, "wheel learn", W->where,
+                            W->line);
     if (rc == CM_REC_CYCLE) {
-        if (cy->has_p) {
-            /* what the reader filled in (a missing or a lost tooth) is not averaged in */
+        if (cy->has_p) /* what the reader filled in (a missing or a lost tooth) is not
+                        * averaged in */
             for (int k = 0; k < nt; k++)
                 if (cy->filled ? !cy->filled[k] : !cm_engine_interval_filled(e, k)) {
                     W->w[W->i][k] += cy->omega[k];
                     W->nk[k]++;
                 }
-            for (size_t q = 0; q < pn; q++)
-                W->p[W->i][q] += cy->p[q];
-            W->n++;
-        }
         return 1;
     }
-    cm_rec_close(W->rec);
-    W->rec = NULL;
-    if (rc < 0) {
-        cm_diag(W->where, W->line, "wheel learn: %s: stopped by bad data", path);
+    if (rc < 0)
         return -1;
-    }
     if (W->n == 0) {
         cm_diag(W->where, W->line,
                 "wheel learn: %s: no cycle with pressures (the wheel is learned "
@@ -575,8 +576,6 @@ static int wheel_step(cm_job *j)
         W->f[W->i][k] = W->nk[k] == 0;
         W->w[W->i][k] = W->nk[k] ? W->w[W->i][k] / W->nk[k] : 0;
     }
-    for (size_t q = 0; q < pn; q++)
-        W->p[W->i][q] /= W->n;
     W->total += W->n;
     if (++W->i < W->npts)
         return 1;

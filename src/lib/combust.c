@@ -197,6 +197,20 @@ static void to_theta(const geom *g, const double *tr, double phi, double *out)
     }
 }
 
+/* Every cylinder's pressure F + p_man M + Q_i C(soc_i, sc) for c's manifold, starts and
+ * heats, onto the recording's grid (out: ncyl * np); C is np of scratch. */
+static void cylinder_traces(geom *g, const cm_comb *c, double sc, const double *F,
+                            const double *M, double *C, double *out)
+{
+    int np = g->np;
+    for (int i = 0; i < g->e->ncyl; i++) {
+        parts(g, c, c->soc[i], sc, NULL, NULL, C);
+        for (int j = 0; j < np; j++)
+            C[j] = F[j] + c->pman * M[j] + c->q[i] * C[j];
+        to_theta(g, C, g->e->phase[i], out + (size_t)i * np);
+    }
+}
+
 int cm_comb_trace(const cm_engine *e, const cm_comb *c, double *p)
 {
     geom g;
@@ -210,14 +224,7 @@ int cm_comb_trace(const cm_engine *e, const cm_comb *c, double *p)
     }
     double *M = tr + np, *C = M + np;
     parts(&g, c, 0.0, 1.0, tr, M, NULL);
-    for (int j = 0; j < np; j++)
-        tr[j] += c->pman * M[j]; /* F + p_man M, the same for every cylinder */
-    for (int i = 0; i < e->ncyl; i++) {
-        parts(&g, c, c->soc[i], 1.0, NULL, NULL, C);
-        for (int j = 0; j < np; j++)
-            C[j] = tr[j] + c->q[i] * C[j];
-        to_theta(&g, C, e->phase[i], p + (size_t)i * np);
-    }
+    cylinder_traces(&g, c, 1.0, tr, M, C, p);
     free(tr);
     geom_free(&g);
     return 0;
@@ -1338,15 +1345,12 @@ const double *cm_comb_fit_pressure(cm_comb_fit *f)
     }
     if (!f->prec_valid) {
         /* exactly, not from the tables: made only when asked for */
-        cm_comb shape = f->key;
-        shape.beta = f->last.beta;
-        for (int i = 0; i < f->n; i++) {
-            double *C = f->prec + (size_t)i * f->np; /* scratch before it is the pressure */
-            parts(&f->g, &shape, f->last.soc[i], f->last.scale, NULL, NULL, C);
-            for (int j = 0; j < f->np; j++)
-                f->scratch[j] = f->ftr[j] + f->last.pman * f->mtr[j] + f->last.q[i] * C[j];
-            to_theta(&f->g, f->scratch, f->e->phase[i], C);
-        }
+        cm_comb est = f->key;
+        est.beta = f->last.beta;
+        est.pman = f->last.pman;
+        memcpy(est.soc, f->last.soc, sizeof est.soc);
+        memcpy(est.q, f->last.q, sizeof est.q);
+        cylinder_traces(&f->g, &est, f->last.scale, f->ftr, f->mtr, f->scratch, f->prec);
         f->prec_valid = 1;
     }
     return f->prec;
